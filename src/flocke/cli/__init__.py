@@ -1,0 +1,59 @@
+"""`flocke …` — the command line. Each subcommand lives in its own module of this package."""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+from rich.console import Console
+
+# subcommand name -> module in flocke.cli providing add_parser(subparsers) and main(args)
+COMMANDS = {
+    "run": "run",
+    "resume": "resume",
+    "log": "log",
+}
+
+
+class UsageError(Exception):
+    """Bad input: reported as one line on stderr with exit status 2."""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> None:  # one line, status 2, no usage dump
+        fail(f"{self.prog}: {message}")
+
+
+def fail(message: str, status: int = 2) -> None:
+    """Prints ``message`` as one line on stderr and exits with ``status``."""
+    Console(stderr=True, highlight=False, soft_wrap=True).print(f"[bold red]error:[/] {message}")
+    sys.exit(status)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The top-level parser with every registered subcommand."""
+    from flocke import __version__
+
+    parser = _Parser(prog="flocke", description="Biologically grounded quadruped locomotion learning.")
+    parser.add_argument("--version", action="version", version=f"flocke {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    for name, module in COMMANDS.items():
+        importlib.import_module(f"flocke.cli.{module}").add_parser(sub, name)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of the ``flocke`` console script."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if args.command is None:
+        parser.print_help()
+        return 2
+    try:
+        return int(args.handler(args) or 0)
+    except UsageError as e:
+        fail(str(e))
+    except KeyboardInterrupt:
+        fail("interrupted", status=130)
+    return 0

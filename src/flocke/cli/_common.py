@@ -1,0 +1,106 @@
+"""Helpers shared by the subcommands: output directories, progress bars, summaries."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import time
+from contextlib import contextmanager
+from pathlib import Path
+
+from rich.console import Console
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+from rich.table import Table
+
+console = Console(highlight=False)
+
+
+def prepare_out_dir(path: Path, force: bool) -> Path:
+    """Creates an empty run directory, or raises `UsageError` naming the problem.
+
+    An existing directory holding a run is refused unless ``force``.
+    """
+    from flocke.cli import UsageError
+
+    if path.exists() and not path.is_dir():
+        raise UsageError(f"output path {str(path)!r} exists and is not a directory")
+    if path.is_dir() and any(path.iterdir()):
+        if not force:
+            raise UsageError(f"output directory {str(path)!r} is not empty (use --force to overwrite)")
+        shutil.rmtree(path)
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        probe = path / ".write-test"
+        probe.write_text("")
+        probe.unlink()
+    except OSError as e:
+        raise UsageError(f"cannot write output directory {str(path)!r}: {e.strerror or e}") from None
+    return path
+
+
+def remove_if_empty(path: Path) -> None:
+    """Removes a directory we created if nothing was written into it."""
+    try:
+        if path.is_dir() and not any(path.iterdir()):
+            path.rmdir()
+    except OSError:
+        pass
+
+
+@contextmanager
+def step_progress(total: int, start: int = 0, label: str = "training"):
+    """A progress bar over simulation steps; yields a callback(step, stats)."""
+    progress = Progress(
+        TextColumn("[bold]{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TextColumn("{task.fields[rate]:>7} steps/s"),
+        TextColumn("dist {task.fields[dist]:>6.2f} m"),
+        TextColumn("falls {task.fields[falls]}"),
+        TimeElapsedColumn(),
+        TimeRemainingColumn(),
+        console=console,
+        transient=False,
+        disable=os.environ.get("FLOCKE_NO_PROGRESS") == "1",
+    )
+    task = progress.add_task(label, total=total, completed=start, rate="-", dist=0.0, falls=0)
+    t0, s0 = time.perf_counter(), start
+
+    def update(step: int, stats: dict) -> None:
+        dt = time.perf_counter() - t0
+        rate = f"{(step - s0) / dt:,.0f}" if dt > 0 else "-"
+        progress.update(task, completed=step, rate=rate, dist=stats["distance"], falls=stats["falls"])
+
+    with progress:
+        yield update
+
+
+def print_summary(summary: dict, out: Path) -> None:
+    """A short table of a run's headline figures."""
+    t = Table(title=f"run {out}", show_header=False, title_justify="left")
+    t.add_column("metric", style="bold")
+    t.add_column("value")
+    keys = (
+        "body",
+        "config",
+        "terrain",
+        "seed",
+        "steps",
+        "distance_m",
+        "falls",
+        "upright_streak",
+        "actor_competence",
+        "scents_found",
+        "pci",
+        "neurons",
+        "synapses",
+        "steps_per_s",
+        "wall_s",
+    )
+    for k in keys:
+        if k in summary and summary[k] is not None:
+            t.add_row(k, str(summary[k]))
+    bt = summary.get("behavior_time") or {}
+    if bt:
+        t.add_row("behavior_time", ", ".join(f"{k} {100 * v:.1f}%" for k, v in bt.items()))
+    console.print(t)

@@ -1,0 +1,77 @@
+"""Vestibular system (paper §3.5): upright estimate, righting reflex, cerebellar gating."""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+from flocke.config import VestibularConfig
+
+# leg extension direction per leg for pitch (front +) and roll (right +)
+_FRONT = np.array([1.0, 1.0, -1.0, -1.0])
+_RIGHT = np.array([-1.0, 1.0, -1.0, 1.0])
+
+
+def tilt(quat: np.ndarray) -> tuple[float, float, float]:
+    """(uprightness, roll, pitch) from the trunk quaternion (w, x, y, z).
+
+    Uprightness is the world-z component of the trunk's z axis, clipped to [0, 1];
+    roll > 0 means the right side is low, pitch > 0 means the nose is low.
+    """
+    w, x, y, z = (float(v) for v in quat)
+    gx = 2.0 * (x * z - w * y)  # world z axis seen in the trunk frame
+    gy = 2.0 * (y * z + w * x)
+    gz = 1.0 - 2.0 * (x * x + y * y)
+    roll = math.asin(max(-1.0, min(1.0, gy)))
+    pitch = math.asin(max(-1.0, min(1.0, -gx)))
+    return min(1.0, max(0.0, gz)), roll, pitch
+
+
+@numba.njit(cache=True)
+def _righting(roll_drive, pitch_drive, limit, front, right, out):
+    for leg in range(4):
+        ext = min(limit, max(-limit, pitch_drive * front[leg] + roll_drive * right[leg]))
+        out[3 * leg] = 0.0
+        out[3 * leg + 1] = -0.5 * ext  # thigh toward the vertical
+        out[3 * leg + 2] = ext  # knee extends
+
+
+class Vestibular:
+    """Upright estimate, vestibulospinal righting reflex and the cerebellar gate."""
+
+    def __init__(self, cfg: VestibularConfig):
+        """Args:
+        cfg: vestibular settings.
+        """
+        self.cfg = cfg
+        self.upright = 1.0
+        self.roll = 0.0
+        self.pitch = 0.0
+        self._out = np.zeros(12)
+
+    def sense(self, quat: np.ndarray) -> float:
+        """Updates the upright estimate from the trunk quaternion; returns uprightness."""
+        self.upright, self.roll, self.pitch = tilt(quat)
+        return self.upright
+
+    def righting(self, angular_velocity: np.ndarray) -> np.ndarray:
+        """Leg extensions that counter roll and pitch (normalised units, shape (12,)).
+
+        The low side extends and the high side flexes: a nose-down pitch extends the
+        front legs, a right-side-down roll extends the right legs.
+        """
+        out = self._out
+        if not self.cfg.enabled:
+            out[:] = 0.0
+            return out
+        c = self.cfg
+        roll_drive = c.roll_gain * self.roll + c.rate_gain * float(angular_velocity[0])
+        pitch_drive = c.pitch_gain * self.pitch + c.rate_gain * float(angular_velocity[1])
+        _righting(roll_drive, pitch_drive, c.limit, _FRONT, _RIGHT, out)
+        return out
+
+    def gate(self) -> float:
+        """Factor for cerebellar corrections: reduced while the body is falling (upright < 0.3)."""
+        return 1.0 if self.upright >= self.cfg.gate_upright else self.cfg.gate_factor

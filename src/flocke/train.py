@@ -1,0 +1,256 @@
+"""One run: environment + brain + metrics + FLOG log, resumable from a checkpoint.
+
+The same loop serves every configuration; what differs is the brain the preset composes.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from collections import Counter, deque
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from flocke import __version__, checkpoint, flog
+from flocke.body.env import QuadrupedEnv
+from flocke.brain import Brain
+from flocke.config import RunConfig, from_dict, to_dict
+from flocke.metrics import RunMetrics
+
+CONFIG_FILE = "config.json"
+LOG_FILE = "log.flog"
+SUMMARY_FILE = "summary.json"
+CHECKPOINT_FILE = "checkpoint.msgpack"
+PROGRESS_EVERY = 250  # steps between progress callbacks
+
+ProgressFn = Callable[[int, dict], None]
+
+
+def make_env(cfg: RunConfig) -> QuadrupedEnv:
+    """The environment a run configuration describes."""
+    e = cfg.env
+    return QuadrupedEnv(
+        body=cfg.body.name,
+        terrain=cfg.terrain.name,
+        difficulty=cfg.terrain.difficulty,
+        genome_seed=cfg.body.genome_seed,
+        terrain_seed=cfg.terrain.seed,
+        auto_reset_steps=e.auto_reset_steps,
+        pd_scale_standing=e.pd_scale_standing,
+        pd_scale_fallen=e.pd_scale_fallen,
+        init_noise=e.init_noise,
+    )
+
+
+def log_meta(cfg: RunConfig, env: QuadrupedEnv) -> dict:
+    """FLOG header metadata (the original keys plus the resolved configuration)."""
+    return {
+        "creature": cfg.body.name,
+        "scene": cfg.terrain.name,
+        "difficulty": env.terrain.difficulty,
+        "terrain_seed": env.terrain.seed,
+        "steps": cfg.steps,
+        "seed": cfg.seed,
+        "config": cfg.config,
+        "version": __version__,
+        "dt": env.dt,
+        "physics_every": cfg.log.physics_every,
+        "stats_every": cfg.log.stats_every,
+        "morphology": env.morphology.description,
+        "settings": to_dict(cfg),
+    }
+
+
+@dataclass
+class _Window:
+    """Sums over the current training-stats window."""
+
+    reward: float = 0.0
+    v_forward: float = 0.0
+    n: int = 0
+
+    def add(self, reward: float, v: float) -> None:
+        self.reward += reward
+        self.v_forward += v
+        self.n += 1
+
+    def take(self) -> tuple[float, float]:
+        n = max(1, self.n)
+        out = (self.reward / n, self.v_forward / n)
+        self.reward = self.v_forward = 0.0
+        self.n = 0
+        return out
+
+
+class Run:
+    """A run in progress: owns the env, the brain, the metrics and the log writer."""
+
+    def __init__(self, cfg: RunConfig, out: Path):
+        """Args:
+        cfg: resolved, validated configuration.
+        out: run directory (must exist).
+        """
+        self.cfg, self.out = cfg, out
+        self.env = make_env(cfg)
+        self.brain = Brain(cfg.brain, self.env.morphology, self.env.dt, cfg.seed)
+        self.metrics = RunMetrics()
+        self.behavior_steps: Counter[str] = Counter()
+        self.window = _Window()
+        self.step = 0
+        self.obs, self.info = self.env.reset(seed=cfg.seed)
+        self.reward = 0.0
+        self._competence_tail: deque[float] = deque(maxlen=cfg.log.stats_every)
+
+    # ---------------------------------------------------------------- state
+    def state_dict(self) -> dict:
+        """Everything needed to continue exactly where the run stands."""
+        return {
+            "step": self.step,
+            "env": self.env.get_state(),
+            "brain": self.brain.state_dict(),
+            "metrics": self.metrics.state_dict(),
+            "behavior_steps": dict(self.behavior_steps),
+            "window": dict(self.window.__dict__),
+            "obs": np.asarray(self.obs),
+            "info": {k: (np.asarray(v) if isinstance(v, np.ndarray) else v) for k, v in self.info.items()},
+            "reward": self.reward,
+            "competence_tail": list(self._competence_tail),
+        }
+
+    def load_state_dict(self, s: dict) -> None:
+        """Restores `state_dict` output."""
+        self.step = int(s["step"])
+        self.env.set_state(s["env"])
+        self.brain.load_state_dict(s["brain"])
+        self.metrics.load_state_dict(s["metrics"])
+        self.behavior_steps = Counter(s["behavior_steps"])
+        self.window.__dict__.update(s["window"])
+        self.obs, self.info, self.reward = s["obs"], dict(s["info"]), float(s["reward"])
+        self._competence_tail.extend(s["competence_tail"])
+
+    # ----------------------------------------------------------------- loop
+    def advance(self, until: int, log: flog.FlogWriter, progress: ProgressFn | None = None) -> None:
+        """Steps the run up to step ``until``, logging on the way."""
+        env, brain, metrics, cfg = self.env, self.brain, self.metrics, self.cfg
+        phys_every, stats_every = cfg.log.physics_every, cfg.log.stats_every
+        dt = env.dt
+        obs, info = self.obs, self.info
+        while self.step < until:
+            action = brain.step(obs, info)
+            obs, reward, _, _, info = env.step(action)
+            self.step += 1
+            metrics.update(info)
+            self.window.add(reward, info["v_forward"])
+            tele = brain.telemetry()
+            self.behavior_steps[tele["behavior"]] += 1
+            self._competence_tail.append(tele["actor_competence"])
+            if self.step % phys_every == 0:
+                log.write(flog.PHYSICS, self.step * dt, self._physics_frame(info))
+            if self.step % stats_every == 0:
+                log.write(flog.TRAINING, self.step * dt, self._training_frame(info, tele))
+                log.flush()
+            if progress is not None and (self.step % PROGRESS_EVERY == 0 or self.step == until):
+                progress(self.step, {"distance": metrics.max_distance, "falls": metrics.falls})
+            self.reward = reward
+        self.obs, self.info = obs, info
+
+    def _physics_frame(self, info: dict) -> dict:
+        d = self.env.data
+        return {
+            "step": self.step,
+            "x": info["x"],
+            "y": info["y"],
+            "heading": info["heading"],
+            "speed": info["v_forward"],
+            "pos": d.qpos.tolist(),
+            "vel": d.qvel.tolist(),
+            "com": d.subtree_com[self.env.world.trunk_id].tolist(),
+        }
+
+    def _training_frame(self, info: dict, tele: dict) -> dict:
+        m = self.metrics
+        reward, vel = self.window.take()
+        frame = {
+            "step": self.step,
+            "distance": m.distance,
+            "max_distance": m.max_distance,
+            "falls": m.falls,
+            "reward": reward,
+            "upright": info["upright"],
+            "is_fallen": info["is_fallen"],
+            "vel_mps": vel,
+            "resets": info["resets"],
+        }
+        frame.update(tele)
+        return frame
+
+    def summary(self, wall_s: float, steps_run: int) -> dict:
+        """The run's summary (the run contract's fields and the metrics)."""
+        cfg, tele = self.cfg, self.brain.telemetry()
+        total = sum(self.behavior_steps.values()) or 1
+        tail = self._competence_tail
+        out = {
+            "body": cfg.body.name,
+            "config": cfg.config,
+            "terrain": cfg.terrain.name,
+            "difficulty": self.env.terrain.difficulty,
+            "seed": cfg.seed,
+            "steps": self.step,
+            "wall_s": round(wall_s, 3),
+            "steps_per_s": round(steps_run / wall_s, 1) if wall_s > 0 else None,
+        }
+        out.update(self.metrics.summary())
+        out.update(
+            {
+                "actor_competence": round(float(np.mean(tail)) if tail else tele["actor_competence"], 4),
+                "cpg_weight_final": round(tele["cpg_weight"], 4),
+                "scents_found": 0,
+                "pci": None,
+                "behavior_time": {k: round(v / total, 4) for k, v in sorted(self.behavior_steps.items())},
+                "neurons": 0,
+                "synapses": 0,
+                "version": __version__,
+            }
+        )
+        return out
+
+
+def train(cfg: RunConfig, out: str | Path, progress: ProgressFn | None = None, resume: bool = False) -> dict:
+    """Runs (or resumes) a run into directory ``out``; returns its summary.
+
+    Args:
+        cfg: resolved configuration; for a resume its ``steps`` is the new total.
+        out: run directory; it must exist (the CLI creates it after validating input).
+        progress: called every few hundred steps with (step, {"distance", "falls"}).
+        resume: continue from ``out``'s checkpoint instead of starting afresh.
+    """
+    out = Path(out)
+    run = Run(cfg, out)
+    if resume:
+        run.load_state_dict(checkpoint.load(out / CHECKPOINT_FILE))
+        log = flog.FlogWriter(out / LOG_FILE, log_meta(cfg, run.env), append=True)
+    else:
+        (out / CONFIG_FILE).write_text(json.dumps(to_dict(cfg), indent=2) + "\n")
+        log = flog.FlogWriter(out / LOG_FILE, log_meta(cfg, run.env))
+    start_step = run.step
+    t0 = time.perf_counter()
+    try:
+        run.advance(cfg.steps, log, progress)
+    finally:
+        log.close()
+    wall = time.perf_counter() - t0
+    if resume:
+        (out / CONFIG_FILE).write_text(json.dumps(to_dict(cfg), indent=2) + "\n")
+    if cfg.log.checkpoint:
+        checkpoint.save(out / CHECKPOINT_FILE, run.state_dict())
+    summary = run.summary(wall, run.step - start_step)
+    (out / SUMMARY_FILE).write_text(json.dumps(summary, indent=2) + "\n")
+    return summary
+
+
+def load_run_config(run_dir: str | Path) -> RunConfig:
+    """The resolved configuration stored in a run directory."""
+    return from_dict(json.loads((Path(run_dir) / CONFIG_FILE).read_text()))

@@ -1,0 +1,133 @@
+"""The command line: the run contract, the bad-input matrix, `flocke log`, resume."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from flocke import flog
+from flocke.cli import main
+
+
+def _flocke(*args, cwd=None):
+    return subprocess.run(
+        [sys.executable, "-m", "flocke", *args],
+        capture_output=True,
+        text=True,
+        cwd=cwd,
+        env={**__import__("os").environ, "FLOCKE_NO_PROGRESS": "1"},
+    )
+
+
+BAD = {
+    "unknown body": ["--body", "no-such-body"],
+    "unknown config": ["--config", "Z"],
+    "unknown terrain": ["--terrain", "lava"],
+    "zero steps": ["--steps", "0"],
+    "negative steps": ["--steps", "-5"],
+    "non-integer steps": ["--steps", "ten"],
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD))
+def test_bad_input_exits_2_with_one_line_and_no_run_dir(case, tmp_path):
+    out = tmp_path / "out"
+    r = _flocke("run", *BAD[case], "--out", str(out))
+    assert r.returncode == 2
+    assert "Traceback" not in r.stderr + r.stdout
+    assert len(r.stderr.strip().splitlines()) == 1
+    assert not out.exists()
+
+
+@pytest.mark.parametrize(
+    "content, needle",
+    [
+        ("this is = = not toml [[[\n", "malformed"),
+        ("no_such_option = 3\n", "no_such_option"),
+    ],
+)
+def test_bad_config_files(tmp_path, content, needle):
+    f = tmp_path / "c.toml"
+    f.write_text(content)
+    out = tmp_path / "out"
+    r = _flocke("run", "--config-file", str(f), "--out", str(out))
+    assert r.returncode == 2 and needle in r.stderr and not out.exists()
+
+
+def test_unwritable_and_occupied_output_dirs(tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    r = _flocke("run", "--steps", "10", "--out", str(blocker / "sub"))
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+    occupied = tmp_path / "occ"
+    occupied.mkdir()
+    (occupied / "keep.txt").write_text("x")
+    r = _flocke("run", "--steps", "10", "--out", str(occupied))
+    assert r.returncode == 2 and "--force" in r.stderr
+    assert (occupied / "keep.txt").exists()
+
+
+def test_run_writes_the_contract_and_walks_forward(tmp_path):
+    out = tmp_path / "run"
+    assert main(["run", "--steps", "3000", "--seed", "1", "--out", str(out)]) == 0
+    for name in ("config.json", "log.flog", "summary.json", "checkpoint.msgpack"):
+        assert (out / name).is_file(), name
+    s = json.loads((out / "summary.json").read_text())
+    for key in (
+        "body",
+        "config",
+        "terrain",
+        "seed",
+        "steps",
+        "wall_s",
+        "steps_per_s",
+        "distance_m",
+        "falls",
+        "upright_steps",
+        "upright_streak",
+        "actor_competence",
+        "scents_found",
+        "pci",
+        "behavior_time",
+        "neurons",
+        "synapses",
+        "version",
+    ):
+        assert key in s, key
+    assert s["steps"] == 3000 and s["falls"] == 0
+    assert s["distance_m"] > 1.0  # forward progress from step one
+    log = flog.read(out / "log.flog")
+    assert len(log.of_type(flog.PHYSICS)) == 300 and len(log.of_type(flog.TRAINING)) == 3
+    assert log.meta["creature"] == "go2" and log.meta["steps"] == 3000
+
+
+def test_log_command_reads_complete_and_cut_logs(tmp_path):
+    out = tmp_path / "run"
+    main(["run", "--steps", "1000", "--out", str(out)])
+    r = _flocke("log", str(out / "log.flog"))
+    assert r.returncode == 0 and "physics" in r.stdout
+    blob = (out / "log.flog").read_bytes()
+    cut = tmp_path / "cut.flog"
+    cut.write_bytes(blob[: len(blob) // 2 + 3])
+    r = _flocke("log", str(cut))
+    assert r.returncode == 1 and "truncated" in r.stdout and "Traceback" not in r.stderr
+    cut.write_bytes(blob[:12])
+    r = _flocke("log", str(cut))
+    assert r.returncode == 1 and "Traceback" not in r.stderr
+    r = _flocke("log", str(tmp_path / "absent.flog"))
+    assert r.returncode == 2
+
+
+def test_resume_equals_an_uninterrupted_run(tmp_path):
+    a, b = tmp_path / "a", tmp_path / "b"
+    main(["run", "--steps", "2000", "--seed", "3", "--terrain", "hilly", "--out", str(a)])
+    main(["run", "--steps", "1000", "--seed", "3", "--terrain", "hilly", "--out", str(b)])
+    assert main(["resume", str(b), "--steps", "2000"]) == 0
+    sa, sb = (json.loads((d / "summary.json").read_text()) for d in (a, b))
+    for k in ("wall_s", "steps_per_s"):
+        sa.pop(k), sb.pop(k)
+    assert sa == sb
+    assert (a / "log.flog").read_bytes() == (b / "log.flog").read_bytes()
