@@ -131,3 +131,17 @@ def test_resume_equals_an_uninterrupted_run(tmp_path):
         sa.pop(k), sb.pop(k)
     assert sa == sb
     assert (a / "log.flog").read_bytes() == (b / "log.flog").read_bytes()
+
+
+def test_resume_equals_an_uninterrupted_run_in_configuration_b(tmp_path):
+    """The whole brain (network state, weights, traces, eligibilities, every generator) resumes exactly."""
+    a, b = tmp_path / "a", tmp_path / "b"
+    args = ["--config", "B", "--seed", "5"]
+    main(["run", "--steps", "1200", *args, "--out", str(a)])
+    main(["run", "--steps", "600", *args, "--out", str(b)])
+    assert main(["resume", str(b), "--steps", "1200"]) == 0
+    sa, sb = (json.loads((d / "summary.json").read_text()) for d in (a, b))
+    for k in ("wall_s", "steps_per_s"):
+        sa.pop(k), sb.pop(k)
+    assert sa == sb
+    assert (a / "log.flog").read_bytes() == (b / "log.flog").read_bytes()

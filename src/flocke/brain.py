@@ -2,10 +2,15 @@
 
 One tick (5 ms) flows one way::
 
-    observation → senses → spinal (CPG, gate) [→ neural → cognition] → reflexes → action
+    observation → cerebellum learns (first, paper §3.4) → vestibular sense → competence gate
+      → CPG (babbling amplitude) → spiking network: actor, critic, R-STDP
+      → m = w·m_CPG + (1−w)·m_actor (+ babbling noise)          Eq. 4
+      → + Δm_CB (forward model, vestibular gate)                Eq. 3
+      → + reflexes + vestibular righting → action
 
-The brain sees only the observation vector and the environment's ``info`` senses (foot
-contacts, applied torques, forward velocity); it returns a normalised action.
+The brain sees only the observation vector, the environment's ``info`` senses (foot
+contacts, applied torques, forward velocity) and the extrinsic reward; it returns a
+normalised action.
 """
 
 from __future__ import annotations
@@ -15,14 +20,19 @@ import numpy as np
 from flocke.body.env import OBS
 from flocke.body.morphology import Morphology
 from flocke.config import BrainConfig
+from flocke.neural import NeuralCore
+from flocke.neural.cerebellum import Cerebellum
+from flocke.spinal.babbling import MotorBabbling
 from flocke.spinal.cpg import CPG
 from flocke.spinal.gate import CompetenceGate
 from flocke.spinal.reflexes import SpinalReflexes
 from flocke.spinal.vestibular import Vestibular
 
+RNG_STREAMS = ("cpg", "snn", "behavior", "cognition", "babbling")
+
 
 class Brain:
-    """Configuration A's brain: CPG + reflexes + vestibular under the competence gate."""
+    """Spinal layer, neural core and cerebellum, as the configuration switches them."""
 
     def __init__(self, cfg: BrainConfig, morphology: Morphology, dt: float, seed: int):
         """Args:
@@ -35,55 +45,125 @@ class Brain:
         self.dt = dt
         self._stand = morphology.standing_pose.copy()
         self._inv_scale = 1.0 / morphology.action_scale
-        streams = np.random.SeedSequence(seed, spawn_key=(1,)).spawn(4)
-        self.rngs = {
-            name: np.random.default_rng(s)
-            for name, s in zip(("cpg", "snn", "behavior", "cognition"), streams, strict=True)
-        }
+        streams = np.random.SeedSequence(seed, spawn_key=(1,)).spawn(len(RNG_STREAMS))
+        self.rngs = {name: np.random.default_rng(s) for name, s in zip(RNG_STREAMS, streams, strict=True)}
         self.cpg = CPG(cfg.cpg, self.rngs["cpg"])
         self.reflexes = SpinalReflexes(cfg.reflexes, dt, morphology.torque_limit)
         self.vestibular = Vestibular(cfg.vestibular)
-        self.gate = CompetenceGate(cfg.gate, dt, has_actor=False)
+        self.babbling = MotorBabbling(cfg.babbling, cfg.cpg.amplitude_thigh, dt, self.rngs["babbling"])
+        self.neural = NeuralCore(cfg, morphology, dt, self.rngs["snn"])
+        self.has_actor = cfg.actor.enabled and cfg.snn.driven
+        self.gate = CompetenceGate(cfg.gate, dt, has_actor=self.has_actor)
+        self.cerebellum = (
+            Cerebellum(cfg.cerebellum, self._stand, morphology.action_scale) if cfg.cerebellum.enabled else None
+        )
+        self.behavior = "walk"
         self.m_cpg = np.zeros(12)
-        self.m_out = np.zeros(12)
+        self.m_desc = np.zeros(12)  # descending command (efference copy for the cerebellum)
         self.action = np.zeros(12)
+        self._sum_w = 0.0
+        self._n = 0
 
-    def step(self, obs: np.ndarray, info: dict) -> np.ndarray:
-        """One tick: returns the normalised action for the next physics step."""
+    def step(self, obs: np.ndarray, info: dict, reward: float) -> np.ndarray:
+        """One tick: returns the normalised action for the next physics step.
+
+        Args:
+            obs: observation vector.
+            info: the environment's extra senses (``v_forward``, ``joint_torque`` …).
+            reward: R_ext of the transition that led to ``obs`` (0 at the start).
+        """
+        cb = self.cerebellum
+        if cb is not None:
+            cb.learn(obs)  # before anything else in the tick (paper §3.4, Issue #71)
         q_n = (obs[OBS.joint_pos] - self._stand) * self._inv_scale
         self.vestibular.sense(obs[OBS.orientation])
         self.gate.update(info["v_forward"])
+        self.cpg.amplitude_scale = self.babbling.amplitude_scale
         self.m_cpg = self.cpg.step(self.dt)
-        self.m_out = self.gate.blend(self.m_cpg, None)  # Eq. 4 (no actor in A)
-        reflex = self.reflexes.step(self.m_out, q_n, info["joint_torque"], self.cpg.swing)
+        noise = self.babbling.step()
+        m_actor = self.neural.step(
+            obs,
+            self.cpg.phase,
+            None,
+            self.m_cpg,
+            reward,
+            cb.predicted_joints if cb is not None else None,
+            self.m_desc if cb is not None else None,
+        )
+        m = self.gate.blend(self.m_cpg, m_actor if self.has_actor else None)  # Eq. 4
+        if noise is not None:
+            m = m + noise
+        if cb is not None:
+            m = m + cb.correct(m, self.vestibular.gate())  # Δm_CB
+            cb.efference_copy(m)
+        self.m_desc = m
+        reflex = self.reflexes.step(m, q_n, info["joint_torque"], self.cpg.swing)
         righting = self.vestibular.righting(obs[OBS.angular_velocity])
-        np.clip(self.m_out + reflex + righting, -1.0, 1.0, out=self.action)
+        np.clip(m + reflex + righting, -1.0, 1.0, out=self.action)
+        self.behavior = "motor_babbling" if noise is not None else "walk"
+        self._sum_w += self.gate.w
+        self._n += 1
         return self.action
 
-    def telemetry(self) -> dict:
-        """Current values the log and the summary report."""
-        return {
-            "behavior": "walk",
+    @property
+    def actor_competence(self) -> float:
+        """(w_max − w_CPG)/(w_max − w_min) of this tick."""
+        return self.gate.competence
+
+    def window_stats(self) -> dict:
+        """Training-frame fields averaged since the last call (every stats window)."""
+        out = {
+            "behavior": self.behavior,
             "cpg_weight": self.gate.w,
+            "cpg_weight_mean": self._sum_w / max(1, self._n),
             "actor_competence": self.gate.competence,
+            "v_actor": self.gate.v_actor,
             "gait": self.cpg.gait,
+            "babbling": self.babbling.active(),
         }
+        self._sum_w, self._n = 0.0, 0
+        if self.neural.driven:
+            out.update(self.neural.window_stats())
+        if self.cerebellum is not None:
+            e, corr = self.cerebellum.take_means()
+            out.update({"pred_error": e, "correction_mag": corr, "cf_pulses": self.cerebellum.fm.pulses})
+        return out
+
+    def network_summary(self) -> dict:
+        """Neurons and synapses, in total and per population."""
+        net = self.neural.net
+        return {"neurons": net.n, "synapses": net.n_synapses, "snn": net.synapse_table()}
 
     def state_dict(self) -> dict:
         """Everything needed to continue the brain exactly (for checkpoints)."""
-        return {
+        out = {
             "cpg": self.cpg.state_dict(),
             "reflexes": self.reflexes.state_dict(),
             "gate": self.gate.state_dict(),
+            "babbling": self.babbling.state_dict(),
+            "neural": self.neural.state_dict(),
             "rngs": {k: g.bit_generator.state for k, g in self.rngs.items()},
             "action": self.action.copy(),
+            "m_desc": self.m_desc.copy(),
+            "behavior": self.behavior,
+            "sums": [self._sum_w, self._n],
         }
+        if self.cerebellum is not None:
+            out["cerebellum"] = self.cerebellum.state_dict()
+        return out
 
     def load_state_dict(self, s: dict) -> None:
         """Restores `state_dict` output."""
         self.cpg.load_state_dict(s["cpg"])
         self.reflexes.load_state_dict(s["reflexes"])
         self.gate.load_state_dict(s["gate"])
+        self.babbling.load_state_dict(s["babbling"])
+        self.neural.load_state_dict(s["neural"])
         for k, g in self.rngs.items():
             g.bit_generator.state = s["rngs"][k]
         self.action[:] = s["action"]
+        self.m_desc = np.asarray(s["m_desc"]).copy()
+        self.behavior = s["behavior"]
+        self._sum_w, self._n = float(s["sums"][0]), int(s["sums"][1])
+        if self.cerebellum is not None:
+            self.cerebellum.load_state_dict(s["cerebellum"])

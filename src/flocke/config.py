@@ -109,6 +109,117 @@ class GateConfig:
     v_tau: float = 2.0  # s, averaging time of the actor velocity v_actor
 
 
+@dataclass(frozen=True)
+class BabblingConfig:
+    """Motor babbling during development (paper §3.3)."""
+
+    enabled: bool = False  # on in B and C
+    steps: int = 7000  # babbling lasts this many steps from the start
+    amplitude: float = 0.7  # CPG amplitude scale while babbling (70 % of full range)
+    noise: float = 0.25  # additive noise, as a fraction of the CPG amplitude
+    noise_tau: float = 0.05  # s, correlation time of the (Ornstein–Uhlenbeck) noise
+
+
+# --------------------------------------------------------------------------- neural layer
+@dataclass(frozen=True)
+class SNNConfig:
+    """The Izhikevich spiking network (paper §3.9.1, §3.9.6); see docs/neural-core.md."""
+
+    driven: bool = True  # False: present but silent (configuration A: no input, no reward)
+    neurons_per_channel: int = 10  # population code: sensory neurons per sensor channel
+    hidden_ratio: float = 2.5  # hidden excitatory neurons per sensory + actor neuron
+    actor_pool: int = 20  # actor neurons per joint and direction (push/pull pools)
+    critic_neurons: int = 200  # critic population (80 % E)
+    purkinje_pool: int = 8  # Purkinje cells per joint and direction
+    dcn_pool: int = 8  # deep cerebellar nuclei cells per joint and direction
+    inhibitory_fraction: float = 0.2  # 80/20 E/I
+    connectivity: float = 0.5  # connection probability per connected population pair
+    w_exc_init: float = 0.2  # excitatory weights start in U(0, w_exc_init)
+    w_inh_init: float = -0.1  # inhibitory weights start in U(w_inh_init, 0)
+    w_exc_max: float = 0.4  # excitatory weights stay in [0, w_exc_max]
+    w_inh_min: float = -0.2  # inhibitory weights stay in [w_inh_min, 0]
+    # Izhikevich parameters (paper §3.9.1): RS for excitatory, FS for inhibitory neurons
+    rs_a: float = 0.02
+    rs_b: float = 0.2
+    rs_c: float = -65.0
+    rs_d: float = 8.0
+    fs_a: float = 0.1
+    fs_b: float = 0.2
+    fs_c: float = -65.0
+    fs_d: float = 2.0
+    substeps: int = 10  # coarse integration sub-steps per 5 ms control step (0.5 ms)
+    refine_steps: int = 5  # micro-steps per sub-step near threshold (0.1 ms)
+    v_refine: float = -50.0  # mV; refine above this membrane potential …
+    dv_refine: float = 1.0  # … or when a sub-step would move v by more than this (mV)
+    tau_syn: float = 5.0  # ms, decay of synaptic currents
+    noise_exc: float = 3.0  # std of the background current of excitatory neurons
+    noise_inh: float = 2.0  # std of the background current of inhibitory neurons
+    input_current: float = 14.0  # peak current of a sensory neuron at its preferred value
+    tuning_width: float = 0.6  # tuning-curve width in units of the preferred-value spacing
+    # current per unit weight of each projection per 100 inputs (divided by the mean fan-in;
+    # weights are in the paper's units)
+    gain_feedforward: float = 2.0  # sensory → hidden E
+    gain_feedforward_inh: float = 1.0  # sensory → hidden I
+    gain_hidden_inh: float = 3.0  # hidden E → hidden I
+    gain_inhibition: float = 6.0  # every inhibitory projection
+    gain_actor: float = 2.0  # hidden → actor and critic
+    gain_cerebellar: float = 0.5  # DCN → actor
+    purkinje_tonic: float = 4.0  # background current of Purkinje cells
+    dcn_tonic: float = 5.0  # background current of the nuclei (they fire spontaneously)
+    cerebellar_drive: float = 10.0  # current per unit of prediction (Purkinje) or command (nuclei)
+    spike_window_every: int = 10000  # steps between recorded spike windows in the log (0 = never)
+    spike_window_steps: int = 200  # control steps per recorded spike window
+
+
+@dataclass(frozen=True)
+class RSTDPConfig:
+    """Reward-modulated STDP (paper Eq. 2); cerebellar synapses are excluded."""
+
+    enabled: bool = True
+    tau_e: float = 1000.0  # ms, eligibility trace time constant
+    a_plus: float = 0.01
+    a_minus: float = 0.012
+    tau_plus: float = 20.0  # ms
+    tau_minus: float = 20.0  # ms
+    eta: float = 0.001
+    plastic_inhibitory: bool = False  # inhibitory synapses are static unless this is set
+    renorm_every: int = 200  # control steps between full weight updates (D(t) rescaling)
+
+
+@dataclass(frozen=True)
+class ActorConfig:
+    """Decoding the actor's motor pools into 12 joint commands; the CPG efference copy."""
+
+    enabled: bool = True  # False: no actor in the motor path (the gate stays at w_max)
+    rate_tau: float = 20.0  # ms, rate estimate of each pool
+    rate_scale: float = 40.0  # Hz of push − pull rate difference that maps to a full command
+    efference_gain: float = 10.0  # current into the motor pools per unit of CPG command
+
+
+@dataclass(frozen=True)
+class CriticConfig:
+    """Critic readout and its reward-prediction error (the modulatory signal R(t) in B)."""
+
+    gamma: float = 0.995  # discount per control step (a horizon of ~1 s)
+    learning_rate: float = 0.01  # normalised LMS rate of the value readout
+    rate_tau: float = 50.0  # ms, rate estimate of the critic neurons
+    td_clip: float = 1.0  # R(t) = clip(δ, ±td_clip)
+
+
+@dataclass(frozen=True)
+class CerebellumConfig:
+    """Cerebellar forward model and DCN corrections (paper Eq. 3, §3.4, §3.5)."""
+
+    enabled: bool = False  # on in B and C
+    threshold: float = 0.01  # θ_CF: climbing-fibre pulse when e_FM exceeds it
+    learning_rate: float = 0.005  # α_CB
+    dcn_gain: float = 0.3  # Δm_CB = gain · (command − predicted joint position)
+    correction_limit: float = 0.15  # normalised units, largest correction per joint
+    imu_scale: float = 1.0  # scale of roll and pitch (rad) in the state vector
+    rate_scale: float = 0.1  # scale of roll and pitch rates (rad/s) in the state vector
+    learn: bool = True  # the forward model learns (False: frozen at zero)
+
+
 # --------------------------------------------------------------------------- brain
 @dataclass(frozen=True)
 class BrainConfig:
@@ -118,6 +229,12 @@ class BrainConfig:
     reflexes: ReflexConfig = field(default_factory=ReflexConfig)
     vestibular: VestibularConfig = field(default_factory=VestibularConfig)
     gate: GateConfig = field(default_factory=GateConfig)
+    babbling: BabblingConfig = field(default_factory=BabblingConfig)
+    snn: SNNConfig = field(default_factory=SNNConfig)
+    rstdp: RSTDPConfig = field(default_factory=RSTDPConfig)
+    actor: ActorConfig = field(default_factory=ActorConfig)
+    critic: CriticConfig = field(default_factory=CriticConfig)
+    cerebellum: CerebellumConfig = field(default_factory=CerebellumConfig)
 
 
 @dataclass(frozen=True)
@@ -144,8 +261,22 @@ class RunConfig:
 
 
 # Configurations as data (paper §4.2): overrides of the defaults above, by dotted key.
+# A: CPG + reflexes + vestibular; the SNN is present but silent (no input, no reward), no
+#    actor in the motor path, no cerebellum, no babbling.
+# B: adds the SNN with R-STDP, the actor and its critic, motor babbling and the cerebellar
+#    forward model (drives, planner and sensory world join with their own layer).
 PRESETS: dict[str, dict[str, Any]] = {
-    "A": {},
+    "A": {
+        "brain.snn.driven": False,
+        "brain.rstdp.enabled": False,
+        "brain.actor.enabled": False,
+        "brain.cerebellum.enabled": False,
+        "brain.babbling.enabled": False,
+    },
+    "B": {
+        "brain.babbling.enabled": True,
+        "brain.cerebellum.enabled": True,
+    },
 }
 
 

@@ -102,6 +102,7 @@ class Run:
         self.step = 0
         self.obs, self.info = self.env.reset(seed=cfg.seed)
         self.reward = 0.0
+        self._window_start = 0
         self._competence_tail: deque[float] = deque(maxlen=cfg.log.stats_every)
 
     # ---------------------------------------------------------------- state
@@ -118,6 +119,7 @@ class Run:
             "info": {k: (np.asarray(v) if isinstance(v, np.ndarray) else v) for k, v in self.info.items()},
             "reward": self.reward,
             "competence_tail": list(self._competence_tail),
+            "window_start": self._window_start,
         }
 
     def load_state_dict(self, s: dict) -> None:
@@ -130,6 +132,7 @@ class Run:
         self.window.__dict__.update(s["window"])
         self.obs, self.info, self.reward = s["obs"], dict(s["info"]), float(s["reward"])
         self._competence_tail.extend(s["competence_tail"])
+        self._window_start = int(s["window_start"])
 
     # ----------------------------------------------------------------- loop
     def advance(self, until: int, log: flog.FlogWriter, progress: ProgressFn | None = None) -> None:
@@ -137,25 +140,30 @@ class Run:
         env, brain, metrics, cfg = self.env, self.brain, self.metrics, self.cfg
         phys_every, stats_every = cfg.log.physics_every, cfg.log.stats_every
         dt = env.dt
-        obs, info = self.obs, self.info
+        spikes_every, spikes_len = cfg.brain.snn.spike_window_every, cfg.brain.snn.spike_window_steps
+        neural = brain.neural
+        obs, info, reward = self.obs, self.info, self.reward
         while self.step < until:
-            action = brain.step(obs, info)
+            if spikes_every and self.step % spikes_every == 0:
+                neural.start_spike_window(spikes_len)
+                self._window_start = self.step
+            action = brain.step(obs, info, reward)
             obs, reward, _, _, info = env.step(action)
             self.step += 1
             metrics.update(info)
             self.window.add(reward, info["v_forward"])
-            tele = brain.telemetry()
-            self.behavior_steps[tele["behavior"]] += 1
-            self._competence_tail.append(tele["actor_competence"])
+            self.behavior_steps[brain.behavior] += 1
+            self._competence_tail.append(brain.actor_competence)
             if self.step % phys_every == 0:
                 log.write(flog.PHYSICS, self.step * dt, self._physics_frame(info))
+            if spikes_every and neural.spike_window_ready():
+                log.write(flog.SPIKES, self.step * dt, neural.take_spike_window(self._window_start, dt))
             if self.step % stats_every == 0:
-                log.write(flog.TRAINING, self.step * dt, self._training_frame(info, tele))
+                log.write(flog.TRAINING, self.step * dt, self._training_frame(info, brain.window_stats()))
                 log.flush()
             if progress is not None and (self.step % PROGRESS_EVERY == 0 or self.step == until):
                 progress(self.step, {"distance": metrics.max_distance, "falls": metrics.falls})
-            self.reward = reward
-        self.obs, self.info = obs, info
+        self.obs, self.info, self.reward = obs, info, reward
 
     def _physics_frame(self, info: dict) -> dict:
         d = self.env.data
@@ -189,7 +197,7 @@ class Run:
 
     def summary(self, wall_s: float, steps_run: int) -> dict:
         """The run's summary (the run contract's fields and the metrics)."""
-        cfg, tele = self.cfg, self.brain.telemetry()
+        cfg, brain = self.cfg, self.brain
         total = sum(self.behavior_steps.values()) or 1
         tail = self._competence_tail
         out = {
@@ -205,16 +213,19 @@ class Run:
         out.update(self.metrics.summary())
         out.update(
             {
-                "actor_competence": round(float(np.mean(tail)) if tail else tele["actor_competence"], 4),
-                "cpg_weight_final": round(tele["cpg_weight"], 4),
+                "actor_competence": round(float(np.mean(tail)) if tail else brain.actor_competence, 4),
+                "cpg_weight_final": round(brain.gate.w, 4),
                 "scents_found": 0,
                 "pci": None,
                 "behavior_time": {k: round(v / total, 4) for k, v in sorted(self.behavior_steps.items())},
-                "neurons": 0,
-                "synapses": 0,
-                "version": __version__,
             }
         )
+        out.update(brain.network_summary())
+        if brain.cerebellum is not None:
+            cb = brain.cerebellum
+            out["pred_error_mean"] = round(cb.error_total / max(1, cb.error_count), 6)
+            out["cf_pulses"] = cb.fm.pulses
+        out["version"] = __version__
         return out
 
 

@@ -1,0 +1,447 @@
+"""The spiking network: populations, sparse random connectivity, stepping, R-STDP state.
+
+Populations (sizes scale with the body's sensor channels and joints; Go2 with the sensory
+world: 4,664 neurons, 80/20 E/I):
+
+    sensory    E  population code of the sensor channels (neurons_per_channel each)
+    hidden_e   E  granule-like hidden layer (hidden_ratio × (sensory + actor))
+    hidden_i   I  its feedback inhibition (Golgi-like)
+    actor_e    E  motor pools: per joint a push (+) and a pull (−) pool
+    actor_i    I  competition between the motor pools
+    critic_e   E  critic population (value readout)
+    critic_i   I  its inhibition
+    purkinje   I  cerebellar Purkinje cells, per joint and direction (protected)
+    dcn        E  deep cerebellar nuclei, per joint and direction (protected)
+
+Connected population pairs (each at ``connectivity`` = 50 %, paper §3.9.6) and why:
+`PROJECTIONS`. Hidden excitatory cells do not excite each other: like cerebellar granule
+cells they expand the sensory code feed-forward under feedback inhibition, which keeps
+the network stable without tuning a recurrent excitatory loop. The cerebellar projections
+are topographic (a Purkinje pool inhibits the nucleus pool of the same joint and
+direction, which excites the actor pool of the same joint and direction) and protected
+from R-STDP.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from flocke.config import RSTDPConfig, SNNConfig
+from flocke.neural import kernels
+
+
+@dataclass(frozen=True)
+class Population:
+    """A contiguous block of neurons with one role."""
+
+    name: str
+    start: int
+    stop: int
+    kind: str  # "E" or "I"
+    cerebellar: bool = False
+
+    @property
+    def size(self) -> int:
+        """Number of neurons."""
+        return self.stop - self.start
+
+    @property
+    def slice(self) -> slice:
+        """Index range in the network's arrays."""
+        return slice(self.start, self.stop)
+
+
+@dataclass(frozen=True)
+class Projection:
+    """A connected population pair; ``topographic`` projections connect matching pools only."""
+
+    pre: str
+    post: str
+    gain: str  # SNNConfig field holding its current per unit weight
+    why: str
+    topographic: bool = False
+
+
+PROJECTIONS: tuple[Projection, ...] = (
+    Projection("sensory", "hidden_e", "gain_feedforward", "sensory code drives the hidden layer"),
+    Projection("sensory", "hidden_i", "gain_feedforward_inh", "feed-forward inhibition tracks the input"),
+    Projection("hidden_e", "hidden_i", "gain_hidden_inh", "feedback inhibition loop of the hidden layer"),
+    Projection("hidden_i", "hidden_e", "gain_inhibition", "…which keeps the hidden code sparse"),
+    Projection("hidden_e", "actor_e", "gain_actor", "the actor: hidden state to motor pools (learned)"),
+    Projection("hidden_e", "actor_i", "gain_actor", "feed-forward inhibition of the motor layer"),
+    Projection("actor_i", "actor_e", "gain_inhibition", "competition between motor pools"),
+    Projection("hidden_e", "critic_e", "gain_actor", "the critic reads the hidden state (learned)"),
+    Projection("hidden_e", "critic_i", "gain_actor", "feed-forward inhibition of the critic"),
+    Projection("critic_i", "critic_e", "gain_inhibition", "keeps the critic code graded"),
+    Projection("purkinje", "dcn", "gain_inhibition", "Purkinje cells inhibit the nuclei", topographic=True),
+    Projection("dcn", "actor_e", "gain_cerebellar", "cerebellar output reaches the motor pools", topographic=True),
+)
+
+
+def layout(cfg: SNNConfig, n_channels: int, n_joints: int) -> list[Population]:
+    """Population sizes for a body with ``n_channels`` sensor channels and ``n_joints`` joints."""
+    inh = cfg.inhibitory_fraction / (1.0 - cfg.inhibitory_fraction)  # I per E for 80/20
+    n_sensory = n_channels * cfg.neurons_per_channel
+    n_actor = 2 * n_joints * cfg.actor_pool
+    n_hidden = round(cfg.hidden_ratio * (n_sensory + n_actor))
+    n_critic_e = round(cfg.critic_neurons * (1.0 - cfg.inhibitory_fraction))
+    sizes = [
+        ("sensory", n_sensory, "E", False),
+        ("hidden_e", n_hidden, "E", False),
+        ("hidden_i", round(inh * n_hidden), "I", False),
+        ("actor_e", n_actor, "E", False),
+        ("actor_i", round(inh * n_actor), "I", False),
+        ("critic_e", n_critic_e, "E", False),
+        ("critic_i", cfg.critic_neurons - n_critic_e, "I", False),
+        ("purkinje", 2 * n_joints * cfg.purkinje_pool, "I", True),
+        ("dcn", 2 * n_joints * cfg.dcn_pool, "E", True),
+    ]
+    pops, start = [], 0
+    for name, size, kind, cb in sizes:
+        pops.append(Population(name, start, start + size, kind, cb))
+        start += size
+    return pops
+
+
+@dataclass
+class Wiring:
+    """Neurons and synapses of a network, before it is compiled into its run-time arrays.
+
+    Attributes:
+        populations: contiguous neuron blocks.
+        projection_names: one name per projection index.
+        gain: current per unit weight of each projection.
+        w_lo, w_hi: weight bounds of each projection.
+        plastic: whether each projection's synapses learn by R-STDP.
+        pre, post, w, proj: one entry per synapse.
+    """
+
+    populations: list[Population]
+    projection_names: list[str]
+    gain: np.ndarray
+    w_lo: np.ndarray
+    w_hi: np.ndarray
+    plastic: np.ndarray
+    pre: np.ndarray
+    post: np.ndarray
+    w: np.ndarray
+    proj: np.ndarray
+
+
+def draw_wiring(
+    cfg: SNNConfig, plasticity: RSTDPConfig, n_channels: int, n_joints: int, rng: np.random.Generator
+) -> Wiring:
+    """Populations for the body and `PROJECTIONS` drawn at ``connectivity`` with U(0, 0.2) /
+    U(−0.1, 0) weights (paper §3.9.6).
+
+    Args:
+        cfg: network settings.
+        plasticity: which synapses learn (``plastic_inhibitory``).
+        n_channels: sensor channels of the population code.
+        n_joints: actuated joints (motor and cerebellar pools are per joint and direction).
+        rng: generator of the connectivity and the initial weights.
+    """
+    pops = {p.name: p for p in layout(cfg, n_channels, n_joints)}
+    pre_all, post_all, w_all, proj_all = [], [], [], []
+    names, gains, lo, hi, plastic = [], [], [], [], []
+    for k, pr in enumerate(PROJECTIONS):
+        a, b = pops[pr.pre], pops[pr.post]
+        if pr.topographic:
+            pa = np.arange(a.size) // (a.size // (2 * n_joints))
+            pb = np.arange(b.size) // (b.size // (2 * n_joints))
+            mask = (pa[:, None] == pb[None, :]) & (rng.random((a.size, b.size)) < cfg.connectivity)
+        else:
+            mask = rng.random((a.size, b.size)) < cfg.connectivity
+        ii, jj = np.nonzero(mask)
+        if a.kind == "E":
+            w = rng.uniform(0.0, cfg.w_exc_init, ii.size)
+            lo.append(0.0)
+            hi.append(cfg.w_exc_max)
+        else:
+            w = rng.uniform(cfg.w_inh_init, 0.0, ii.size)
+            lo.append(cfg.w_inh_min)
+            hi.append(0.0)
+        pre_all.append(ii + a.start)
+        post_all.append(jj + b.start)
+        w_all.append(w)
+        proj_all.append(np.full(ii.size, k, dtype=np.uint8))
+        # the gain is per 100 inputs: divided by the mean fan-in, projections of very
+        # different sizes are set on one scale
+        gains.append(getattr(cfg, pr.gain) * 100.0 / max(1.0, ii.size / b.size))
+        names.append(f"{pr.pre}->{pr.post}")
+        # R-STDP: excitatory synapses onto excitatory neurons outside the cerebellum
+        # (every non-cerebellar synapse with plastic_inhibitory)
+        plastic.append(
+            not a.cerebellar
+            and not b.cerebellar
+            and ((a.kind == "E" and b.kind == "E") or plasticity.plastic_inhibitory)
+        )
+    return Wiring(
+        list(pops.values()),
+        names,
+        np.asarray(gains, dtype=np.float64),
+        np.asarray(lo),
+        np.asarray(hi),
+        np.asarray(plastic),
+        np.concatenate(pre_all),
+        np.concatenate(post_all),
+        np.concatenate(w_all),
+        np.concatenate(proj_all),
+    )
+
+
+class SpikingNetwork:
+    """Izhikevich network with sparse synapses and event-driven R-STDP (see `kernels`)."""
+
+    _STATE_ARRAYS = ("v", "u", "i_syn", "x_pre", "y_post")
+
+    def __init__(
+        self, cfg: SNNConfig, plasticity: RSTDPConfig, wiring: Wiring, rng: np.random.Generator, dt_ms: float = 5.0
+    ):
+        """Compiles a wiring into run-time arrays.
+
+        Args:
+            cfg: network settings (neuron parameters, integration, noise).
+            plasticity: R-STDP settings (``enabled=False`` freezes every weight).
+            wiring: populations and synapses (`draw_wiring`).
+            rng: the network's generator (background noise).
+            dt_ms: control step (ms).
+        """
+        self.cfg, self.plasticity, self.rng = cfg, plasticity, rng
+        self.populations = {p.name: p for p in wiring.populations}
+        self.n = max(p.stop for p in wiring.populations)
+        self.dt_ms = dt_ms
+        self.h = dt_ms / cfg.substeps
+        exc = np.zeros(self.n, dtype=bool)
+        for p in wiring.populations:
+            exc[p.slice] = p.kind == "E"
+        self.excitatory = exc
+        self.a = np.where(exc, cfg.rs_a, cfg.fs_a)
+        self.b = np.where(exc, cfg.rs_b, cfg.fs_b)
+        self.c = np.where(exc, cfg.rs_c, cfg.fs_c)
+        self.d = np.where(exc, cfg.rs_d, cfg.fs_d)
+        self.noise_std = np.where(exc, cfg.noise_exc, cfg.noise_inh)
+        self.projection_names = list(wiring.projection_names)
+        self.gain, self.w_lo, self.w_hi = wiring.gain, wiring.w_lo, wiring.w_hi
+        plastic = wiring.plastic[wiring.proj]
+        pre, post, w, proj = wiring.pre, wiring.post, wiring.w, wiring.proj
+        self._static = self._csr(pre[~plastic], post[~plastic], w[~plastic], proj[~plastic])
+        self._static["current"] = (self.gain[self._static["proj"]] * self._static["w"]).astype(np.float32)
+        self._plastic = self._csr(pre[plastic], post[plastic], w[plastic], proj[plastic])
+        # per plastic synapse, by presynaptic row: (w, ẽ^LTD, c^LTD); ẽ is scaled by 1/D(t), c is C(t)
+        # at the synapse's last visit …
+        P = self._plastic
+        self.p_csr = np.zeros((P["w"].size, 3), dtype=np.float32)
+        self.p_csr[:, 0] = P.pop("w")
+        # … and by postsynaptic column: (Δw^LTP, ẽ^LTP, c^LTP)
+        order = np.argsort(P["col"], kind="stable")
+        self._in_to_csr = order.astype(np.int64)
+        self._in_pre = P["row_of"][order].astype(np.int32)
+        self._in_proj = P["proj"][order]
+        self._in_ptr = np.zeros(self.n + 1, dtype=np.int64)
+        np.cumsum(np.bincount(P["col"], minlength=self.n), out=self._in_ptr[1:])
+        self.p_csc = np.zeros((P["col"].size, 3), dtype=np.float32)
+        self.reset_state()
+
+    @classmethod
+    def build(
+        cls,
+        cfg: SNNConfig,
+        plasticity: RSTDPConfig,
+        n_channels: int,
+        n_joints: int,
+        rng: np.random.Generator,
+        dt_ms: float = 5.0,
+    ) -> SpikingNetwork:
+        """The network of a body: `draw_wiring` then compile (one generator for both)."""
+        return cls(cfg, plasticity, draw_wiring(cfg, plasticity, n_channels, n_joints, rng), rng, dt_ms)
+
+    # ------------------------------------------------------------------ construction
+    def _csr(self, pre, post, w, proj) -> dict:
+        order = np.lexsort((post, pre))
+        pre, post, w, proj = pre[order], post[order], w[order], proj[order]
+        ptr = np.zeros(self.n + 1, dtype=np.int64)
+        np.cumsum(np.bincount(pre, minlength=self.n), out=ptr[1:])
+        return {
+            "ptr": ptr,
+            "col": post.astype(np.int32),
+            "w": w.astype(np.float32),
+            "proj": proj,
+            "row_of": pre.astype(np.int32),
+        }
+
+    def reset_state(self) -> None:
+        """Neurons at rest, no synaptic current, empty traces (weights are kept)."""
+        rest_e = (-(5 - self.cfg.rs_b) - math.sqrt((5 - self.cfg.rs_b) ** 2 - 22.4)) / 0.08
+        rest_i = (-(5 - self.cfg.fs_b) - math.sqrt((5 - self.cfg.fs_b) ** 2 - 22.4)) / 0.08
+        self.v = np.where(self.excitatory, rest_e, rest_i)
+        self.u = self.b * self.v
+        self.i_syn = np.zeros(self.n)
+        self.x_pre = np.zeros(self.n)  # presynaptic STDP trace (τ+)
+        self.y_post = np.zeros(self.n)  # postsynaptic STDP trace (τ−)
+        self.counts = np.zeros(self.n, dtype=np.int64)
+        self._spike_idx = np.zeros(self.n, dtype=np.int64)
+        self.reward_sum = 0.0  # C(t)
+        self.d_now = 1.0  # D(t) since the last rescaling
+        self.steps = 0
+        self._rec_t = np.zeros(0, dtype=np.int32)
+        self._rec_i = np.zeros(0, dtype=np.int32)
+        self._rec_n = 0
+        self._rec_step0 = 0
+        self._rec_steps = 0
+
+    # --------------------------------------------------------------------- stepping
+    def step(self, drive: np.ndarray) -> np.ndarray:
+        """One control step under input current ``drive`` (plus background noise).
+
+        Returns this step's spike count per neuron (the array is reused).
+        """
+        cfg, pl = self.cfg, self.plasticity
+        i_ext = drive + self.noise_std * self.rng.standard_normal(self.n)
+        self.counts[:] = 0
+        P, S = self._plastic, self._static
+        recording = self._rec_steps > 0 and self.steps - self._rec_step0 < self._rec_steps
+        rec_cap = self._rec_t.size if recording else 0
+        n_before = self._rec_n
+        self._rec_n = kernels.network_step(
+            cfg.substeps, self.h, cfg.refine_steps, cfg.v_refine, cfg.dv_refine,
+            self.v, self.u, self.a, self.b, self.c, self.d, i_ext, self.i_syn, math.exp(-self.h / cfg.tau_syn),
+            S["ptr"], S["col"], S["current"],
+            P["ptr"], P["col"], P["proj"], self.p_csr, self._in_ptr, self._in_pre, self._in_proj, self.p_csc,
+            self.gain, self.w_lo, self.w_hi,
+            self.x_pre, self.y_post, math.exp(-self.h / pl.tau_plus), math.exp(-self.h / pl.tau_minus),
+            pl.enabled, pl.a_plus, pl.a_minus, pl.eta, self.reward_sum, self.d_now, math.exp(-self.h / pl.tau_e),
+            self.counts, self._spike_idx, self._rec_t, self._rec_i, self._rec_n, rec_cap,
+        )  # fmt: skip
+        if recording:  # sub-step within this step → sub-step within the window
+            self._rec_t[n_before : self._rec_n] += (self.steps - self._rec_step0) * cfg.substeps
+        self.d_now *= math.exp(-self.dt_ms / pl.tau_e)
+        self.steps += 1
+        return self.counts
+
+    def apply_reward(self, reward: float) -> None:
+        """Eq. 2: Δw = η·R(t)·e for every plastic synapse, applied lazily through C(t)."""
+        pl = self.plasticity
+        if not pl.enabled:
+            return
+        self.reward_sum += reward * self.d_now
+        if self.steps % pl.renorm_every == 0:
+            self.bring_up_to_date()
+
+    def bring_up_to_date(self) -> None:
+        """Closes the epoch: all pending reward and the epoch's Δw^LTP go into the weights."""
+        kernels.close_epoch(
+            self.p_csr,
+            self._plastic["proj"],
+            self.p_csc,
+            self._in_to_csr,
+            self.w_lo,
+            self.w_hi,
+            self.plasticity.eta,
+            self.reward_sum,
+            self.d_now,
+        )
+        self.reward_sum = 0.0
+        self.d_now = 1.0
+
+    # ------------------------------------------------------------------ inspection
+    def eligibility(self) -> np.ndarray:
+        """Current eligibility e_ij of every plastic synapse (CSR order)."""
+        return kernels.current_eligibility(self.p_csr, self.p_csc, self._in_to_csr, self.d_now)
+
+    def plastic_weights(self) -> np.ndarray:
+        """Current plastic weights with all pending changes applied (a copy, CSR order)."""
+        return kernels.current_weights(
+            self.p_csr,
+            self._plastic["proj"],
+            self.p_csc,
+            self._in_to_csr,
+            self.w_lo,
+            self.w_hi,
+            self.plasticity.eta,
+            self.reward_sum,
+        )
+
+    def static_weights(self) -> np.ndarray:
+        """Static weights (a copy)."""
+        return self._static["w"].copy()
+
+    def synapses(self, plastic: bool) -> dict:
+        """(pre, post, projection) arrays of the plastic or static synapses."""
+        S = self._plastic if plastic else self._static
+        return {"pre": S["row_of"], "post": S["col"], "proj": S["proj"]}
+
+    @property
+    def n_synapses(self) -> int:
+        """All synapses, static and plastic."""
+        return int(self.p_csr.shape[0] + self._static["w"].size)
+
+    def synapse_table(self) -> dict:
+        """Neurons and incoming synapses per population, synapses per projection."""
+        post = np.concatenate([self._plastic["col"], self._static["col"]])
+        proj = np.concatenate([self._plastic["proj"], self._static["proj"]])
+        per_proj = np.bincount(proj, minlength=len(PROJECTIONS))
+        incoming = np.bincount(post, minlength=self.n)
+        return {
+            "neurons": {p.name: p.size for p in self.populations.values()},
+            "incoming_synapses": {p.name: int(incoming[p.slice].sum()) for p in self.populations.values()},
+            "projections": {name: int(c) for name, c in zip(self.projection_names, per_proj, strict=True)},
+            "plastic_synapses": int(self.p_csr.shape[0]),
+        }
+
+    # ------------------------------------------------------------------ recording
+    def record(self, steps: int) -> None:
+        """Starts recording every spike of the next ``steps`` control steps."""
+        expected = int(steps * self.n * 0.5) + 1000  # generous: 100 Hz average would be 0.5 per step
+        self._rec_t = np.zeros(expected, dtype=np.int32)
+        self._rec_i = np.zeros(expected, dtype=np.int32)
+        self._rec_n = 0
+        self._rec_step0 = self.steps
+        self._rec_steps = steps
+
+    @property
+    def recording_done(self) -> bool:
+        """True once a recording window has been filled (or no recording is running)."""
+        return self._rec_steps == 0 or self.steps - self._rec_step0 >= self._rec_steps
+
+    def take_recording(self) -> dict:
+        """The recorded window as (sub-step time, neuron) arrays; stops recording."""
+        n = self._rec_n
+        out = {
+            "t_substep": self._rec_t[:n].copy(),
+            "i": self._rec_i[:n].copy(),
+            "step0": self._rec_step0,
+            "steps": self._rec_steps,
+            "substeps": self.cfg.substeps,
+        }
+        self._rec_t = np.zeros(0, dtype=np.int32)
+        self._rec_i = np.zeros(0, dtype=np.int32)
+        self._rec_n = self._rec_steps = 0
+        return out
+
+    # ------------------------------------------------------------------ state
+    def state_dict(self) -> dict:
+        """Neuron state, traces, weights, eligibility and the generator (exact resume)."""
+        return {
+            **{k: getattr(self, k).copy() for k in self._STATE_ARRAYS},
+            "p_csr": self.p_csr.copy(),
+            "p_csc": self.p_csc.copy(),
+            "w_static": self._static["w"].copy(),
+            "reward_sum": self.reward_sum,
+            "d_now": self.d_now,
+            "steps": self.steps,
+            "rng": self.rng.bit_generator.state,
+        }
+
+    def load_state_dict(self, s: dict) -> None:
+        """Restores `state_dict` output onto a network built with the same settings and seed."""
+        for k in self._STATE_ARRAYS:
+            getattr(self, k)[:] = s[k]
+        self.p_csr[:], self.p_csc[:] = s["p_csr"], s["p_csc"]
+        self._static["w"][:] = s["w_static"]
+        self._static["current"][:] = (self.gain[self._static["proj"]] * self._static["w"]).astype(np.float32)
+        self.reward_sum, self.d_now, self.steps = float(s["reward_sum"]), float(s["d_now"]), int(s["steps"])
+        self.rng.bit_generator.state = s["rng"]

@@ -1,0 +1,61 @@
+"""Motor babbling (paper §3.3): reduced-amplitude, noisy movement early in life.
+
+During the first ``steps`` steps the CPG runs at ``amplitude`` (70 %) of its range and the
+motor command carries additive noise of ``noise`` (25 %) of the CPG amplitude: an
+Ornstein–Uhlenbeck process per joint with correlation time ``noise_tau`` and stationary
+standard deviation 1, so the perturbations are smooth enough to move the limbs.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from flocke.config import BabblingConfig
+
+
+class MotorBabbling:
+    """Babbling schedule and its seeded noise."""
+
+    def __init__(self, cfg: BabblingConfig, cpg_amplitude: float, dt: float, rng: np.random.Generator):
+        """Args:
+        cfg: babbling settings.
+        cpg_amplitude: the CPG's full thigh amplitude (normalised units); noise scales with it.
+        dt: control period (s).
+        rng: generator of the noise (the run's seed).
+        """
+        self.cfg, self.rng = cfg, rng
+        self._decay = math.exp(-dt / cfg.noise_tau)
+        self._kick = math.sqrt(1.0 - self._decay**2)
+        self._scale = cfg.noise * cpg_amplitude
+        self.noise = np.zeros(12)
+        self.step_count = 0
+
+    def active(self) -> bool:
+        """True while babbling lasts."""
+        return self.cfg.enabled and self.step_count < self.cfg.steps
+
+    @property
+    def amplitude_scale(self) -> float:
+        """Factor for the CPG amplitude this tick (1 when not babbling)."""
+        return self.cfg.amplitude if self.active() else 1.0
+
+    def step(self) -> np.ndarray | None:
+        """Advances one tick; returns the additive noise while babbling, else None."""
+        on = self.active()
+        self.step_count += 1
+        if not on:
+            return None
+        self.noise *= self._decay
+        self.noise += self._kick * self.rng.standard_normal(12)
+        return self._scale * self.noise
+
+    def state_dict(self) -> dict:
+        """Noise state and step count (for checkpoints)."""
+        return {"noise": self.noise.copy(), "step_count": self.step_count}
+
+    def load_state_dict(self, s: dict) -> None:
+        """Restores `state_dict` output."""
+        self.noise[:] = s["noise"]
+        self.step_count = int(s["step_count"])

@@ -1,0 +1,80 @@
+"""Cerebellar forward model (Eq. 3): learns a linear plant, climbing-fibre gating, DCN corrections."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from flocke.config import CerebellumConfig, resolve
+from flocke.neural.cerebellum import Cerebellum, ForwardModel
+from flocke.train import Run
+
+
+def test_forward_model_learns_a_known_linear_plant():
+    rng = np.random.default_rng(0)
+    n, m = 16, 12
+    a = rng.normal(0, 0.05, (n, m + n))
+    a[:, m:] += 0.5 * np.eye(n)  # a stable plant s' = A [m; s]
+    fm = ForwardModel(n, m, threshold=0.0, learning_rate=0.005)
+    s = np.zeros(n)
+    errors = []
+    for _ in range(40000):
+        cmd = rng.uniform(-1, 1, m)
+        fm.commit(cmd, s)
+        s = a @ np.concatenate([cmd, s])
+        errors.append(fm.learn(s))
+    early, late = np.mean(errors[:1000]), np.mean(errors[-1000:])
+    assert late < 0.02 * early
+    np.testing.assert_allclose(fm.W[:, :m], a[:, :m], atol=0.01)  # the motor → sensory map is learnt
+
+
+def test_climbing_fibre_pulses_only_above_threshold():
+    fm = ForwardModel(2, 1, threshold=0.01, learning_rate=0.1)
+    fm.commit(np.array([1.0]), np.zeros(2))
+    fm.learn(np.array([0.05, 0.05]))  # e_FM = 0.005 < θ: no pulse
+    assert fm.pulses == 0 and np.all(fm.W == 0)
+    fm.commit(np.array([1.0]), np.zeros(2))
+    fm.learn(np.array([0.5, 0.0]))  # e_FM = 0.25 > θ: pulse, W moves toward the outcome
+    assert fm.pulses == 1 and fm.W[0, 0] > 0
+
+
+def test_dcn_corrects_the_predicted_shortfall_and_is_gated_when_falling():
+    cb = Cerebellum(CerebellumConfig(dcn_gain=0.5, correction_limit=1.0), np.zeros(12), np.ones(12))
+    cb.fm.W[:12, :12] = 0.6 * np.eye(12)  # the plant reaches 60 % of a command
+    cmd = np.full(12, 0.2)
+    full = cb.correct(cmd, gate=1.0).copy()
+    np.testing.assert_allclose(full, 0.5 * (0.2 - 0.12))
+    gated = cb.correct(cmd, gate=0.1)
+    np.testing.assert_allclose(gated, 0.1 * full)
+
+
+def _null():
+    class _N:
+        def write(self, *a):
+            pass
+
+        def flush(self):
+            pass
+
+    return _N()
+
+
+def test_forward_model_learns_during_the_cpg_dominated_phase():
+    """With no actor at all (w_CPG pinned at 0.9) the forward model still gets every transition."""
+    cfg = resolve("B", None, steps=10**9, **{"brain.actor.enabled": False, "log.stats_every": 10**9})
+    run = Run(cfg, None)
+    run.advance(2000, _null())
+    cb = run.brain.cerebellum
+    assert run.brain.gate.w == 0.9
+    assert cb.error_count == 1999 and cb.fm.pulses > 0
+    assert np.abs(cb.fm.W).sum() > 0
+
+
+def test_prediction_error_is_nonzero_and_shrinks_in_a_real_go2_run():
+    cfg = resolve("B", None, steps=10**9, **{"log.stats_every": 10**9})
+    run = Run(cfg, None)
+    run.advance(1000, _null())
+    early = run.brain.window_stats()["pred_error"]
+    run.advance(4000, _null())
+    late = run.brain.window_stats()["pred_error"]
+    assert late > 0
+    assert late < early

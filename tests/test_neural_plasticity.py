@@ -1,0 +1,171 @@
+"""R-STDP (Eq. 2): the event-driven kernel equals a dense reference; signs, decay, protection, bounds."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from flocke.config import RSTDPConfig, SNNConfig
+from flocke.neural.network import Population, SpikingNetwork, Wiring
+
+DT = 5.0
+
+
+def _wiring(n: int, p: float, rng, plastic=True, gain=0.0, bounds=(-10.0, 10.0)) -> Wiring:
+    """n excitatory neurons, one all-to-all-ish projection among them."""
+    mask = rng.random((n, n)) < p
+    np.fill_diagonal(mask, False)
+    pre, post = np.nonzero(mask)
+    return Wiring(
+        [Population("e", 0, n, "E")],
+        ["e->e"],
+        np.array([gain]),
+        np.array([bounds[0]]),
+        np.array([bounds[1]]),
+        np.array([plastic]),
+        pre,
+        post,
+        rng.uniform(0, 0.2, pre.size),
+        np.zeros(pre.size, dtype=np.uint8),
+    )
+
+
+def _net(wiring, rng, **plasticity) -> SpikingNetwork:
+    cfg = SNNConfig(noise_exc=0.0, noise_inh=0.0)
+    return SpikingNetwork(cfg, dataclasses.replace(RSTDPConfig(), **plasticity), wiring, rng, DT)
+
+
+def _dense_reference(wiring, w0, spikes, rewards, cfg: RSTDPConfig, n_sub: int) -> np.ndarray:
+    """Traces and e_ij per sub-step, Δw = η·R·e per control step, all synapses every step."""
+    h = DT / n_sub
+    n = max(p.stop for p in wiring.populations)
+    x, y = np.zeros(n), np.zeros(n)
+    e = np.zeros(w0.size)
+    w = w0.astype(np.float64).copy()
+    pre, post = wiring.pre, wiring.post
+    dp, dm, de = math.exp(-h / cfg.tau_plus), math.exp(-h / cfg.tau_minus), math.exp(-h / cfg.tau_e)
+    for step, r in enumerate(rewards):
+        for k in range(n_sub):
+            x *= dp
+            y *= dm
+            e *= de
+            sp = spikes[step][k]
+            e -= cfg.a_minus * y[post] * sp[pre]
+            e += cfg.a_plus * x[pre] * sp[post]
+            x[sp] += 1.0
+            y[sp] += 1.0
+        w += cfg.eta * r * e
+    return w
+
+
+def test_event_driven_rstdp_equals_the_dense_rule():
+    rng = np.random.default_rng(1)
+    wiring = _wiring(40, 0.5, rng)
+    net = _net(wiring, rng, renorm_every=37)
+    n_steps, n_sub = 400, net.cfg.substeps
+    drive_rng = np.random.default_rng(2)
+    w0 = net.plastic_weights()
+    order = np.lexsort((wiring.post, wiring.pre))  # the network's CSR order
+    rewards = drive_rng.normal(0.0, 1.0, n_steps)
+    net.record(n_steps)
+    for step in range(n_steps):
+        net.step(drive_rng.uniform(0, 25, 40))
+        net.apply_reward(rewards[step])
+    rec = net.take_recording()
+    spikes = [[np.zeros(40, dtype=bool) for _ in range(n_sub)] for _ in range(n_steps)]
+    for t, i in zip(rec["t_substep"], rec["i"], strict=True):
+        spikes[t // n_sub][t % n_sub][i] = True
+    assert sum(s.sum() for step in spikes for s in step) > 500  # the test exercises many pairs
+    ref = _dense_reference(
+        dataclasses.replace(wiring, pre=wiring.pre[order], post=wiring.post[order]),
+        w0,
+        spikes,
+        rewards,
+        net.plasticity,
+        n_sub,
+    )
+    got = net.plastic_weights().astype(np.float64)
+    assert np.abs(got - w0).max() > 1e-4  # weights did move
+    np.testing.assert_allclose(got, ref, rtol=1e-4, atol=1e-6)
+
+
+def _pair_net(rng, **plasticity):
+    """Neuron 0 → neuron 1, one plastic synapse, synapses carry no current (spikes are imposed)."""
+    w = Wiring(
+        [Population("e", 0, 2, "E")],
+        ["e->e"],
+        np.array([0.0]),
+        np.array([0.0]),
+        np.array([0.4]),
+        np.array([True]),
+        np.array([0]),
+        np.array([1]),
+        np.array([0.1]),
+        np.array([0], dtype=np.uint8),
+    )
+    return _net(w, rng, **plasticity)
+
+
+def _kick(net, who):
+    d = np.zeros(2)
+    d[who] = 400.0  # fires within the first sub-step
+    net.step(d)
+
+
+def _pairing(net, first, second, reward, steps=200):
+    _kick(net, first)
+    net.apply_reward(0.0)
+    _kick(net, second)
+    net.apply_reward(0.0)
+    for _ in range(steps):
+        net.step(np.zeros(2))
+        net.apply_reward(reward)
+    return float(net.plastic_weights()[0])
+
+
+@pytest.mark.parametrize(
+    "order, reward, sign",
+    [
+        ((0, 1), +1.0, +1),  # pre before post, positive reward: potentiation
+        ((0, 1), -1.0, -1),  # pre before post, negative reward: depression
+        ((1, 0), +1.0, -1),  # post before pre, positive reward: depression
+        ((1, 0), -1.0, +1),  # post before pre, negative reward: potentiation
+        ((0, 1), 0.0, 0),  # no reward, no change
+    ],
+)
+def test_pairing_signs(order, reward, sign):
+    net = _pair_net(np.random.default_rng(0))
+    w = _pairing(net, *order, reward)
+    if sign == 0:
+        assert w == float(np.float32(0.1))
+    else:
+        assert np.sign(w - 0.1) == sign and abs(w - 0.1) > 1e-6
+
+
+def test_eligibility_decays_with_tau_e():
+    net = _pair_net(np.random.default_rng(0))
+    _kick(net, 0)
+    _kick(net, 1)
+    e0 = float(net.eligibility()[0])
+    assert e0 > 0
+    for _ in range(200):  # 1 s
+        net.step(np.zeros(2))
+        net.apply_reward(0.0)
+    assert float(net.eligibility()[0]) == pytest.approx(e0 * math.exp(-1000.0 / 1000.0), rel=1e-3)
+
+
+def test_weights_keep_their_sign_within_bounds():
+    net = _pair_net(np.random.default_rng(0), eta=10.0)
+    w = _pairing(net, 0, 1, 1.0)
+    assert w == pytest.approx(0.4)  # clipped at w_max
+    net = _pair_net(np.random.default_rng(0), eta=10.0)
+    w = _pairing(net, 0, 1, -1.0)
+    assert w == pytest.approx(0.0)  # an excitatory weight never turns inhibitory
+
+
+def test_disabled_plasticity_freezes_weights():
+    net = _pair_net(np.random.default_rng(0), enabled=False)
+    assert _pairing(net, 0, 1, 1.0) == float(np.float32(0.1))
