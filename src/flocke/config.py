@@ -152,17 +152,17 @@ class SNNConfig:
     v_refine: float = -50.0  # mV; refine above this membrane potential …
     dv_refine: float = 1.0  # … or when a sub-step would move v by more than this (mV)
     tau_syn: float = 5.0  # ms, decay of synaptic currents
-    noise_exc: float = 3.0  # std of the background current of excitatory neurons
-    noise_inh: float = 2.0  # std of the background current of inhibitory neurons
+    noise_exc: float = 1.5  # std of the background current of excitatory neurons
+    noise_inh: float = 1.0  # std of the background current of inhibitory neurons
     input_current: float = 14.0  # peak current of a sensory neuron at its preferred value
     tuning_width: float = 0.6  # tuning-curve width in units of the preferred-value spacing
     # current per unit weight of each projection per 100 inputs (divided by the mean fan-in;
     # weights are in the paper's units)
-    gain_feedforward: float = 2.0  # sensory → hidden E
-    gain_feedforward_inh: float = 1.0  # sensory → hidden I
-    gain_hidden_inh: float = 3.0  # hidden E → hidden I
+    gain_feedforward: float = 8.0  # sensory → hidden E
+    gain_feedforward_inh: float = 3.0  # sensory → hidden I
+    gain_hidden_inh: float = 4.5  # hidden E → hidden I
     gain_inhibition: float = 6.0  # every inhibitory projection
-    gain_actor: float = 2.0  # hidden → actor and critic
+    gain_actor: float = 5.0  # hidden → actor and critic
     gain_cerebellar: float = 0.5  # DCN → actor
     purkinje_tonic: float = 4.0  # background current of Purkinje cells
     dcn_tonic: float = 5.0  # background current of the nuclei (they fire spontaneously)
@@ -183,7 +183,7 @@ class RSTDPConfig:
     tau_minus: float = 20.0  # ms
     eta: float = 0.001
     plastic_inhibitory: bool = False  # inhibitory synapses are static unless this is set
-    renorm_every: int = 200  # control steps between full weight updates (D(t) rescaling)
+    renorm_every: int = 1000  # control steps per epoch: weights fully updated, D(t) rescaled
 
 
 @dataclass(frozen=True)
@@ -193,7 +193,7 @@ class ActorConfig:
     enabled: bool = True  # False: no actor in the motor path (the gate stays at w_max)
     rate_tau: float = 20.0  # ms, rate estimate of each pool
     rate_scale: float = 40.0  # Hz of push − pull rate difference that maps to a full command
-    efference_gain: float = 10.0  # current into the motor pools per unit of CPG command
+    efference_gain: float = 15.0  # current into the motor pools per unit of CPG command
 
 
 @dataclass(frozen=True)
@@ -201,7 +201,7 @@ class CriticConfig:
     """Critic readout and its reward-prediction error (the modulatory signal R(t) in B)."""
 
     gamma: float = 0.995  # discount per control step (a horizon of ~1 s)
-    learning_rate: float = 0.01  # normalised LMS rate of the value readout
+    learning_rate: float = 0.05  # normalised LMS rate of the value readout
     rate_tau: float = 50.0  # ms, rate estimate of the critic neurons
     td_clip: float = 1.0  # R(t) = clip(δ, ±td_clip)
 

@@ -32,6 +32,8 @@ import numpy as np
 from flocke.config import RSTDPConfig, SNNConfig
 from flocke.neural import kernels
 
+NOISE_BLOCK = 32  # control steps of background noise drawn at once
+
 
 @dataclass(frozen=True)
 class Population:
@@ -292,6 +294,8 @@ class SpikingNetwork:
         self._rec_n = 0
         self._rec_step0 = 0
         self._rec_steps = 0
+        self._noise_block = np.zeros((NOISE_BLOCK, self.n), dtype=np.float32)
+        self._noise_pos = NOISE_BLOCK
 
     # --------------------------------------------------------------------- stepping
     def step(self, drive: np.ndarray) -> np.ndarray:
@@ -300,7 +304,7 @@ class SpikingNetwork:
         Returns this step's spike count per neuron (the array is reused).
         """
         cfg, pl = self.cfg, self.plasticity
-        i_ext = drive + self.noise_std * self.rng.standard_normal(self.n)
+        i_ext = drive + self.noise_std * self._noise()
         self.counts[:] = 0
         P, S = self._plastic, self._static
         recording = self._rec_steps > 0 and self.steps - self._rec_step0 < self._rec_steps
@@ -321,6 +325,15 @@ class SpikingNetwork:
         self.d_now *= math.exp(-self.dt_ms / pl.tau_e)
         self.steps += 1
         return self.counts
+
+    def _noise(self) -> np.ndarray:
+        """Standard-normal background noise for this step (drawn in blocks of steps)."""
+        if self._noise_pos >= self._noise_block.shape[0]:
+            self.rng.standard_normal(out=self._noise_block, dtype=np.float32)
+            self._noise_pos = 0
+        row = self._noise_block[self._noise_pos]
+        self._noise_pos += 1
+        return row
 
     def apply_reward(self, reward: float) -> None:
         """Eq. 2: Δw = η·R(t)·e for every plastic synapse, applied lazily through C(t)."""
@@ -434,6 +447,8 @@ class SpikingNetwork:
             "d_now": self.d_now,
             "steps": self.steps,
             "rng": self.rng.bit_generator.state,
+            "noise_block": self._noise_block.copy(),
+            "noise_pos": self._noise_pos,
         }
 
     def load_state_dict(self, s: dict) -> None:
@@ -445,3 +460,5 @@ class SpikingNetwork:
         self._static["current"][:] = (self.gain[self._static["proj"]] * self._static["w"]).astype(np.float32)
         self.reward_sum, self.d_now, self.steps = float(s["reward_sum"]), float(s["d_now"]), int(s["steps"])
         self.rng.bit_generator.state = s["rng"]
+        self._noise_block[:] = s["noise_block"]
+        self._noise_pos = int(s["noise_pos"])

@@ -1,0 +1,74 @@
+"""Actor decoding, critic TD learning, the population code, motor babbling."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from flocke.config import ActorConfig, BabblingConfig, CriticConfig
+from flocke.neural.actor_critic import Actor, Critic
+from flocke.neural.encoding import PROPRIO_CHANNELS, SensoryEncoder
+from flocke.spinal.babbling import MotorBabbling
+
+
+def test_actor_decodes_push_minus_pull_per_joint():
+    actor = Actor(ActorConfig(rate_scale=40.0), n_joints=2, pool=5, dt_ms=5.0)
+    counts = np.zeros(20, dtype=np.int64)
+    counts[0:5] = 1  # joint 0 push pool fires (40 Hz per neuron); joint 1 pull pool fires
+    counts[15:20] = 1
+    for _ in range(100):
+        m = actor.decode(counts)
+    assert m[0] == pytest.approx(1.0, abs=0.01) and m[1] == pytest.approx(-1.0, abs=0.01)
+    for _ in range(100):
+        m = actor.decode(np.ones(20, dtype=np.int64))  # balanced pools
+    np.testing.assert_allclose(m, 0.0, atol=1e-6)
+
+
+def test_critic_learns_the_value_of_a_steady_reward():
+    c = CriticConfig(gamma=0.9, learning_rate=0.2)
+    critic = Critic(c, n_neurons=10, dt_ms=5.0)
+    counts = np.zeros(10, dtype=np.int64)
+    counts[:5] = 1
+    deltas = [critic.update(counts, 1.0) for _ in range(5000)]
+    assert critic.value == pytest.approx(1.0 / (1.0 - 0.9), rel=0.02)
+    assert abs(np.mean(deltas[-100:])) < 0.01 < abs(np.mean(deltas[:100]))
+
+
+def test_critic_rpe_is_positive_for_a_surprising_reward_and_clipped():
+    critic = Critic(CriticConfig(td_clip=0.5), n_neurons=4, dt_ms=5.0)
+    counts = np.ones(4, dtype=np.int64)
+    critic.update(counts, 0.0)
+    assert critic.update(counts, 0.3) > 0
+    assert critic.update(counts, 10.0) == 0.5
+
+
+def test_population_code_peaks_at_the_preferred_neuron():
+    enc = SensoryEncoder(0, 10, 14.0, 0.6, np.zeros(12), np.ones(12), 0.27, 1.0)
+    x = np.zeros(enc.n_channels)
+    x[0] = 1.0  # the last neuron of channel 0 prefers +1
+    x[1] = -1.0
+    out = np.zeros(enc.n_channels * 10)
+    enc.currents(x, out)
+    assert np.argmax(out[:10]) == 9 and np.argmax(out[10:20]) == 0
+    assert out[9] == pytest.approx(14.0) and out[0] < 0.01
+    assert enc.n_channels == len(PROPRIO_CHANNELS) == 42
+
+
+def test_babbling_lasts_its_steps_with_reduced_amplitude_and_noise():
+    cfg = BabblingConfig(enabled=True, steps=300, amplitude=0.7, noise=0.25)
+    b = MotorBabbling(cfg, cpg_amplitude=0.5, dt=0.005, rng=np.random.default_rng(0))
+    noise = []
+    for _ in range(300):
+        assert b.active() and b.amplitude_scale == 0.7
+        noise.append(b.step())
+    assert not b.active() and b.amplitude_scale == 1.0 and b.step() is None
+    noise = np.array(noise[50:])
+    assert noise.std() == pytest.approx(0.25 * 0.5, rel=0.25)
+    assert np.corrcoef(noise[:-1, 0], noise[1:, 0])[0, 1] > 0.8  # smooth (correlated) perturbations
+    again = MotorBabbling(cfg, 0.5, 0.005, np.random.default_rng(0))
+    np.testing.assert_array_equal(again.step(), MotorBabbling(cfg, 0.5, 0.005, np.random.default_rng(0)).step())
+
+
+def test_babbling_switched_off():
+    b = MotorBabbling(BabblingConfig(enabled=False), 0.5, 0.005, np.random.default_rng(0))
+    assert not b.active() and b.step() is None and b.amplitude_scale == 1.0
