@@ -28,7 +28,8 @@ def test_env_passes_checker_and_steps_without_nans(env_id):
         warnings.simplefilter("ignore")
         check_env(env.unwrapped, skip_render_check=True)
     obs, _ = env.reset(seed=0)
-    assert obs.shape == (OBS.size,) and obs.dtype == np.float32
+    n_obs = OBS.size + (6 if env_id.endswith("-sensory-v0") else 0)
+    assert obs.shape == (n_obs,) == env.observation_space.shape and obs.dtype == np.float32
     rng = np.random.default_rng(0)
     for _ in range(300):
         obs, reward, terminated, truncated, _info = env.step(rng.uniform(-1, 1, 12).astype(np.float32))

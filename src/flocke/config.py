@@ -41,6 +41,30 @@ class TerrainConfig:
 
 
 @dataclass(frozen=True)
+class SensoryConfig:
+    """The sensory world: scent sources with turbulent plumes and acoustic events (paper §3.6, §5.3).
+
+    See docs/behavior.md for the plume model.
+    """
+
+    enabled: bool = False  # off by default and for PPO; configurations B and C switch it on
+    spawn_min: float = 2.0  # m, nearest spawn of a scent source ahead of the creature (§3.6)
+    spawn_max: float = 4.0  # m, farthest spawn (§3.6)
+    spawn_bearing: float = 0.6  # rad, half-width of the spawn bearing around the heading (lateral spread)
+    respawn_distance: float = 5.0  # m; a source farther than this is replaced by a new one ahead (§5.3)
+    found_radius: float = 3.0  # m; a source counts as found within this distance (§4.4)
+    found_approach: float = 0.5  # m the creature must also have closed since the source spawned
+    plume_length: float = 6.0  # m, e-folding distance of the in-plume probability along the plume
+    plume_width: float = 0.25  # m, plume half-width (1 σ) at the source
+    plume_spread: float = 0.3  # m of plume half-width gained per m downwind (turbulent diffusion)
+    plume_switch_tau: float = 0.25  # s, correlation time of the in/out-of-plume process
+    sound_interval_min: float = 4.0  # s, shortest interval between acoustic events
+    sound_interval_max: float = 8.0  # s, longest interval between acoustic events
+    sound_informative: float = 0.5  # share of sounds from the scent's direction (§3.6); the rest are random
+    sound_tau: float = 0.25  # s, decay of a sound's received intensity after its onset
+
+
+@dataclass(frozen=True)
 class EnvConfig:
     """Physics-side settings of the environment."""
 
@@ -48,6 +72,7 @@ class EnvConfig:
     pd_scale_standing: float = 0.4  # PD gain scale while upright (paper §3.9.4)
     pd_scale_fallen: float = 1.5  # PD gain scale while fallen (paper §3.9.4)
     init_noise: float = 0.02  # rad, half-width of the initial joint-angle noise
+    sensory: SensoryConfig = field(default_factory=SensoryConfig)
 
 
 # --------------------------------------------------------------------------- spinal layer
@@ -109,6 +134,104 @@ class GateConfig:
     v_tau: float = 2.0  # s, averaging time of the actor velocity v_actor
 
 
+# --------------------------------------------------------------------------- behavior layer
+@dataclass(frozen=True)
+class DrivesConfig:
+    """Motivational drives survival, exploration, comfort, social (paper §3.7 step 6). Levels in [0, 1]."""
+
+    survival_upright_safe: float = 0.9  # uprightness at and above which there is no threat
+    survival_upright_danger: float = 0.5  # uprightness at and below which the threat is full
+    survival_rise_tau: float = 0.1  # s, survival follows a rising threat this fast
+    survival_decay_tau: float = 4.0  # s, and relaxes this slowly once the threat is gone
+    boredom_tau: float = 40.0  # s without a scent found for the boredom part of exploration to reach 63 %
+    exploration_smell_gain: float = 1.0  # exploration per unit of remembered smell strength
+    exploration_tau: float = 3.0  # s, exploration follows its target
+    found_relief: float = 0.7  # exploration drop when a scent is found
+    fatigue_time: float = 90.0  # s of locomotion at reference effort that raise comfort from 0 to 1
+    effort_reference: float = 0.25  # mean |torque| / torque limit of the CPG walk (measured, Go2)
+    recover_tau_rest: float = 6.0  # s, comfort recovery while resting
+    recover_tau_stand: float = 30.0  # s, comfort recovery while standing (alert, look_around, mark)
+    social_tau: float = 45.0  # s for the social drive to reach 63 % without social contact
+    sound_social_relief: float = 0.5  # fraction of the social drive a heard sound relieves
+    mark_social_relief: float = 0.9  # fraction of the social drive a completed mark relieves
+    satisfaction_tau: float = 1.0  # s, decay of the drive-satisfaction signal D_sat
+
+
+@dataclass(frozen=True)
+class PlannerConfig:
+    """Behavior selection from drives and stimuli (paper §3.6): thresholds with hysteresis, dwell times."""
+
+    survival_enter: float = 0.6  # survival drive that makes the creature rest (pre-empts everything)
+    survival_exit: float = 0.3  # … until it falls below this
+    fatigue_enter: float = 0.8  # comfort drive that makes the creature rest
+    fatigue_exit: float = 0.3
+    sniff_enter: float = 0.27  # remembered smell strength (1/(1+d)) that makes it sniff (d ≲ 2.7 m)
+    sniff_exit: float = 0.22
+    smell_weak: float = 0.1  # remembered smell below this counts as no smell (search by trotting)
+    smell_memory_tau: float = 1.0  # s, decay of the peak-held smell strength between plume contacts
+    trot_enter: float = 0.6  # exploration drive that makes it trot when it smells nothing
+    trot_exit: float = 0.45
+    trot_max_survival: float = 0.2  # no trot while the survival drive is above this
+    trot_max_fatigue: float = 0.6  # no trot while the comfort drive is above this
+    social_enter: float = 0.75  # social drive that makes it mark
+    look_bearing: float = 1.05  # rad; a sound from outside ±this bearing is followed by look_around
+    cast_after: float = 5.0  # s without plume contact before it looks around for the scent (casting)
+    cast_min_exploration: float = 0.5  # exploration needed to cast
+    dwell_walk: float = 2.0  # s, minimum time in each behavior before a non-pre-emptive switch
+    dwell_trot: float = 2.0
+    dwell_sniff: float = 1.0
+    dwell_alert: float = 1.0
+    dwell_rest: float = 3.0
+    dwell_look_around: float = 2.4
+    dwell_mark: float = 2.5
+    dwell_motor_babbling: float = 0.0
+
+
+@dataclass(frozen=True)
+class ExecutorConfig:
+    """Behavior → CPG modulation and an additive 12-joint posture offset (normalised action units)."""
+
+    ramp_tau: float = 0.25  # s, every setting moves to its behavior's target with this time constant
+    trot_frequency: float = 1.15  # frequency scale of trot over the configured trot frequency
+    slow_after_fall: float = 0.5  # walk frequency reduction per unit of survival drive
+    sniff_frequency: float = 0.6  # frequency scale of sniffing (slow walk)
+    sniff_amplitude: float = 0.6  # amplitude scale of sniffing
+    sniff_nose_down: float = 0.3  # front knee flexion (front thigh +half of it): nose down
+    alert_posture: float = 0.6  # CPG posture while alert (stand tall)
+    alert_head_up: float = 0.1  # extra front knee extension while alert
+    rest_posture: float = -1.0  # CPG posture while resting (crouch)
+    rest_crouch: float = 0.25  # extra knee flexion while resting (thigh +half of it)
+    look_sweep: float = 0.3  # abduction amplitude of the trunk sweep (front and hind in antiphase)
+    look_period: float = 2.4  # s, one left-right sweep
+    mark_abduction: float = 0.4  # outward abduction of the lifted hind leg
+    mark_thigh: float = 0.35  # forward swing of the lifted hind leg's thigh
+    mark_knee: float = 0.5  # knee flexion of the lifted hind leg
+    mark_shift: float = 0.1  # abduction of the three standing legs that moves the trunk away from the lifted leg
+    mark_forward: float = 0.0  # thigh offset of the three standing legs that moves the trunk forward
+    mark_lift_delay: float = 0.4  # s between the weight shift and the lift (anticipatory postural adjustment)
+
+
+@dataclass(frozen=True)
+class SteeringConfig:
+    """Olfactory steering by asymmetric hip abduction (paper §3.6, §5.3, §6.2)."""
+
+    gain: float = 0.05  # normalised abduction per unit of steering signal (paper §5.3)
+    mode: str = "snn_input"  # snn_input (before the cerebellar pathway, §6.2/§7) | post_cerebellar (v0.4.0)
+    memory_tau: float = 0.5  # s, averaging of the perceived scent direction over plume contacts
+    confidence_tau: float = 3.0  # s, decay of the steering signal after the last plume contact
+
+
+@dataclass(frozen=True)
+class BehaviorConfig:
+    """The behavior layer: drives, planner, executor, olfactory steering (configurations B and C)."""
+
+    enabled: bool = False
+    drives: DrivesConfig = field(default_factory=DrivesConfig)
+    planner: PlannerConfig = field(default_factory=PlannerConfig)
+    executor: ExecutorConfig = field(default_factory=ExecutorConfig)
+    steering: SteeringConfig = field(default_factory=SteeringConfig)
+
+
 # --------------------------------------------------------------------------- brain
 @dataclass(frozen=True)
 class BrainConfig:
@@ -118,6 +241,7 @@ class BrainConfig:
     reflexes: ReflexConfig = field(default_factory=ReflexConfig)
     vestibular: VestibularConfig = field(default_factory=VestibularConfig)
     gate: GateConfig = field(default_factory=GateConfig)
+    behavior: BehaviorConfig = field(default_factory=BehaviorConfig)
 
 
 @dataclass(frozen=True)
@@ -269,7 +393,31 @@ def validate(cfg: RunConfig) -> RunConfig:
     g = cfg.brain.gate
     if not 0.0 <= g.w_min < g.w_max <= 1.0:
         raise ConfigError(f"gate weights need 0 <= w_min < w_max <= 1, got {g.w_min}, {g.w_max}")
+    _validate_sensory(cfg.env.sensory)
+    if cfg.brain.behavior.steering.mode not in STEERING_MODES:
+        raise ConfigError(
+            f"unknown steering mode {cfg.brain.behavior.steering.mode!r} (known: {', '.join(STEERING_MODES)})"
+        )
     return cfg
+
+
+STEERING_MODES = ("snn_input", "post_cerebellar")
+
+
+def _validate_sensory(s: SensoryConfig) -> None:
+    if not 0.0 < s.spawn_min <= s.spawn_max < s.respawn_distance:
+        raise ConfigError(
+            f"env.sensory needs 0 < spawn_min <= spawn_max < respawn_distance, got "
+            f"{s.spawn_min}, {s.spawn_max}, {s.respawn_distance}"
+        )
+    if s.found_radius <= 0.0 or s.found_approach < 0.0:
+        raise ConfigError("env.sensory.found_radius must be > 0 and found_approach >= 0")
+    if not 0.0 < s.sound_interval_min <= s.sound_interval_max:
+        raise ConfigError("env.sensory needs 0 < sound_interval_min <= sound_interval_max")
+    if not 0.0 <= s.sound_informative <= 1.0:
+        raise ConfigError(f"env.sensory.sound_informative must be in [0, 1], got {s.sound_informative}")
+    if min(s.plume_length, s.plume_width, s.plume_switch_tau, s.sound_tau) <= 0.0 or s.plume_spread < 0.0:
+        raise ConfigError("env.sensory plume and sound time/length constants must be positive")
 
 
 def resolve(config: str | None = None, file: str | Path | None = None, **flags: Any) -> RunConfig:

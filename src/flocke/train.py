@@ -42,6 +42,7 @@ def make_env(cfg: RunConfig) -> QuadrupedEnv:
         pd_scale_standing=e.pd_scale_standing,
         pd_scale_fallen=e.pd_scale_fallen,
         init_noise=e.init_noise,
+        sensory=e.sensory,
     )
 
 
@@ -144,13 +145,14 @@ class Run:
             self.step += 1
             metrics.update(info)
             self.window.add(reward, info["v_forward"])
-            tele = brain.telemetry()
-            self.behavior_steps[tele["behavior"]] += 1
-            self._competence_tail.append(tele["actor_competence"])
+            behavior, competence = brain.tick_stats()
+            metrics.observe_behavior(behavior)
+            self.behavior_steps[behavior] += 1
+            self._competence_tail.append(competence)
             if self.step % phys_every == 0:
                 log.write(flog.PHYSICS, self.step * dt, self._physics_frame(info))
             if self.step % stats_every == 0:
-                log.write(flog.TRAINING, self.step * dt, self._training_frame(info, tele))
+                log.write(flog.TRAINING, self.step * dt, self._training_frame(info, brain.telemetry()))
                 log.flush()
             if progress is not None and (self.step % PROGRESS_EVERY == 0 or self.step == until):
                 progress(self.step, {"distance": metrics.max_distance, "falls": metrics.falls})
@@ -159,7 +161,7 @@ class Run:
 
     def _physics_frame(self, info: dict) -> dict:
         d = self.env.data
-        return {
+        frame = {
             "step": self.step,
             "x": info["x"],
             "y": info["y"],
@@ -169,6 +171,9 @@ class Run:
             "vel": d.qvel.tolist(),
             "com": d.subtree_com[self.env.world.trunk_id].tolist(),
         }
+        if "scent_xy" in info:  # the sensory world: where the current scent source is, for replays
+            frame["scent"] = list(info["scent_xy"])
+        return frame
 
     def _training_frame(self, info: dict, tele: dict) -> dict:
         m = self.metrics
@@ -184,6 +189,9 @@ class Run:
             "vel_mps": vel,
             "resets": info["resets"],
         }
+        if "smell" in info:  # the sensory world
+            frame["scents_found"] = m.scents_found
+            frame["smell_strength"] = info["smell"]
         frame.update(tele)
         return frame
 
@@ -207,7 +215,6 @@ class Run:
             {
                 "actor_competence": round(float(np.mean(tail)) if tail else tele["actor_competence"], 4),
                 "cpg_weight_final": round(tele["cpg_weight"], 4),
-                "scents_found": 0,
                 "pci": None,
                 "behavior_time": {k: round(v / total, 4) for k, v in sorted(self.behavior_steps.items())},
                 "neurons": 0,

@@ -48,4 +48,14 @@ CONFIG_DEFAULTS = {
     "brain.cpg.amplitude_knee": 0.5,
     "brain.cpg.frequency_walk": 2.8,
     "brain.cpg.frequency_trot": 3.2,
+    # mean |torque| / torque limit of the default genome's CPG walk (measured), for the comfort drive
+    "brain.behavior.drives.effort_reference": 0.16,
+    # Bommel tips over on three legs (every lift that unloads the hind foot, with or without a
+    # weight shift, toppled it in tests on flat and hilly ground): its mark only flexes and
+    # abducts the hind leg, which keeps touching the ground
+    "brain.behavior.executor.mark_abduction": 0.1,
+    "brain.behavior.executor.mark_thigh": 0.15,
+    "brain.behavior.executor.mark_knee": 0.2,
+    "brain.behavior.executor.mark_shift": 0.15,
+    "brain.behavior.executor.mark_forward": 0.1,
 }

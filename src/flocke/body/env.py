@@ -15,17 +15,25 @@ import numba
 import numpy as np
 
 from flocke.body.registry import make_morphology
+from flocke.body.sensory import SensoryObservation, SensoryWorld
 from flocke.body.terrain import Terrain, height_at, make_terrain, relief, set_relief
 from flocke.body.world import SPAWN_CLEARANCE, World, compose
+from flocke.config import SensoryConfig
 
 N_JOINTS = 12
+SENSORY_SPAWN_KEY = 7  # spawn key of the sensory world's seed sequence (kept apart from the joint noise)
 UPRIGHT_FALLEN = 0.3  # uprightness below which the body is fallen (paper §3.5, §4.4)
 UPRIGHT_STANDING = 0.7  # uprightness above which the body counts as standing
 COLLAPSED_HEIGHT = 0.4  # trunk height below this fraction of the standing height = fallen
 
 
 class ObservationLayout:
-    """Slices of the observation vector (the same vector the brain and PPO receive)."""
+    """Slices of the observation vector (the same vector the brain and PPO receive).
+
+    With the sensory world on, the block `SensoryObservation` (6 numbers: smell strength,
+    sin/cos of the scent's bearing, sound intensity, sin/cos of the sound's bearing)
+    follows at ``sensory``; ``size`` is the length without it.
+    """
 
     joint_pos = slice(0, 12)
     joint_vel = slice(12, 24)
@@ -34,6 +42,7 @@ class ObservationLayout:
     height = 31  # trunk height above the ground below it, m
     linear_velocity = slice(32, 35)  # trunk frame, m/s
     size = 35
+    sensory = slice(35, 35 + SensoryObservation.size)  # only with the sensory world
 
 
 OBS = ObservationLayout()
@@ -47,7 +56,7 @@ def uprightness(quat: np.ndarray) -> float:
 
 def heading(quat: np.ndarray) -> float:
     """Yaw of the trunk (rad) from its quaternion (w, x, y, z)."""
-    w, x, y, z = quat
+    w, x, y, z = quat.tolist() if isinstance(quat, np.ndarray) else quat
     return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
 
 
@@ -89,7 +98,8 @@ class QuadrupedEnv(gym.Env):
     Reward: R_ext = 0.8·v_forward/v_max + 0.2·upright (paper §3.9.5).
 
     ``info`` carries what the metrics and the spinal layer read besides the observation:
-    position, heading, uprightness, fall state, foot contacts, applied torques, resets.
+    position, heading, uprightness, fall state, foot contacts, applied torques, resets; with
+    the sensory world also its percepts (see `SensoryWorld.add_info`).
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 50}  # noqa: RUF012 (Gymnasium API)
@@ -105,6 +115,7 @@ class QuadrupedEnv(gym.Env):
         pd_scale_standing: float = 0.4,
         pd_scale_fallen: float = 1.5,
         init_noise: float = 0.02,
+        sensory: SensoryConfig | bool | None = None,
         render_mode: str | None = None,
         width: int = 640,
         height: int = 480,
@@ -120,6 +131,8 @@ class QuadrupedEnv(gym.Env):
             auto_reset_steps: steps lying fallen before auto-reset (None = body default, 0 = off).
             pd_scale_standing, pd_scale_fallen: PD gain scale when upright / fallen.
             init_noise: half-width (rad) of the uniform joint noise of the initial pose.
+            sensory: the sensory world (scents, sounds): a `SensoryConfig`, True for its
+                defaults switched on, or None/False for none (the default, and PPO's).
             render_mode: None or ``rgb_array``.
             width, height: size of rendered frames.
         """
@@ -136,7 +149,12 @@ class QuadrupedEnv(gym.Env):
         self.pd_scale_standing, self.pd_scale_fallen = float(pd_scale_standing), float(pd_scale_fallen)
         self.init_noise = float(init_noise)
         self.dt = self.model.opt.timestep
-        self.observation_space = gym.spaces.Box(-np.inf, np.inf, (OBS.size,), np.float32)
+        if sensory is True:
+            sensory = SensoryConfig(enabled=True)
+        on = isinstance(sensory, SensoryConfig) and sensory.enabled
+        self.sensory = SensoryWorld(sensory, self.dt) if on else None
+        n_obs = OBS.size + (SensoryObservation.size if self.sensory is not None else 0)
+        self.observation_space = gym.spaces.Box(-np.inf, np.inf, (n_obs,), np.float32)
         self.action_space = gym.spaces.Box(-1.0, 1.0, (N_JOINTS,), np.float32)
         self.render_mode, self._width, self._height = render_mode, width, height
         self._renderer = None
@@ -145,7 +163,7 @@ class QuadrupedEnv(gym.Env):
         self._lo, self._hi = m.joint_low + 1e-3, m.joint_high - 1e-3
         self._kp, self._kd, self._tau_max = m.kp.copy(), m.kd.copy(), m.torque_limit.copy()
         self._touch = self.world.touch_adr
-        self._obs = np.zeros(OBS.size)
+        self._obs = np.zeros(n_obs)
         self._target = np.zeros(N_JOINTS)
         self._tau = np.zeros(N_JOINTS)
         self._fallen_steps = 0
@@ -164,6 +182,13 @@ class QuadrupedEnv(gym.Env):
         mujoco.mj_resetData(self.model, d)
         noise = self.np_random.uniform(-self.init_noise, self.init_noise, N_JOINTS)
         self._place_standing(0.0, 0.0, 0.0, noise)
+        if self.sensory is not None:
+            ss = (
+                np.random.SeedSequence(seed, spawn_key=(SENSORY_SPAWN_KEY,))
+                if seed is not None
+                else np.random.SeedSequence(int(self.np_random.integers(2**63)))
+            )
+            self.sensory.reset(ss, 0.0, 0.0, 0.0)
         self._fallen_steps, self.resets, self.steps = 0, 0, 0
         self._target[:] = d.qpos[self._qj]
         self._tau[:] = 0.0
@@ -230,6 +255,9 @@ class QuadrupedEnv(gym.Env):
         self._contact = d.sensordata[self._touch]
         mujoco.mj_step1(self.model, d)
         self.steps += 1
+        yaw = heading(d.qpos[3:7])
+        if self.sensory is not None:  # the auto-reset below keeps position and heading: the world stays valid
+            self.sensory.step(float(d.qpos[0]), float(d.qpos[1]), yaw)
         obs = self._observe()
         up = self._upright
         fallen = up < UPRIGHT_FALLEN or self._obs[31] < COLLAPSED_HEIGHT * self.morphology.standing_height
@@ -237,10 +265,11 @@ class QuadrupedEnv(gym.Env):
         was_reset = False
         if self.auto_reset_steps and self._fallen_steps >= self.auto_reset_steps:
             self._auto_reset()
+            yaw = heading(self.data.qpos[3:7])
             obs, was_reset, fallen = self._observe(), True, False
         v_fwd = self._forward_velocity()
         reward = 0.8 * max(-1.0, min(1.0, v_fwd / self.morphology.v_max)) + 0.2 * self._upright
-        return obs, reward, False, False, self._info(fallen, was_reset, v_fwd)
+        return obs, reward, False, False, self._info(fallen, was_reset, v_fwd, yaw)
 
     def _auto_reset(self) -> None:
         d = self.data
@@ -268,15 +297,17 @@ class QuadrupedEnv(gym.Env):
         )
         # the free joint's angular velocity qvel[3:6] is already in the trunk frame
         _observe(d.qpos, d.qvel, d.xmat[self.world.trunk_id], self._qj, self._vj, ground, o)
+        if self.sensory is not None:
+            self.sensory.write_observation(o, OBS.size)
         self._upright = uprightness(o[24:28])
         return o.astype(np.float32)
 
-    def _info(self, fallen: bool, was_reset: bool, v_fwd: float = 0.0) -> dict:
+    def _info(self, fallen: bool, was_reset: bool, v_fwd: float = 0.0, yaw: float | None = None) -> dict:
         d = self.data
-        return {
+        info = {
             "x": float(d.qpos[0]),
             "y": float(d.qpos[1]),
-            "heading": heading(d.qpos[3:7]),
+            "heading": heading(d.qpos[3:7]) if yaw is None else yaw,
             "upright": self._upright,
             "is_fallen": bool(fallen),
             "v_forward": float(v_fwd),
@@ -286,6 +317,9 @@ class QuadrupedEnv(gym.Env):
             "joint_torque": self._tau.copy(),
             "joint_target": self._target.copy(),
         }
+        if self.sensory is not None:
+            self.sensory.add_info(info)
+        return info
 
     # ----------------------------------------------------------------- state
     @property
@@ -308,6 +342,7 @@ class QuadrupedEnv(gym.Env):
             "contact": self._contact.copy(),
             "terrain_seed": self.world.terrain.seed,
             "np_random": self.np_random.bit_generator.state,
+            "sensory": self.sensory.state_dict() if self.sensory is not None else None,
         }
 
     def set_state(self, state: dict) -> None:
@@ -323,6 +358,10 @@ class QuadrupedEnv(gym.Env):
         self._target[:] = state["target"]
         self._tau[:] = self.data.ctrl
         self.np_random.bit_generator.state = state["np_random"]
+        if self.sensory is not None:
+            q = self.data.qpos
+            self.sensory.load_state_dict(state["sensory"], float(q[0]), float(q[1]), heading(q[3:7]))
+            self.sensory.write_observation(self._obs, OBS.size)
 
     # ---------------------------------------------------------------- render
     def render(self):
