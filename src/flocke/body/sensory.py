@@ -174,6 +174,20 @@ class SensoryWorld:
         self._update_plume_geometry(x, y)
         self.in_plume = self._uniform() < self.gamma  # a fresh plume starts in its stationary state
 
+    def place_scent(self, sx: float, sy: float, x: float, y: float, heading: float) -> None:
+        """Puts the source at (sx, sy) for a creature at (x, y) facing ``heading`` (experiments, tests).
+
+        The wind blows from the source toward the creature, and the creature starts inside the
+        plume, as after a spawn with the plume's process in its in-plume state.
+        """
+        self.scent_x, self.scent_y = float(sx), float(sy)
+        r = math.hypot(x - sx, y - sy)
+        self._wind_x, self._wind_y = ((x - sx) / r, (y - sy) / r) if r > 0.0 else (1.0, 0.0)
+        self._spawn_d = r
+        self._update_plume_geometry(x, y)
+        self.in_plume = True
+        self._sense(x, y, heading)
+
     def _update_plume_geometry(self, x: float, y: float) -> None:
         rx, ry = x - self.scent_x, y - self.scent_y
         wx, wy = self._wind_x, self._wind_y
