@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import replace
 
@@ -106,9 +107,9 @@ def test_smell_is_one_over_one_plus_distance_inside_the_plume_and_zero_outside()
 def test_intermittency_falls_with_distance_and_crosswind_offset():
     c = CFG
     on_axis = [intermittency(c, d, 0.0, d) for d in (0.5, 1, 2, 4)]
-    assert all(a > b for a, b in zip(on_axis, on_axis[1:], strict=False))
+    assert all(a > b for a, b in itertools.pairwise(on_axis))
     across = [intermittency(c, 3.0, off, math.hypot(3.0, off)) for off in (0.0, 0.5, 1.0, 2.0)]
-    assert all(a > b for a, b in zip(across, across[1:], strict=False))
+    assert all(a > b for a, b in itertools.pairwise(across))
     assert intermittency(c, -2.0, 0.0, 2.0) < 1e-6  # nothing upwind of the source
     assert 0.0 < intermittency(c, 4.0, 0.0, 4.0) < 1.0
 
