@@ -7,10 +7,12 @@ is measured, and each figure is the median over chunks — robust to other load 
 machine, which drifts on a scale of seconds. The slowdown is 1 − with / without.
 
 The time is split into the environment step, the brain step and the rest of the loop
-(metrics, log). Part of the environment's difference is physics, not code: a creature
-that stands (alert, rest, look_around, mark) keeps four feet on the ground, and MuJoCo's
-step costs more with more contacts. ``code_us_per_tick_added`` counts the brain's and the
-loop's difference plus the sensory world's own cost (timed alone on the run's poses).
+(metrics, log). Part of the difference is physics, not code: the creature does other
+things (stands, sniffs, turns), and MuJoCo's step cost depends on the contacts. So the
+code is also timed alone (``code_us_per_tick``): a behavior run's inputs are recorded, then
+configuration A's brain and the brain with the behavior layer are replayed on them, the
+sensory world on its poses and the metrics on its ``info`` dicts, interleaved, best of
+``--repeats``.
 
     python benchmarks/bench_behavior.py [--body go2] [--terrain flat] [--steps 20000] [--chunk 250]
 """
@@ -18,6 +20,7 @@ loop's difference plus the sensory world's own cost (timed alone on the run's po
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import platform
 import statistics
@@ -28,7 +31,9 @@ from pathlib import Path
 import numpy as np
 
 from flocke import flog
+from flocke.brain import Brain
 from flocke.config import resolve
+from flocke.metrics import RunMetrics
 from flocke.train import Run
 
 BEHAVIOR = {"brain.behavior.enabled": True, "env.sensory.enabled": True}
@@ -69,20 +74,47 @@ class _Timed:
         return tuple(statistics.median(c[i] for c in self.chunks) for i in range(3))
 
 
-def sensory_alone_us(run: Run, n: int = 20000) -> float:
-    """µs per tick of the sensory world's step + observation + info on the run's last pose."""
-    s = run.env.sensory
-    x, y, h = run.info["x"], run.info["y"], run.info["heading"]
-    out, info = np.zeros(64), {}
-    state = s.state_dict()
-    t0 = time.process_time()
-    for _ in range(n):
-        s.step(x, y, h)
-        s.write_observation(out, 35)
-        s.add_info(info)
-    us = (time.process_time() - t0) / n * 1e6
-    s.load_state_dict(state, x, y, h)
-    return us
+def code_alone_us(run: Run, steps: int, repeats: int) -> dict:
+    """µs per tick of the brains, the sensory world and the metrics replayed on recorded inputs."""
+    obs, info = run.obs, run.info
+    trace = []
+    for _ in range(steps):
+        trace.append((obs.copy(), dict(info)))
+        obs, _, _, _, info = run.env.step(run.brain.step(obs, info))
+    plain_info = [{k: v for k, v in i.items() if k in _PLAIN_KEYS} for _, i in trace]
+    cfg, env = run.cfg, run.env
+    world = env.sensory
+    state = world.state_dict()
+    best = {"brain_A": 1e9, "brain_behavior": 1e9, "sensory_world": 1e9, "metrics_A": 1e9, "metrics_sensory": 1e9}
+    out, extra = np.zeros(64), {}
+    plain_brain = dataclasses.replace(cfg.brain, behavior=dataclasses.replace(cfg.brain.behavior, enabled=False))
+    for _ in range(repeats):
+        for name, brain_cfg in (("brain_A", plain_brain), ("brain_behavior", cfg.brain)):
+            brain = Brain(brain_cfg, env.morphology, env.dt, cfg.seed)
+            t0 = time.process_time()
+            for o, i in trace:
+                brain.step(o, i)
+            best[name] = min(best[name], time.process_time() - t0)
+        world.load_state_dict(state, trace[0][1]["x"], trace[0][1]["y"], trace[0][1]["heading"])
+        t0 = time.process_time()
+        for _, i in trace:
+            world.step(i["x"], i["y"], i["heading"])
+            world.write_observation(out, 35)
+            world.add_info(extra)
+        best["sensory_world"] = min(best["sensory_world"], time.process_time() - t0)
+        for name, infos in (("metrics_A", plain_info), ("metrics_sensory", [i for _, i in trace])):
+            m = RunMetrics()
+            t0 = time.process_time()
+            for i in infos:
+                m.update(i)
+                m.observe_behavior("walk")
+            best[name] = min(best[name], time.process_time() - t0)
+    us = {k: v / steps * 1e6 for k, v in best.items()}
+    us["added"] = us["brain_behavior"] - us["brain_A"] + us["sensory_world"] + us["metrics_sensory"] - us["metrics_A"]
+    return {k: round(v, 2) for k, v in us.items()}
+
+
+_PLAIN_KEYS = ("x", "y", "heading", "upright", "is_fallen", "v_forward", "reset", "resets")
 
 
 def main() -> None:
@@ -91,6 +123,7 @@ def main() -> None:
     ap.add_argument("--terrain", default="flat")
     ap.add_argument("--steps", type=int, default=20000, help="measured steps per configuration")
     ap.add_argument("--chunk", type=int, default=250, help="steps per alternation")
+    ap.add_argument("--repeats", type=int, default=5, help="repeats of the code-alone replays (best of N)")
     args = ap.parse_args()
     base = {"body.name": args.body, "terrain.name": args.terrain, "steps": 10**9, "seed": 42}
     with tempfile.TemporaryDirectory() as tmp:
@@ -103,11 +136,10 @@ def main() -> None:
             a.advance(args.chunk)
             b.advance(args.chunk)
         (ta, ea, ba), (tb, eb, bb) = a.medians(), b.medians()
-        sensory = sensory_alone_us(b.run)
         for r in (a, b):
             r.log.close()
+        code = code_alone_us(b.run, min(args.steps, 5000), args.repeats)
     us = 1e6
-    code = (bb - ba) * us + ((tb - eb - bb) - (ta - ea - ba)) * us + sensory
     print(
         json.dumps(
             {
@@ -128,9 +160,8 @@ def main() -> None:
                         "brain": round(bb * us, 2),
                     },
                 },
-                "sensory_world_us_per_tick": round(sensory, 2),
-                "code_us_per_tick_added": round(code, 2),
-                "code_slowdown": round(code / (ta * us + code), 4),
+                "code_us_per_tick": code,
+                "code_slowdown": round(code["added"] / (ta * us + code["added"]), 4),
                 "machine": f"{platform.machine()} {platform.processor() or ''}".strip(),
                 "python": platform.python_version(),
             },

@@ -110,7 +110,7 @@ class SensoryWorld:
         self._sound_decay = math.exp(-dt / cfg.sound_tau)
         self._plume_rng = np.random.default_rng(0)
         self._event_rng = np.random.default_rng(0)
-        self._u = np.zeros(_BLOCK)
+        self._u: list[float] = []  # a block of plume-process uniforms (a list: float items, fast to index)
         self._ui = _BLOCK
         self.scent_x = self.scent_y = 0.0
         self._wind_x, self._wind_y = 1.0, 0.0
@@ -153,11 +153,11 @@ class SensoryWorld:
 
     def _uniform(self) -> float:
         if self._ui >= _BLOCK:
-            self._u = self._plume_rng.random(_BLOCK)
+            self._u = self._plume_rng.random(_BLOCK).tolist()
             self._ui = 0
         u = self._u[self._ui]
         self._ui += 1
-        return float(u)
+        return u
 
     def _sound_interval(self) -> int:
         c = self.cfg
@@ -198,9 +198,10 @@ class SensoryWorld:
     # ------------------------------------------------------------------- step
     def step(self, x: float, y: float, heading: float) -> None:
         """Advances the world by one tick for a creature at (x, y) facing ``heading``."""
+        # written out in one function (no helper calls on the common path): it runs every tick
         c = self.cfg
-        self._update_plume_geometry(x, y)
-        d = self.distance
+        rx, ry = x - self.scent_x, y - self.scent_y
+        d = math.hypot(rx, ry)
         self.scent_found = False
         if d < c.found_radius and d <= self._spawn_d - c.found_approach:
             self.scent_found = True
@@ -210,7 +211,20 @@ class SensoryWorld:
             self.scents_lost += 1
             self._spawn(x, y, heading)
         else:
-            u, gamma = self._uniform(), self.gamma
+            self.distance = d
+            wx, wy = self._wind_x, self._wind_y
+            down = rx * wx + ry * wy
+            if down > 0.0:
+                z = abs(rx * wy - ry * wx) / (c.plume_width + c.plume_spread * down)
+            else:
+                z = d / c.plume_width
+            gamma = self.gamma = math.exp(-d / c.plume_length - 0.5 * z * z)
+            i = self._ui
+            if i >= _BLOCK:
+                self._u = self._plume_rng.random(_BLOCK).tolist()
+                i = 0
+            u = self._u[i]
+            self._ui = i + 1
             if self.in_plume:
                 if u < (1.0 - gamma) * self._a:
                     self.in_plume = False
@@ -224,7 +238,12 @@ class SensoryWorld:
             self.sound_intensity *= self._sound_decay
             if self.sound_intensity < SILENT:
                 self.sound_intensity = 0.0
-        self._sense(x, y, heading)
+        self.smell = 1.0 / (1.0 + self.distance) if self.in_plume else 0.0
+        b = math.atan2(self.scent_y - y, self.scent_x - x) - heading
+        self.smell_bearing = b if -math.pi < b <= math.pi else wrap_angle(b)
+        if self.sound_intensity > 0.0:
+            b = self._sound_world - heading
+            self.sound_bearing = b if -math.pi < b <= math.pi else wrap_angle(b)
 
     def _sound_onset(self, x: float, y: float) -> None:
         g = self._event_rng
@@ -285,7 +304,7 @@ class SensoryWorld:
         return {
             "plume_rng": self._plume_rng.bit_generator.state,
             "event_rng": self._event_rng.bit_generator.state,
-            "u": self._u.copy(),
+            "u": np.asarray(self._u, dtype=float),
             "ui": self._ui,
             "scent": (self.scent_x, self.scent_y),
             "wind": (self._wind_x, self._wind_y),
@@ -306,7 +325,7 @@ class SensoryWorld:
         """Restores `state_dict` output; (x, y, heading) is the restored creature pose."""
         self._plume_rng.bit_generator.state = s["plume_rng"]
         self._event_rng.bit_generator.state = s["event_rng"]
-        self._u = np.asarray(s["u"], dtype=float).copy()
+        self._u = np.asarray(s["u"], dtype=float).tolist()
         self._ui = int(s["ui"])
         self.scent_x, self.scent_y = (float(v) for v in s["scent"])
         self._wind_x, self._wind_y = (float(v) for v in s["wind"])
