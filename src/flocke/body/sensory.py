@@ -130,6 +130,7 @@ class SensoryWorld:
         self.sound_bearing = 0.0
         self.sound_informative = False
         self.sounds = 0
+        self._percepts: dict = {}  # this tick's `add_info` entries, kept up to date by `_publish`
 
     # ------------------------------------------------------------------ reset
     def reset(self, seed: np.random.SeedSequence, x: float, y: float, heading: float) -> None:
@@ -238,12 +239,19 @@ class SensoryWorld:
             self.sound_intensity *= self._sound_decay
             if self.sound_intensity < SILENT:
                 self.sound_intensity = 0.0
-        self.smell = 1.0 / (1.0 + self.distance) if self.in_plume else 0.0
+        self.smell = smell = 1.0 / (1.0 + self.distance) if self.in_plume else 0.0
         b = math.atan2(self.scent_y - y, self.scent_x - x) - heading
-        self.smell_bearing = b if -math.pi < b <= math.pi else wrap_angle(b)
+        self.smell_bearing = b = b if -math.pi < b <= math.pi else wrap_angle(b)
+        p = self._percepts
+        p["smell"], p["smell_direction"] = smell, b
         if self.sound_intensity > 0.0:
             b = self._sound_world - heading
-            self.sound_bearing = b if -math.pi < b <= math.pi else wrap_angle(b)
+            self.sound_bearing = b = b if -math.pi < b <= math.pi else wrap_angle(b)
+            p["sound_intensity"], p["sound_direction"] = self.sound_intensity, b
+        elif p["sound_intensity"] != 0.0:
+            p["sound_intensity"] = 0.0
+        if self.scent_found or self.sound or p["scent_found"] or p["sound"] or self.scents_lost != p["scents_lost"]:
+            self._publish()
 
     def _sound_onset(self, x: float, y: float) -> None:
         g = self._event_rng
@@ -262,6 +270,22 @@ class SensoryWorld:
         self.smell_bearing = wrap_angle(math.atan2(self.scent_y - y, self.scent_x - x) - heading)
         if self.sound_intensity > 0.0:
             self.sound_bearing = wrap_angle(self._sound_world - heading)
+        self._publish()
+
+    def _publish(self) -> None:
+        """Rewrites every `add_info` entry from the attributes (after events, resets, loads)."""
+        self._percepts = {
+            "smell": self.smell,
+            "smell_direction": self.smell_bearing,
+            "scent_found": self.scent_found,
+            "scents_found": self.scents_found,
+            "scents_lost": self.scents_lost,
+            "sound": self.sound,
+            "sound_intensity": self.sound_intensity,
+            "sound_direction": self.sound_bearing,
+            "sound_informative": self.sound_informative,
+            "scent_xy": (self.scent_x, self.scent_y),
+        }
 
     # ----------------------------------------------------------------- output
     def write_observation(self, out: np.ndarray, start: int) -> None:
@@ -287,16 +311,7 @@ class SensoryWorld:
         first means something only while ``smell`` > 0 (inside the plume). ``scent_xy`` is the
         source's world position, for logs and replays, not a sense.
         """
-        info["smell"] = self.smell
-        info["smell_direction"] = self.smell_bearing
-        info["scent_found"] = self.scent_found
-        info["scents_found"] = self.scents_found
-        info["scents_lost"] = self.scents_lost
-        info["sound"] = self.sound
-        info["sound_intensity"] = self.sound_intensity
-        info["sound_direction"] = self.sound_bearing
-        info["sound_informative"] = self.sound_informative
-        info["scent_xy"] = (self.scent_x, self.scent_y)
+        info.update(self._percepts)
 
     # ----------------------------------------------------------------- state
     def state_dict(self) -> dict:
