@@ -31,6 +31,8 @@ def test_behavior_layer_and_sensory_world_switch_on_by_overrides_and_are_validat
     assert not a.brain.behavior.enabled and not a.env.sensory.enabled
     with pytest.raises(ConfigError, match="steering mode"):
         resolve("A", **{"brain.behavior.steering.mode": "sideways"})
+    with pytest.raises(ConfigError, match="hysteresis"):
+        resolve("A", **{"brain.behavior.planner.sniff_exit": 0.5})
     with pytest.raises(ConfigError, match="spawn_min"):
         resolve("A", **{"env.sensory.spawn_max": 6.0})
     bommel = resolve("A", **{"body.name": "bommel", **ON})

@@ -394,6 +394,10 @@ def validate(cfg: RunConfig) -> RunConfig:
     if not 0.0 <= g.w_min < g.w_max <= 1.0:
         raise ConfigError(f"gate weights need 0 <= w_min < w_max <= 1, got {g.w_min}, {g.w_max}")
     _validate_sensory(cfg.env.sensory)
+    pl = cfg.brain.behavior.planner
+    for name in ("survival", "fatigue", "sniff", "trot"):
+        if getattr(pl, f"{name}_exit") > getattr(pl, f"{name}_enter"):
+            raise ConfigError(f"brain.behavior.planner.{name}_exit must not exceed {name}_enter (hysteresis)")
     if cfg.brain.behavior.steering.mode not in STEERING_MODES:
         raise ConfigError(
             f"unknown steering mode {cfg.brain.behavior.steering.mode!r} (known: {', '.join(STEERING_MODES)})"

@@ -91,6 +91,7 @@ def print_summary(summary: dict, out: Path) -> None:
         "upright_streak",
         "actor_competence",
         "scents_found",
+        "cognitive_efficiency",
         "pci",
         "neurons",
         "synapses",
