@@ -3,22 +3,35 @@
 One tick (5 ms) flows one way::
 
     observation → cerebellum learns (first, paper §3.4) → vestibular sense → competence gate
-      → CPG (babbling amplitude) → spiking network: actor, critic, R-STDP
-      → m = w·m_CPG + (1−w)·m_actor (+ babbling noise)          Eq. 4
-      → + Δm_CB (forward model, vestibular gate)                Eq. 3
-      → + reflexes + vestibular righting → action
+      → behavior layer: drives → planner → executor (CPG modulation), olfactory steering
+      → CPG (70 % amplitude while babbling)
+      → spiking network: sensory code (+ smell, sound, steering) → actor, critic, R-STDP
+
+and the motor path (paper Eq. 4, Eq. 3, §3.6, §6.2)::
+
+    m_pre = w·m_CPG + (1 − w)·m_actor + babbling noise + Δm_behavior [+ Δm_steer in snn_input mode]
+    m_cmd = m_pre + Δm_CB (forward-model correction × vestibular gate) [+ Δm_steer in post_cerebellar mode]
+    action = clip(m_cmd + reflexes(m_cmd) + vestibular righting)
+
+The forward model's efference copy is the descending command before post-cerebellar
+steering: in ``post_cerebellar`` mode steering is a perturbation it cannot predict (the
+paper's v0.4.0, the C2 regression of §6.2); in ``snn_input`` mode (§6.2/§7) it is part of
+the command the forward model and the SNN see.
 
 The brain sees only the observation vector, the environment's ``info`` senses (foot
-contacts, applied torques, forward velocity) and the extrinsic reward; it returns a
-normalised action.
+contacts, applied torques, forward velocity, smell and sound) and the extrinsic reward;
+it returns a normalised action.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from flocke.behavior import BehaviorLayer
+from flocke.behavior.steering import SNN_INPUT
 from flocke.body.env import OBS
 from flocke.body.morphology import Morphology
+from flocke.body.sensory import SensoryObservation
 from flocke.config import BrainConfig
 from flocke.neural import NeuralCore
 from flocke.neural.cerebellum import Cerebellum
@@ -32,14 +45,15 @@ RNG_STREAMS = ("cpg", "snn", "behavior", "cognition", "babbling")
 
 
 class Brain:
-    """Spinal layer, neural core and cerebellum, as the configuration switches them."""
+    """Spinal layer, behavior layer, neural core and cerebellum, as the configuration switches them."""
 
-    def __init__(self, cfg: BrainConfig, morphology: Morphology, dt: float, seed: int):
+    def __init__(self, cfg: BrainConfig, morphology: Morphology, dt: float, seed: int, senses_world: bool = False):
         """Args:
         cfg: resolved brain configuration (presets already applied).
         morphology: the body (standing pose, action scale, torque limits).
         dt: control period (s).
         seed: the run's seed; every random stream of the brain derives from it.
+        senses_world: the environment has the sensory world (smell and sound reach the SNN).
         """
         self.cfg = cfg
         self.dt = dt
@@ -51,7 +65,18 @@ class Brain:
         self.reflexes = SpinalReflexes(cfg.reflexes, dt, morphology.torque_limit)
         self.vestibular = Vestibular(cfg.vestibular)
         self.babbling = MotorBabbling(cfg.babbling, cfg.cpg.amplitude_thigh, dt, self.rngs["babbling"])
-        self.neural = NeuralCore(cfg, morphology, dt, self.rngs["snn"])
+        self.behavior_layer = (
+            BehaviorLayer(cfg.behavior, self.cpg, dt, morphology.torque_limit, self.rngs["behavior"])
+            if cfg.behavior.enabled
+            else None
+        )
+        self.steer_before_cerebellum = cfg.behavior.steering.mode == SNN_INPUT
+        # the SNN's extra senses: the sensory world's block and, in snn_input mode, the steering signal
+        self._senses_world = senses_world
+        self._steer_sense = self.behavior_layer is not None and self.steer_before_cerebellum
+        n_extra = (SensoryObservation.size if senses_world else 0) + (1 if self._steer_sense else 0)
+        self._extra = np.zeros(n_extra) if n_extra else None
+        self.neural = NeuralCore(cfg, morphology, dt, self.rngs["snn"], n_extra_channels=n_extra)
         self.has_actor = cfg.actor.enabled and cfg.snn.driven
         self.gate = CompetenceGate(cfg.gate, dt, has_actor=self.has_actor)
         self.cerebellum = (
@@ -59,17 +84,36 @@ class Brain:
         )
         self.behavior = "walk"
         self.m_cpg = np.zeros(12)
-        self.m_desc = np.zeros(12)  # descending command (efference copy for the cerebellum)
+        self.m_pre = np.zeros(12)  # pre-cerebellar command
+        self.m_desc = np.zeros(12)  # descending command after Δm_CB (the cerebellum's efference copy)
+        self.m_out = np.zeros(12)  # final descending command (before the spinal reflexes)
         self.action = np.zeros(12)
         self._sum_w = 0.0
         self._n = 0
+
+    @property
+    def steering_signal(self) -> float:
+        """Signed olfactory steering signal in [−1, 1] (+ = scent to the left); 0 without the behavior layer."""
+        return self.behavior_layer.steering.signal if self.behavior_layer is not None else 0.0
+
+    def _extra_senses(self, obs: np.ndarray) -> np.ndarray | None:
+        x = self._extra
+        if x is None:
+            return None
+        k = 0
+        if self._senses_world:
+            x[: SensoryObservation.size] = obs[OBS.sensory]
+            k = SensoryObservation.size
+        if self._steer_sense:
+            x[k] = self.behavior_layer.steering.signal
+        return x
 
     def step(self, obs: np.ndarray, info: dict, reward: float) -> np.ndarray:
         """One tick: returns the normalised action for the next physics step.
 
         Args:
             obs: observation vector.
-            info: the environment's extra senses (``v_forward``, ``joint_torque`` …).
+            info: the environment's extra senses (``v_forward``, ``joint_torque``, smell …).
             reward: R_ext of the transition that led to ``obs`` (0 at the start).
         """
         cb = self.cerebellum
@@ -78,29 +122,47 @@ class Brain:
         q_n = (obs[OBS.joint_pos] - self._stand) * self._inv_scale
         self.vestibular.sense(obs[OBS.orientation])
         self.gate.update(info["v_forward"])
-        self.cpg.amplitude_scale = self.babbling.amplitude_scale
+        bl = self.behavior_layer
+        babbling = self.babbling.active()
+        if bl is not None:  # sets the CPG's modulation for this tick
+            bl.step(info, self.vestibular.upright, babbling_active=babbling)
+            self.cpg.amplitude_scale *= self.babbling.amplitude_scale
+        else:
+            self.cpg.amplitude_scale = self.babbling.amplitude_scale
         self.m_cpg = self.cpg.step(self.dt)
         noise = self.babbling.step()
         m_actor = self.neural.step(
             obs,
             self.cpg.phase,
-            None,
+            self._extra_senses(obs),
             self.m_cpg,
             reward,
             cb.predicted_joints if cb is not None else None,
             self.m_desc if cb is not None else None,
         )
-        m = self.gate.blend(self.m_cpg, m_actor if self.has_actor else None)  # Eq. 4
+        m = self.gate.blend(self.m_cpg, m_actor if self.has_actor else None)  # Eq. 4, a fresh array
         if noise is not None:
-            m = m + noise
+            m += noise
+        steer = bl is not None and bl.steering_active
+        if bl is not None and bl.posture_active:
+            m += bl.posture_dm
+        if steer and self.steer_before_cerebellum:  # snn_input (§6.2/§7): the forward model sees it
+            m += bl.steering_dm
+        self.m_pre = m
         if cb is not None:
             m = m + cb.correct(m, self.vestibular.gate())  # Δm_CB
             cb.efference_copy(m)
         self.m_desc = m
+        if steer and not self.steer_before_cerebellum:  # post_cerebellar (v0.4.0, §6.2)
+            m = m + bl.steering_dm
+        self.m_out = m
         reflex = self.reflexes.step(m, q_n, info["joint_torque"], self.cpg.swing)
         righting = self.vestibular.righting(obs[OBS.angular_velocity])
         np.clip(m + reflex + righting, -1.0, 1.0, out=self.action)
-        self.behavior = "motor_babbling" if noise is not None else "walk"
+        if bl is not None:
+            self.behavior = bl.planner.behavior
+        else:
+            self.behavior = "motor_babbling" if babbling else "walk"
         self._sum_w += self.gate.w
         self._n += 1
         return self.action
@@ -111,7 +173,7 @@ class Brain:
         return self.gate.competence
 
     def window_stats(self) -> dict:
-        """Training-frame fields averaged since the last call (every stats window)."""
+        """Training-frame fields, averaged since the last call where they are rates (every stats window)."""
         out = {
             "behavior": self.behavior,
             "cpg_weight": self.gate.w,
@@ -122,6 +184,8 @@ class Brain:
             "babbling": self.babbling.active(),
         }
         self._sum_w, self._n = 0.0, 0
+        if self.behavior_layer is not None:
+            out.update(self.behavior_layer.telemetry())
         if self.neural.driven:
             out.update(self.neural.window_stats())
         if self.cerebellum is not None:
@@ -148,6 +212,8 @@ class Brain:
             "behavior": self.behavior,
             "sums": [self._sum_w, self._n],
         }
+        if self.behavior_layer is not None:
+            out["behavior_layer"] = self.behavior_layer.state_dict()
         if self.cerebellum is not None:
             out["cerebellum"] = self.cerebellum.state_dict()
         return out
@@ -165,5 +231,7 @@ class Brain:
         self.m_desc = np.asarray(s["m_desc"]).copy()
         self.behavior = s["behavior"]
         self._sum_w, self._n = float(s["sums"][0]), int(s["sums"][1])
+        if self.behavior_layer is not None:
+            self.behavior_layer.load_state_dict(s["behavior_layer"])
         if self.cerebellum is not None:
             self.cerebellum.load_state_dict(s["cerebellum"])

@@ -42,6 +42,7 @@ def make_env(cfg: RunConfig) -> QuadrupedEnv:
         pd_scale_standing=e.pd_scale_standing,
         pd_scale_fallen=e.pd_scale_fallen,
         init_noise=e.init_noise,
+        sensory=e.sensory,
     )
 
 
@@ -95,7 +96,9 @@ class Run:
         """
         self.cfg, self.out = cfg, out
         self.env = make_env(cfg)
-        self.brain = Brain(cfg.brain, self.env.morphology, self.env.dt, cfg.seed)
+        self.brain = Brain(
+            cfg.brain, self.env.morphology, self.env.dt, cfg.seed, senses_world=self.env.sensory is not None
+        )
         self.metrics = RunMetrics()
         self.behavior_steps: Counter[str] = Counter()
         self.window = _Window()
@@ -152,7 +155,9 @@ class Run:
             self.step += 1
             metrics.update(info)
             self.window.add(reward, info["v_forward"])
-            self.behavior_steps[brain.behavior] += 1
+            behavior = brain.behavior
+            metrics.observe_behavior(behavior)
+            self.behavior_steps[behavior] += 1
             self._competence_tail.append(brain.actor_competence)
             if self.step % phys_every == 0:
                 log.write(flog.PHYSICS, self.step * dt, self._physics_frame(info))
@@ -167,7 +172,7 @@ class Run:
 
     def _physics_frame(self, info: dict) -> dict:
         d = self.env.data
-        return {
+        frame = {
             "step": self.step,
             "x": info["x"],
             "y": info["y"],
@@ -177,6 +182,9 @@ class Run:
             "vel": d.qvel.tolist(),
             "com": d.subtree_com[self.env.world.trunk_id].tolist(),
         }
+        if "scent_xy" in info:  # the sensory world: where the current scent source is, for replays
+            frame["scent"] = list(info["scent_xy"])
+        return frame
 
     def _training_frame(self, info: dict, tele: dict) -> dict:
         m = self.metrics
@@ -192,6 +200,9 @@ class Run:
             "vel_mps": vel,
             "resets": info["resets"],
         }
+        if "smell" in info:  # the sensory world
+            frame["scents_found"] = m.scents_found
+            frame["smell_strength"] = info["smell"]
         frame.update(tele)
         return frame
 
@@ -215,7 +226,6 @@ class Run:
             {
                 "actor_competence": round(float(np.mean(tail)) if tail else brain.actor_competence, 4),
                 "cpg_weight_final": round(brain.gate.w, 4),
-                "scents_found": 0,
                 "pci": None,
                 "behavior_time": {k: round(v / total, 4) for k, v in sorted(self.behavior_steps.items())},
             }
