@@ -28,7 +28,6 @@ from flocke.body.registry import make_morphology
 from flocke.brain import Brain
 from flocke.config import (
     BehaviorConfig,
-    BrainConfig,
     CPGConfig,
     DrivesConfig,
     ExecutorConfig,
