@@ -22,3 +22,19 @@ def reference_go2_dir() -> Path | None:
 @pytest.fixture(autouse=True)
 def _no_progress(monkeypatch):
     monkeypatch.setenv("FLOCKE_NO_PROGRESS", "1")
+
+
+@pytest.fixture(scope="session")
+def short_run(tmp_path_factory) -> Path:
+    """A real 2,000-step Go2 run written by `flocke run` (200 physics snapshots, 2 training frames)."""
+    from vizdata import real_run
+
+    return real_run(tmp_path_factory.mktemp("viz") / "run")
+
+
+@pytest.fixture(scope="session")
+def synthetic_run(tmp_path_factory) -> Path:
+    """A synthetic 5,000-step run with every signal, a fall, a reset and two spike windows."""
+    from vizdata import write_synthetic_run
+
+    return write_synthetic_run(tmp_path_factory.mktemp("viz") / "synthetic")

@@ -143,6 +143,44 @@ class RunConfig:
     log: LogConfig = field(default_factory=LogConfig)
 
 
+# --------------------------------------------------------------------------- watching runs
+@dataclass(frozen=True)
+class PlotConfig:
+    """`flocke plot`: the PNG figures of a run."""
+
+    dpi: int = 120  # resolution of the PNGs
+    width_in: float = 10.0  # figure width (inches)
+    panel_height_in: float = 2.4  # height of one panel (inches)
+    smooth_s: float = 1.0  # s, moving-average window over the physics-snapshot velocity
+    spike_bin_s: float = 0.01  # s, bin width of the population-rate traces under the raster
+
+
+@dataclass(frozen=True)
+class ReplayConfig:
+    """`flocke replay`: video of a run rebuilt from its log's physics snapshots."""
+
+    width: int = 960  # frame width (pixels, even)
+    height: int = 540  # frame height (pixels, even)
+    fps: float | None = None  # frames per second (None = real time at every=1: 1 / (dt · physics_every))
+    every: int = 1  # render every Nth physics snapshot
+    shadows: bool = True  # shadow pass (software GL: about half the frame time)
+    reflections: bool = True  # floor reflection pass
+    terrain_margin: float = 10.0  # m of heightfield rendered around the path (the rest of the relief is not drawn)
+    quality: int = 7  # imageio-ffmpeg quality, 0 (worst) … 10 (best)
+
+
+@dataclass(frozen=True)
+class DashboardConfig:
+    """`flocke dashboard`: the local web page of runs and sweeps."""
+
+    host: str = "127.0.0.1"  # bind address (loopback only unless explicitly allowed)
+    port: int = 8765
+    max_points: int = 1000  # points per series in a JSON answer (longer series are downsampled)
+    max_spikes: int = 20_000  # spikes per raster in a JSON answer (more are thinned evenly)
+    poll_s: float = 2.0  # s between the page's polls of a run still being written
+    live_s: float = 120.0  # s: a run without summary.json counts as running if its log changed this recently
+
+
 # Configurations as data (paper §4.2): overrides of the defaults above, by dotted key.
 PRESETS: dict[str, dict[str, Any]] = {
     "A": {},

@@ -51,8 +51,12 @@ def _xyaxes_to_quat(x, y) -> list[float]:
     return q.tolist()
 
 
-def compose(morphology: Morphology, terrain: Terrain) -> World:
-    """Builds the scene for ``morphology`` on ``terrain`` and compiles it."""
+def build_spec(morphology: Morphology, terrain: Terrain) -> mujoco.MjSpec:
+    """The uncompiled scene for ``morphology`` on ``terrain`` (what `compose` compiles).
+
+    Tools that need a variant of the scene (e.g. the replay's render model) edit this spec
+    before compiling it; the heightfield compiles flat and `set_relief` fills it in.
+    """
     spec = mujoco.MjSpec()
     spec.modelname = f"flocke-{morphology.name}-{terrain.name}"
     spec.compiler.degree = False
@@ -86,7 +90,12 @@ def compose(morphology: Morphology, terrain: Terrain) -> World:
         s = spec.add_sensor()
         s.name, s.type = f"{leg}_touch", mujoco.mjtSensor.mjSENS_TOUCH
         s.objtype, s.objname = mujoco.mjtObj.mjOBJ_SITE, f"{leg}_foot"
-    model = spec.compile()
+    return spec
+
+
+def compose(morphology: Morphology, terrain: Terrain) -> World:
+    """Builds the scene for ``morphology`` on ``terrain`` and compiles it."""
+    model = build_spec(morphology, terrain).compile()
     grid = relief(terrain)
     set_relief(model, grid)
     joints = morphology.joint_names

@@ -7,12 +7,16 @@ import importlib
 import sys
 
 from rich.console import Console
+from rich.markup import escape
 
 # subcommand name -> module in flocke.cli providing add_parser(subparsers) and main(args)
 COMMANDS = {
     "run": "run",
     "resume": "resume",
     "log": "log",
+    "plot": "plot",
+    "replay": "replay",
+    "dashboard": "dashboard",
 }
 
 
@@ -27,7 +31,7 @@ class _Parser(argparse.ArgumentParser):
 
 def fail(message: str, status: int = 2) -> None:
     """Prints ``message`` as one line on stderr and exits with ``status``."""
-    Console(stderr=True, highlight=False, soft_wrap=True).print(f"[bold red]error:[/] {message}")
+    Console(stderr=True, highlight=False, soft_wrap=True).print(f"[bold red]error:[/] {escape(message)}")
     sys.exit(status)
 
 

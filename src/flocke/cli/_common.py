@@ -104,3 +104,32 @@ def print_summary(summary: dict, out: Path) -> None:
     if bt:
         t.add_row("behavior_time", ", ".join(f"{k} {100 * v:.1f}%" for k, v in bt.items()))
     console.print(t)
+
+
+def require_run_dir(path: Path) -> Path:
+    """``path`` if it is a run directory (holding config.json and log.flog), else `UsageError`."""
+    from flocke.cli import UsageError
+    from flocke.train import CONFIG_FILE, LOG_FILE
+
+    if not path.exists():
+        raise UsageError(f"no such run directory {str(path)!r}")
+    if not path.is_dir():
+        raise UsageError(f"{str(path)!r} is not a directory")
+    missing = [f for f in (CONFIG_FILE, LOG_FILE) if not (path / f).is_file()]
+    if missing:
+        raise UsageError(f"{str(path)!r} is not a run directory (no {' or '.join(missing)})")
+    return path
+
+
+def read_run_log(path: Path, types: set[int] | None = None):
+    """The run directory's parsed log (`flocke.flog.read`), or `UsageError` if it is not readable."""
+    from flocke import flog
+    from flocke.cli import UsageError
+    from flocke.train import LOG_FILE
+
+    try:
+        return flog.read(path / LOG_FILE, types)
+    except flog.FlogError as e:
+        raise UsageError(f"{path / LOG_FILE}: {e}") from None
+    except OSError as e:
+        raise UsageError(f"cannot read {path / LOG_FILE}: {e.strerror or e}") from None

@@ -1,0 +1,67 @@
+"""`flocke plot RUN_DIR`: the run's figures as PNGs."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from rich.markup import escape
+
+from flocke.cli._common import console, read_run_log, require_run_dir
+
+
+def add_parser(sub, name: str) -> None:
+    """Registers ``flocke plot``."""
+    p = sub.add_parser(
+        name,
+        help="write a run's plots as PNGs",
+        description="Write PNGs of a run: distance and velocity with falls marked, w_CPG and actor "
+        "competence, the forward model's error, the behavior timeline, drive / emotion / neuromodulator "
+        "traces and a spike raster with population rates (each where the log has the signals).",
+    )
+    p.add_argument("run_dir", type=Path, metavar="RUN_DIR", help="a run directory (config.json + log.flog)")
+    p.add_argument("--out", type=Path, help="directory for the PNGs (default RUN_DIR/plots)")
+    p.add_argument("--spike-window", type=int, default=-1, help="which spike window to draw (0 = first, -1 = last)")
+    p.add_argument("--dpi", type=int, help="resolution of the PNGs (default 120)")
+    p.set_defaults(handler=main)
+
+
+def main(args: argparse.Namespace) -> int:
+    """Validates the input, reads the log, writes the figures, lists them."""
+    import dataclasses
+
+    from flocke.cli import UsageError
+    from flocke.config import PlotConfig
+    from flocke.viz import plots
+    from flocke.viz.extras import MissingExtra, require_matplotlib
+    from flocke.viz.series import from_log
+
+    run_dir = require_run_dir(args.run_dir)
+    cfg = PlotConfig()
+    if args.dpi is not None:
+        if not 20 <= args.dpi <= 1200:
+            raise UsageError(f"--dpi must be between 20 and 1200, got {args.dpi}")
+        cfg = dataclasses.replace(cfg, dpi=args.dpi)
+    try:
+        require_matplotlib()
+    except MissingExtra as e:
+        raise UsageError(f"flocke plot: {e}") from None
+    log = read_run_log(run_dir)
+    out = args.out or run_dir / "plots"
+    if out.exists() and not out.is_dir():
+        raise UsageError(f"output path {str(out)!r} exists and is not a directory")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise UsageError(f"cannot create {str(out)!r}: {e.strerror or e}") from None
+    with console.status(f"plotting {run_dir}"):
+        result = plots.plot_run(from_log(log), out, cfg, args.spike_window)
+    for path in result.written:
+        console.print(f"wrote {escape(str(path))}")
+    for note in result.notes:
+        console.print(f"[yellow]note:[/] {escape(note)}")
+    if log.truncated:
+        console.print(
+            "[yellow]note:[/] the log ends inside a frame (still being written?); plotted its complete frames"
+        )
+    return 0

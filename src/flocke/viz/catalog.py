@@ -1,0 +1,412 @@
+"""What the dashboard shows: the runs and sweeps under a directory, as JSON-ready dicts.
+
+A run directory holds ``config.json`` and ``log.flog``; a sweep is a directory holding a
+``results.sqlite`` or at least two run directories directly. A run is ``done`` when its
+``summary.json`` is newer than its log, ``running`` when its log changed within
+`DashboardConfig.live_s` and is newer than any summary, and ``stopped`` otherwise (no
+summary, log unchanged: a crash or an interrupt). Parsed files are cached by (mtime, size),
+so polling a finished run costs a ``stat``; a log still being written is read again
+whenever it grows, which the reader's truncation tolerance makes safe.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import sqlite3
+import statistics
+import threading
+import time
+from collections import OrderedDict
+from collections.abc import Callable
+from pathlib import Path, PurePosixPath
+from typing import Any
+
+import numpy as np
+
+from flocke import flog
+from flocke.config import DashboardConfig
+from flocke.viz import spikes as spk
+from flocke.viz.figures import figures
+from flocke.viz.series import RunSeries, downsample, from_log
+
+CONFIG_FILE, LOG_FILE, SUMMARY_FILE, RESULTS_FILE = "config.json", "log.flog", "summary.json", "results.sqlite"
+SUMMARY_KEYS = (
+    "steps",
+    "distance_m",
+    "falls",
+    "upright_streak",
+    "actor_competence",
+    "scents_found",
+    "pci",
+    "steps_per_s",
+    "wall_s",
+)
+CACHE_SIZE = 512
+
+
+def is_run_dir(path: Path) -> bool:
+    """True for a directory holding config.json and log.flog."""
+    return (path / CONFIG_FILE).is_file() and (path / LOG_FILE).is_file()
+
+
+def scan(root: Path) -> tuple[list[Path], list[Path]]:
+    """Run directories and sweep directories under ``root`` (sorted; hidden directories skipped)."""
+    runs: list[Path] = []
+    sweeps: list[Path] = []
+    for dirpath, dirnames, filenames in os.walk(root):
+        d = Path(dirpath)
+        dirnames[:] = sorted(n for n in dirnames if not n.startswith(".") and n != "__pycache__")
+        if CONFIG_FILE in filenames and LOG_FILE in filenames:
+            runs.append(d)
+            dirnames[:] = []  # a run directory's subdirectories are its own business
+            continue
+        children = sum(1 for n in dirnames if is_run_dir(d / n))
+        if RESULTS_FILE in filenames or (children >= 2 and d != root):
+            sweeps.append(d)
+    return sorted(runs), sorted(sweeps)
+
+
+def rel_id(root: Path, path: Path) -> str:
+    """The id of ``path`` in the dashboard: its POSIX path relative to ``root`` (``.`` for the root)."""
+    return PurePosixPath(path.relative_to(root).as_posix()).as_posix() or "."
+
+
+def _stamp(*paths: Path) -> tuple:
+    out = []
+    for p in paths:
+        try:
+            st = p.stat()
+            out.append((st.st_mtime_ns, st.st_size))
+        except OSError:
+            out.append(None)
+    return tuple(out)
+
+
+def _read_json(path: Path) -> dict | None:
+    try:
+        data = json.loads(path.read_text())
+    except (OSError, ValueError):
+        return None
+    return data if isinstance(data, dict) else None
+
+
+def clean(v: Any) -> Any:
+    """JSON-safe copy: numpy to Python values, non-finite floats to None."""
+    if isinstance(v, dict):
+        return {str(k): clean(x) for k, x in v.items()}
+    if isinstance(v, list | tuple):
+        return [clean(x) for x in v]
+    if isinstance(v, np.ndarray):
+        return clean(v.tolist())
+    if isinstance(v, np.generic):
+        return clean(v.item())
+    if isinstance(v, float) and not math.isfinite(v):
+        return None
+    return v
+
+
+def compact(values: np.ndarray, digits: int = 6) -> list:
+    """Chart values for JSON: ``digits`` significant digits, non-finite values as None."""
+    return [float(f"{v:.{digits}g}") if math.isfinite(v) else None for v in np.asarray(values, dtype=float).tolist()]
+
+
+class Catalog:
+    """The runs and sweeps under one directory, read on demand and cached."""
+
+    def __init__(self, root: Path, cfg: DashboardConfig, clock: Callable[[], float] = time.time):
+        """Args:
+        root: the directory to look under.
+        cfg: dashboard settings (point limits, the live window).
+        clock: wall-clock source in s (for the running/stopped decision).
+        """
+        self.root = root.resolve()
+        self.cfg = cfg
+        self._clock = clock
+        self._lock = threading.Lock()
+        self._cache: OrderedDict[tuple, tuple[tuple, Any]] = OrderedDict()
+
+    # ------------------------------------------------------------------ cache
+    def _cached(self, key: tuple, stamp: tuple, build: Callable[[], Any]) -> Any:
+        with self._lock:
+            hit = self._cache.get(key)
+            if hit is not None and hit[0] == stamp:
+                self._cache.move_to_end(key)
+                return hit[1]
+        value = build()
+        with self._lock:
+            self._cache[key] = (stamp, value)
+            self._cache.move_to_end(key)
+            while len(self._cache) > CACHE_SIZE:
+                self._cache.popitem(last=False)
+        return value
+
+    # ---------------------------------------------------------------- lookup
+    def run_path(self, run_id: str) -> Path | None:
+        """The run directory of ``run_id``, or None if it is not a run inside the root."""
+        if not isinstance(run_id, str) or not run_id or "\x00" in run_id:
+            return None
+        parts = PurePosixPath(run_id).parts
+        if PurePosixPath(run_id).is_absolute() or ".." in parts:
+            return None
+        path = (self.root / run_id).resolve()
+        if path != self.root and self.root not in path.parents:
+            return None
+        return path if is_run_dir(path) else None
+
+    def _status(self, path: Path) -> str:
+        log_st = _stamp(path / LOG_FILE)[0]
+        sum_st = _stamp(path / SUMMARY_FILE)[0]
+        if sum_st is not None and (log_st is None or log_st[0] <= sum_st[0]):
+            return "done"
+        if sum_st is not None:  # log newer than the summary: copied files, or a resume under way
+            summary = self._summary(path) or {}
+            _, step, _ = self._latest_training(path)
+            if step <= int(summary.get("steps") or 0):
+                return "done"
+        recent = log_st is not None and self._clock() - log_st[0] / 1e9 <= self.cfg.live_s
+        return "running" if recent else "stopped"
+
+    def _summary(self, path: Path) -> dict | None:
+        return self._cached(("sum", path), _stamp(path / SUMMARY_FILE), lambda: _read_json(path / SUMMARY_FILE))
+
+    # ------------------------------------------------------------------- list
+    def _latest_training(self, path: Path) -> tuple[dict, int, bool]:
+        def build():
+            try:
+                log = flog.read(path / LOG_FILE, {flog.TRAINING})
+            except (flog.FlogError, OSError):
+                return {}, False
+            frames = log.of_type(flog.TRAINING)
+            return (dict(frames[-1]) if frames else {}), log.truncated
+
+        latest, truncated = self._cached(("latest", path), _stamp(path / LOG_FILE), build)
+        return latest, int(latest.get("step", 0)), truncated
+
+    def run_row(self, path: Path, sweep: str | None) -> dict:
+        """One row of the run list: identity, status and key metrics."""
+        cfg = self._cached(("cfg", path), _stamp(path / CONFIG_FILE), lambda: _read_json(path / CONFIG_FILE)) or {}
+        status = self._status(path)
+        summary = self._summary(path)
+        row: dict[str, Any] = {
+            "id": rel_id(self.root, path),
+            "name": path.name if path != self.root else self.root.name,
+            "sweep": sweep,
+            "status": status,
+            "body": (cfg.get("body") or {}).get("name"),
+            "config": cfg.get("config"),
+            "terrain": (cfg.get("terrain") or {}).get("name"),
+            "seed": cfg.get("seed"),
+            "steps_total": cfg.get("steps"),
+        }
+        if summary is not None and status == "done":
+            row.update({k: summary.get(k) for k in SUMMARY_KEYS})
+            row["source"] = "summary"
+        else:
+            latest, step, truncated = self._latest_training(path)
+            row.update(
+                {
+                    "steps": step,
+                    "distance_m": latest.get("max_distance"),
+                    "falls": latest.get("falls"),
+                    "actor_competence": latest.get("actor_competence"),
+                    "scents_found": latest.get("scents_found"),
+                    "pci": latest.get("pci"),
+                    "latest": latest,
+                    "truncated": truncated,
+                    "source": "log",
+                }
+            )
+        try:
+            row["updated"] = (path / LOG_FILE).stat().st_mtime
+        except OSError:
+            row["updated"] = None
+        return row
+
+    def _sweep_row(self, path: Path, rows: list[dict]) -> dict:
+        done = [r for r in rows if r["status"] == "done" and isinstance(r.get("distance_m"), int | float)]
+        dist = [float(r["distance_m"]) for r in done]
+        out = {
+            "id": rel_id(self.root, path),
+            "name": path.name if path != self.root else self.root.name,
+            "runs": len(rows),
+            "done": sum(r["status"] == "done" for r in rows),
+            "running": sum(r["status"] == "running" for r in rows),
+            "distance_mean": statistics.fmean(dist) if dist else None,
+            "distance_sd": statistics.stdev(dist) if len(dist) > 1 else None,
+            "results": None,
+        }
+        if (path / RESULTS_FILE).is_file():
+            out["results"] = self._cached(
+                ("sqlite", path), _stamp(path / RESULTS_FILE), lambda: _sqlite_tables(path / RESULTS_FILE)
+            )
+        return out
+
+    def listing(self) -> dict:
+        """The run list and the sweep list (``/api/runs``)."""
+        runs, sweeps = scan(self.root)
+        sweep_set = set(sweeps)
+
+        def sweep_of(p: Path) -> str | None:
+            for a in [p, *p.parents]:
+                if a in sweep_set and a != p:
+                    return rel_id(self.root, a)
+                if a == self.root:
+                    break
+            return None
+
+        rows = [self.run_row(p, sweep_of(p)) for p in runs]
+        sweep_rows = []
+        for s in sweeps:
+            sid = rel_id(self.root, s)
+            members = [r for r in rows if r["sweep"] == sid or (r["sweep"] or "").startswith(f"{sid}/")]
+            sweep_rows.append(self._sweep_row(s, members))
+        return clean(
+            {
+                "root": str(self.root),
+                "time": self._clock(),
+                "poll_s": self.cfg.poll_s,
+                "runs": rows,
+                "sweeps": sweep_rows,
+            }
+        )
+
+    # ----------------------------------------------------------------- detail
+    def _series(self, path: Path) -> RunSeries | None:
+        def build():
+            try:
+                return from_log(flog.read(path / LOG_FILE))
+            except (flog.FlogError, OSError):
+                return None
+
+        return self._cached(("series", path), _stamp(path / LOG_FILE), build)
+
+    def run_detail(self, run_id: str, max_points: int | None = None) -> dict | None:
+        """Everything the page charts for one run (``/api/run``), or None for an unknown id.
+
+        Args:
+            run_id: the run's id (from the list).
+            max_points: points per series (default `DashboardConfig.max_points`; at least 4).
+        """
+        path = self.run_path(run_id)
+        if path is None:
+            return None
+        n = max(4, int(max_points or self.cfg.max_points))
+        stamp = _stamp(path / LOG_FILE, path / SUMMARY_FILE, path / CONFIG_FILE)
+        body = self._cached(("detail", path, n), stamp, lambda: self._detail(path, n, stamp))
+        return {**body, "status": self._status(path)}
+
+    def _detail(self, path: Path, n: int, stamp: tuple) -> dict:
+        s = self._series(path)
+        cfg = _read_json(path / CONFIG_FILE) or {}
+        summary = _read_json(path / SUMMARY_FILE)
+        out: dict[str, Any] = {
+            "id": rel_id(self.root, path),
+            "name": path.name,
+            "stamp": "-".join(f"{a}.{b}" if a is not None else "none" for a, b in (x or (None, None) for x in stamp)),
+            "steps_total": cfg.get("steps"),
+            "summary": summary,
+        }
+        if s is None:
+            return clean({**out, "error": "the log is not readable", "figures": [], "spikes": []})
+        keep = ("creature", "scene", "difficulty", "terrain_seed", "config", "seed", "steps", "dt", "version")
+        out.update(
+            {
+                "meta": {k: s.meta.get(k) for k in keep if k in s.meta},
+                "latest": s.latest,
+                "last_step": s.last_step,
+                "truncated": s.truncated,
+                "frames": {"physics": len(s.phys_step), "training": len(s.train_step), "spikes": len(s.spike_windows)},
+                "falls": s.fall_steps[: self.cfg.max_points],
+                "resets": s.reset_steps[: self.cfg.max_points],
+                "figures": [_figure_json(f, n) for f in figures(s)],
+                "spikes": [
+                    {
+                        "index": k,
+                        "step": w.get("step"),
+                        "steps": w.get("steps"),
+                        "n_neurons": w.get("n_neurons"),
+                        "n_spikes": len(w.get("t") or ()),
+                    }
+                    for k, w in enumerate(s.spike_windows)
+                ],
+            }
+        )
+        return clean(out)
+
+    def spike_detail(self, run_id: str, index: int = -1) -> dict | None:
+        """One spike window as raster points and population rates (``/api/spikes``), or None."""
+        path = self.run_path(run_id)
+        s = self._series(path) if path is not None else None
+        if s is None or not s.spike_windows:
+            return None
+        m = len(s.spike_windows)
+        if not -m <= index < m:
+            return None
+        k = index % m
+        try:
+            w = spk.from_payload(s.spike_windows[k])
+        except spk.SpikeWindowError as e:
+            return clean({"index": k, "count": m, "error": str(e)})
+        keep = spk.thin(w, self.cfg.max_spikes)
+        starts, traces = spk.rate_traces(w, 0.01)
+        return clean(
+            {
+                "index": k,
+                "count": m,
+                "step": w.step,
+                "steps": w.steps,
+                "dt": w.dt,
+                "n_neurons": w.n_neurons,
+                "n_spikes": w.n_spikes,
+                "shown": len(keep),
+                "populations": [
+                    {"name": p.name, "start": p.start, "stop": p.stop, "kind": p.kind} for p in w.populations
+                ],
+                "rates": spk.population_rates(w),
+                "bins": {"t": starts, "rates": traces},
+                "t": w.t[keep] * w.dt,
+                "i": w.i[keep],
+            }
+        )
+
+
+def _line_json(line, n: int) -> dict:
+    x, y = downsample(line.x, line.y, n)
+    return {"label": line.label, "style": line.style, "n": len(line.x), "x": x, "y": compact(y)}
+
+
+def _figure_json(f, n: int) -> dict:
+    return {
+        "key": f.key,
+        "title": f.title,
+        "panels": [
+            {
+                "key": p.key,
+                "title": p.title,
+                "ylabel": p.ylabel,
+                "marks": p.marks,
+                "lines": [_line_json(line, n) for line in p.lines],
+            }
+            for p in f.panels
+        ],
+        "timelines": [{"key": t.key, "title": t.title, "segments": t.segments} for t in f.timelines],
+    }
+
+
+def _sqlite_tables(path: Path) -> dict | None:
+    """Row counts of every table of a results store (read-only; None if unreadable)."""
+    try:
+        con = sqlite3.connect(f"file:{path}?mode=ro", uri=True, timeout=1.0)
+    except sqlite3.Error:
+        return None
+    try:
+        names = [r[0] for r in con.execute("SELECT name FROM sqlite_master WHERE type='table' ORDER BY name")]
+        return {
+            n: con.execute(f'SELECT COUNT(*) FROM "{n.replace(chr(34), chr(34) * 2)}"').fetchone()[0] for n in names
+        }
+    except sqlite3.Error:
+        return None
+    finally:
+        con.close()
