@@ -57,9 +57,9 @@ def main(args: argparse.Namespace) -> int:
     with console.status(f"plotting {run_dir}"):
         result = plots.plot_run(from_log(log), out, cfg, args.spike_window)
     for path in result.written:
-        console.print(f"wrote {escape(str(path))}")
+        console.print(f"wrote {escape(str(path))}", soft_wrap=True)
     for note in result.notes:
-        console.print(f"[yellow]note:[/] {escape(note)}")
+        console.print(f"[yellow]note:[/] {escape(note)}", soft_wrap=True)
     if log.truncated:
         console.print(
             "[yellow]note:[/] the log ends inside a frame (still being written?); plotted its complete frames"

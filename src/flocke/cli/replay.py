@@ -108,7 +108,7 @@ def main(args: argparse.Namespace) -> int:
     with replay:
         if args.still is not None:
             step = write_still(replay, args.still, args.at)
-            console.print(f"wrote {escape(str(args.still))} (step {step:,})")
+            console.print(f"wrote {escape(str(args.still))} (step {step:,})", soft_wrap=True)
         if video is not None:
             fps = rc.fps or real_time_fps(log.meta)
             speed = fps * rc.every / real_time_fps(log.meta)
@@ -119,7 +119,8 @@ def main(args: argparse.Namespace) -> int:
             console.print(
                 f"wrote {escape(str(video))}: {n} frames at {fps:g} fps ({n / fps:.1f} s, {speed:g}x real time), "
                 f"{rc.width}x{rc.height}, "
-                f"rendered at {n / wall:.1f} frames/s ({backend})"
+                f"rendered at {n / wall:.1f} frames/s ({backend})",
+                soft_wrap=True,
             )
     return 0
 

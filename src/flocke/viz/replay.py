@@ -98,19 +98,21 @@ class Replay:
     def __len__(self) -> int:
         return len(self.frames)
 
-    def index_at(self, step: int) -> int:
-        """Index (into the replay's frames) of the last frame at or before ``step`` (the first if none)."""
-        steps = self.series.phys_step[self.frames]
-        return max(0, int(np.searchsorted(steps, step, side="right")) - 1)
+    def snapshot_at(self, step: int) -> int:
+        """Index of the last physics snapshot at or before ``step`` (the first if none)."""
+        return max(0, int(np.searchsorted(self.series.phys_step, step, side="right")) - 1)
 
-    def render(self, n: int) -> np.ndarray:
-        """Frame ``n`` of the replay as a (height, width, 3) uint8 array."""
-        k = int(self.frames[n])
+    def render_snapshot(self, k: int) -> np.ndarray:
+        """Physics snapshot ``k`` of the log as a (height, width, 3) uint8 array."""
         p = self._phys[k]
         self.data.qpos[:] = p["pos"]
         self.data.qvel[:] = p["vel"]
         mujoco.mj_forward(self.model, self.data)
         return self._renderer.render(self.data, overlay_text(self.series, k))
+
+    def render(self, n: int) -> np.ndarray:
+        """Frame ``n`` of the replay (every ``every``-th snapshot) as a (height, width, 3) uint8 array."""
+        return self.render_snapshot(int(self.frames[n]))
 
     def close(self) -> None:
         """Frees the renderer."""
@@ -176,11 +178,11 @@ def write_video(
 
 
 def write_still(replay: Replay, path: Path, step: int | None = None) -> int:
-    """Writes the frame at or before ``step`` (None = the last) as a PNG; returns its step."""
+    """Writes the snapshot at or before ``step`` (None = the last) as a PNG; returns its step."""
     iio = require_imageio()
-    n = len(replay) - 1 if step is None else replay.index_at(step)
-    img = replay.render(n)
+    k = len(replay.series.phys_step) - 1 if step is None else replay.snapshot_at(step)
+    img = replay.render_snapshot(k)
     tmp = path.with_name(f".{path.stem}.partial{path.suffix}")
     iio.imwrite(tmp, img, format="PNG")
     os.replace(tmp, path)
-    return int(replay.series.phys_step[replay.frames[n]])
+    return int(replay.series.phys_step[k])
