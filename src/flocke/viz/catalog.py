@@ -148,8 +148,8 @@ class Catalog:
         if not isinstance(run_id, str) or not run_id or "\x00" in run_id:
             return None
         parts = PurePosixPath(run_id).parts
-        if PurePosixPath(run_id).is_absolute() or ".." in parts:
-            return None
+        if PurePosixPath(run_id).is_absolute() or any(p.startswith(".") or p == "__pycache__" for p in parts):
+            return None  # no way up, and nothing the scan leaves out (hidden directories)
         path = (self.root / run_id).resolve()
         if path != self.root and self.root not in path.parents:
             return None
