@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from flocke import flog
-from flocke.config import resolve
+from flocke.config import ReplayConfig, resolve
 from flocke.train import make_env
 from flocke.viz import gl, scene
 from flocke.viz.replay import overlay_text, real_time_fps
@@ -32,7 +32,7 @@ def test_hilly_render_model_is_the_same_ground_where_the_body_goes():
     env = make_env(scene.with_terrain_seed(cfg, run_env.terrain.seed))  # … which the replay reads from the log
     assert np.array_equal(env.world.relief, run_env.world.relief)
     path = np.array([[0.0, 0.0], [6.0, -2.0]])
-    model, crop = scene.render_model(env, path, 320, 240, margin=3.0)
+    model, crop = scene.render_model(env, path, ReplayConfig(width=320, height=240, terrain_margin=3.0))
     assert crop is not None and model.nq == env.model.nq
     assert model.hfield_nrow[0] * model.hfield_ncol[0] < 0.05 * env.model.hfield_nrow[0] * env.model.hfield_ncol[0]
     # rays cast straight down hit the full and the cropped heightfield at the same height
@@ -53,7 +53,7 @@ def test_hilly_render_model_is_the_same_ground_where_the_body_goes():
         assert b == pytest.approx(a, abs=1e-9)
         heights.append(2.0 - a)
     assert np.ptp(heights) > 0.02  # the points are on relief, not on a flat pad
-    flat_model, flat_crop = scene.render_model(make_env(resolve()), path, 320, 240, margin=3.0)
+    flat_model, flat_crop = scene.render_model(make_env(resolve()), path, ReplayConfig(width=320, height=240))
     assert flat_crop is None and flat_model.nhfield == 0
 
 

@@ -165,6 +165,8 @@ class ReplayConfig:
     every: int = 1  # render every Nth physics snapshot
     shadows: bool = True  # shadow pass (software GL: about half the frame time)
     reflections: bool = True  # floor reflection pass
+    shadow_size: int = 2048  # pixels per side of the shadow map (MuJoCo's default 4096 costs a third more)
+    multisample: int = 4  # multisample anti-aliasing samples (0 = off, about twice as fast in software GL)
     terrain_margin: float = 10.0  # m of heightfield rendered around the path (the rest of the relief is not drawn)
     quality: int = 7  # imageio-ffmpeg quality, 0 (worst) … 10 (best)
 

@@ -33,7 +33,9 @@ def add_parser(sub, name: str) -> None:
     p.add_argument("--every", type=int, help="use every Nth physics snapshot: N times faster playback (default 1)")
     p.add_argument("--still", type=Path, metavar="PNG", help="also (or only) write one frame as a PNG")
     p.add_argument("--at", type=int, metavar="STEP", help="step of the still (default the last snapshot)")
-    p.add_argument("--fast", action="store_true", help="no shadows or reflections (about 3x faster in software GL)")
+    p.add_argument(
+        "--fast", action="store_true", help="no shadows, reflections or anti-aliasing (about 5x faster in software GL)"
+    )
     p.set_defaults(handler=main)
 
 
@@ -44,7 +46,7 @@ def _settings(args: argparse.Namespace):
     rc = ReplayConfig()
     changes = {k: getattr(args, k) for k in ("width", "height", "every", "fps") if getattr(args, k) is not None}
     if args.fast:
-        changes.update(shadows=False, reflections=False)
+        changes.update(shadows=False, reflections=False, multisample=0)
     rc = dataclasses.replace(rc, **changes)
     for key in ("width", "height"):
         v = getattr(rc, key)

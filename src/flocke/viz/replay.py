@@ -87,7 +87,7 @@ class Replay:
                     f"(qpos {nq}, qvel {nv}): the log and config.json disagree"
                 )
             xy = np.column_stack([s.x[self.frames], s.y[self.frames]])
-            self.model, self.crop = scene.render_model(env, xy, rc.width, rc.height, rc.terrain_margin)
+            self.model, self.crop = scene.render_model(env, xy, rc)
         finally:
             env.close()
         self.data = mujoco.MjData(self.model)

@@ -15,7 +15,7 @@ import numpy as np
 
 from flocke.body.terrain import BASE_DEPTH, HALF_EXTENT, RESOLUTION, set_relief
 from flocke.body.world import build_spec
-from flocke.config import RunConfig
+from flocke.config import ReplayConfig, RunConfig
 
 
 @dataclasses.dataclass(frozen=True)
@@ -68,16 +68,14 @@ def with_terrain_seed(cfg: RunConfig, seed: int | None) -> RunConfig:
     return dataclasses.replace(cfg, terrain=dataclasses.replace(cfg.terrain, seed=int(seed)))
 
 
-def render_model(
-    env, path_xy: np.ndarray, width: int, height: int, margin: float
-) -> tuple[mujoco.MjModel, Crop | None]:
+def render_model(env, path_xy: np.ndarray, rc: ReplayConfig) -> tuple[mujoco.MjModel, Crop | None]:
     """A model that looks like ``env``'s world, for drawing a path through it.
 
     Args:
         env: the run's `QuadrupedEnv` (from `flocke.train.make_env`): body, terrain and relief.
         path_xy: (k, 2) trunk positions the replay visits (m).
-        width, height: frame size (sets the offscreen buffer).
-        margin: m of relief kept around the path.
+        rc: frame size (the offscreen buffer), shadow-map size, multisampling and the
+            margin of relief (m) kept around the path.
 
     Returns:
         (model, crop): the compiled render model (same qpos layout as ``env.model``) and the
@@ -85,11 +83,13 @@ def render_model(
     """
     world = env.world
     spec = build_spec(world.morphology, world.terrain)
-    spec.visual.global_.offwidth = max(int(width), 1)
-    spec.visual.global_.offheight = max(int(height), 1)
+    spec.visual.global_.offwidth = max(int(rc.width), 1)
+    spec.visual.global_.offheight = max(int(rc.height), 1)
+    spec.visual.quality.shadowsize = int(rc.shadow_size)
+    spec.visual.quality.offsamples = int(rc.multisample)
     crop = None
     if world.terrain.has_relief:
-        crop = crop_around(path_xy, margin, world.relief.shape[0])
+        crop = crop_around(path_xy, rc.terrain_margin, world.relief.shape[0])
         hf = spec.hfield("terrain")
         hf.nrow, hf.ncol = crop.r1 - crop.r0 + 1, crop.c1 - crop.c0 + 1
         hx, hy = crop.half_size
