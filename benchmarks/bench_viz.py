@@ -4,8 +4,9 @@ Prints JSON:
 
 - ``replay``: frames/s of `flocke replay`'s pipeline (set state, ``mj_forward``, render with
   the overlay, H.264 encode) over every physics snapshot of a fresh 10,000-step Go2 run
-  (1,000 frames), at the default 960×540 with shadows and reflections, and with ``--fast``;
-  wall-clock time of this process, so other load on the machine slows it.
+  (1,000 frames), at the default 960×540 with shadows, reflections and 4× multisampling,
+  and with ``--fast``; per wall-clock second (other load on the machine slows it) and per
+  CPU second of this process (the renderer; the encoder runs in ffmpeg's own process).
 - ``dashboard``: headless Chromium (Debian's) loading the page of a directory of 80 runs
   (four sweeps of 20 copies of one real 2,000-step run, with edited summaries): ms from
   navigation start to the run list being rendered (the page's ``runs-rendered`` mark) and
@@ -61,9 +62,9 @@ def bench_replay(tmp: Path) -> dict:
         t0 = time.perf_counter()
         with Replay(run, cfg, log, rc, backend) as replay:
             setup = time.perf_counter() - t0
-            t1 = time.perf_counter()
+            t1, c1 = time.perf_counter(), time.process_time()
             n = write_video(replay, tmp / f"{name}.mp4", real_time_fps(log.meta), rc.quality)
-            wall = time.perf_counter() - t1
+            wall, cpu = time.perf_counter() - t1, time.process_time() - c1
         out[name] = {
             "size": f"{rc.width}x{rc.height}",
             "shadows": rc.shadows,
@@ -73,6 +74,8 @@ def bench_replay(tmp: Path) -> dict:
             "setup_s": round(setup, 2),
             "render_encode_s": round(wall, 1),
             "frames_per_s": round(n / wall, 1),
+            "render_cpu_s": round(cpu, 1),  # this process (MuJoCo + llvmpipe threads), not the ffmpeg encoder
+            "frames_per_cpu_s": round(n / cpu, 1),
             "mp4_bytes": (tmp / f"{name}.mp4").stat().st_size,
         }
     return out
@@ -142,7 +145,7 @@ def bench_dashboard(tmp: Path, repeats: int) -> dict:
             detail_ms = (time.perf_counter() - t0) * 1000
             points = d.execute_script("return window.flockeDashboard.pointCount()")
     finally:
-        proc.send_signal(signal.SIGINT)
+        proc.send_signal(signal.SIGTERM)
         proc.wait(timeout=20)
     cold, warm = loads[0], loads[1:]
     return {

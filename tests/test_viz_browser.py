@@ -92,7 +92,7 @@ def test_real_run_and_live_run_in_chromium(tmp_path):
             severe = [e for e in d.get_log("browser") if e.get("level") == "SEVERE"]
             assert not severe, severe
     finally:
-        proc.send_signal(signal.SIGINT)
+        proc.send_signal(signal.SIGTERM)
         try:
             assert proc.wait(timeout=20) == 0
         finally:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import signal
 from pathlib import Path
 
 from rich.markup import escape
@@ -61,10 +62,20 @@ def main(args: argparse.Namespace) -> int:
         soft_wrap=True,
     )
     console.file.flush()
+    previous = signal.signal(signal.SIGTERM, _stop)  # `kill` stops it as cleanly as Ctrl-C
     try:
         server.serve_forever(poll_interval=0.25)
-    except KeyboardInterrupt:
+    except (KeyboardInterrupt, _Stopped):
         console.print("dashboard stopped")
     finally:
+        signal.signal(signal.SIGTERM, previous)
         server.server_close()
     return 0
+
+
+class _Stopped(Exception):
+    """SIGTERM arrived."""
+
+
+def _stop(signum, frame) -> None:
+    raise _Stopped
