@@ -63,7 +63,7 @@ def bench_replay(tmp: Path) -> dict:
         with Replay(run, cfg, log, rc, backend) as replay:
             setup = time.perf_counter() - t0
             t1, c1 = time.perf_counter(), time.process_time()
-            n = write_video(replay, tmp / f"{name}.mp4", real_time_fps(log.meta), rc.quality)
+            n = write_video(replay, tmp / f"{name}.mp4", real_time_fps(log.meta), rc.quality, preset=rc.preset)
             wall, cpu = time.perf_counter() - t1, time.process_time() - c1
         out[name] = {
             "size": f"{rc.width}x{rc.height}",

@@ -168,7 +168,8 @@ class ReplayConfig:
     shadow_size: int = 2048  # pixels per side of the shadow map (MuJoCo's default 4096 costs a third more)
     multisample: int = 4  # multisample anti-aliasing samples (0 = off, about twice as fast in software GL)
     terrain_margin: float = 10.0  # m of heightfield rendered around the path (the rest of the relief is not drawn)
-    quality: int = 7  # imageio-ffmpeg quality, 0 (worst) … 10 (best)
+    quality: int = 6  # imageio-ffmpeg quality, 0 (worst) … 10 (best); 6 ≈ x264 CRF 20
+    preset: str = "veryfast"  # x264 preset: veryfast encodes 2.5x cheaper than medium at ~10 % more bytes
 
 
 @dataclass(frozen=True)

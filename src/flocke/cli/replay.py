@@ -116,7 +116,7 @@ def main(args: argparse.Namespace) -> int:
             speed = fps * rc.every / real_time_fps(log.meta)
             t0 = time.perf_counter()
             with FrameProgress(len(replay), f"replay {cfg.body.name}") as cb:
-                n = write_video(replay, video, fps, rc.quality, cb)
+                n = write_video(replay, video, fps, rc.quality, cb, rc.preset)
             wall = time.perf_counter() - t0
             console.print(
                 f"wrote {escape(str(video))}: {n} frames at {fps:g} fps ({n / fps:.1f} s, {speed:g}x real time), "

@@ -136,7 +136,12 @@ def real_time_fps(meta: dict) -> float:
 
 
 def write_video(
-    replay: Replay, path: Path, fps: float, quality: int, progress: Callable[[int], None] | None = None
+    replay: Replay,
+    path: Path,
+    fps: float,
+    quality: int,
+    progress: Callable[[int], None] | None = None,
+    preset: str = "veryfast",
 ) -> int:
     """Encodes every frame of ``replay`` to an H.264 MP4 at ``path``; returns the frame count.
 
@@ -149,6 +154,7 @@ def write_video(
         fps: frames per second.
         quality: imageio-ffmpeg quality 0 … 10.
         progress: called with the number of frames done after each frame.
+        preset: x264 speed preset (``ultrafast`` … ``veryslow``).
     """
     iio = require_imageio()
     tmp = path.with_name(f".{path.stem}.partial{path.suffix}")
@@ -162,6 +168,7 @@ def write_video(
         pixelformat="yuv420p",
         macro_block_size=2,
         ffmpeg_log_level="error",
+        output_params=["-preset", preset],
     )
     try:
         for n in range(len(replay)):
