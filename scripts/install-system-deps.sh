@@ -8,6 +8,7 @@ dpkg -s libegl-mesa0 >/dev/null 2>&1 || need+=(libegl-mesa0 libegl1)
 dpkg -s libosmesa6 >/dev/null 2>&1 || need+=(libosmesa6)
 command -v chromium >/dev/null 2>&1 || need+=(chromium)
 command -v chromedriver >/dev/null 2>&1 || need+=(chromium-driver)
+dpkg -s fonts-dejavu-core >/dev/null 2>&1 || need+=(fonts-dejavu-core)  # legible text in the dashboard screenshots
 command -v ffmpeg >/dev/null 2>&1 || true  # video encoding uses imageio-ffmpeg's own binary
 [ ${#need[@]} -eq 0 ] && exit 0
 if [ "$(id -u)" -eq 0 ] && command -v apt-get >/dev/null 2>&1; then

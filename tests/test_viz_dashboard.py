@@ -6,6 +6,8 @@ import json
 import os
 import shutil
 import sqlite3
+import subprocess
+import sys
 import threading
 import time
 import urllib.error
@@ -203,3 +205,28 @@ def test_the_command_refuses_bad_input(tmp_path):
         (tmp_path / "f").write_text("x")
         r = flocke_cli("dashboard", *args)
         assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1, args
+
+
+def test_dashboard_and_help_work_without_the_viz_extra(synthetic_run):
+    code = f"""
+import sys
+class Block:
+    def find_spec(self, name, path=None, target=None):
+        if name.split(".")[0] in ("matplotlib", "imageio", "imageio_ffmpeg"):
+            raise ImportError("blocked: " + name)
+sys.meta_path.insert(0, Block())
+from pathlib import Path
+from flocke.cli import build_parser
+from flocke.config import DashboardConfig
+from flocke.viz.catalog import Catalog
+from flocke.viz.dashboard import static_files
+build_parser()
+root = Path({str(synthetic_run.parent)!r})
+cat = Catalog(root, DashboardConfig())
+assert cat.listing()["runs"][0]["status"] == "done"
+assert cat.run_detail({synthetic_run.name!r})["figures"]
+assert "app.js" in static_files()
+assert not any(m.startswith(("matplotlib", "imageio")) for m in sys.modules)
+"""
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
