@@ -230,3 +230,21 @@ assert not any(m.startswith(("matplotlib", "imageio")) for m in sys.modules)
 """
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
+
+
+def test_odd_frames_and_server_errors_are_answered(serve, tmp_path, monkeypatch):
+    root = tmp_path / "odd"
+    run = write_synthetic_run(root / "r", steps=1000, spikes=0)
+    with flog.FlogWriter(run / "log.flog", synthetic_meta(1000), append=True) as w:
+        w.write(flog.TRAINING, 6.0, {**training_frame(1100), "blob": b"\x00\x01", "nan": float("nan")})
+    get = serve(root)
+    status, d = get("/api/run?id=r")
+    assert status == 200 and d["latest"]["blob"] == "<2 bytes>" and d["latest"]["nan"] is None
+
+    def broken(self):
+        raise OSError("disk gone")
+
+    monkeypatch.setattr(Catalog, "listing", broken)
+    status, d = get("/api/runs")
+    assert status == 500 and "disk gone" in d["error"]
+    assert get("/api/run?id=r")[0] == 200  # and the server keeps serving

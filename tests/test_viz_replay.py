@@ -115,6 +115,7 @@ def _one_line_exit_2(r):
         (["--out", "x.avi"], ".mp4"),
         (["--still", "x.jpg"], ".png"),
         (["--out", "no/such/dir/x.mp4"], "does not exist"),
+        (["--at", "100"], "--still"),
     ],
 )
 def test_bad_settings_exit_2(short_run, args, needle, tmp_path):

@@ -85,6 +85,8 @@ def main(args: argparse.Namespace) -> int:
 
     run_dir = require_run_dir(args.run_dir)
     rc = _settings(args)
+    if args.at is not None and args.still is None:
+        raise UsageError("--at chooses the step of a --still; give --still PNG too")
     video = args.out if args.out is not None else (None if args.still else run_dir / "replay.mp4")
     if video is not None:
         _check_target(video, ".mp4", "--out")

@@ -93,7 +93,7 @@ def _read_json(path: Path) -> dict | None:
 
 
 def clean(v: Any) -> Any:
-    """JSON-safe copy: numpy to Python values, non-finite floats to None."""
+    """JSON-safe copy: numpy to Python values, non-finite floats to None, binary blobs to a placeholder."""
     if isinstance(v, dict):
         return {str(k): clean(x) for k, x in v.items()}
     if isinstance(v, list | tuple):
@@ -104,6 +104,8 @@ def clean(v: Any) -> Any:
         return clean(v.item())
     if isinstance(v, float) and not math.isfinite(v):
         return None
+    if isinstance(v, bytes | bytearray):
+        return f"<{len(v)} bytes>"
     return v
 
 

@@ -136,6 +136,8 @@ class Handler(BaseHTTPRequestHandler):
             return self._error(HTTPStatus.NOT_FOUND, f"no page {path!r}")
         except (BrokenPipeError, ConnectionResetError):
             return None
+        except Exception as e:  # a file that changed under us, an odd log: answer, keep serving
+            return self._error(HTTPStatus.INTERNAL_SERVER_ERROR, f"{type(e).__name__}: {e}")
 
     def _int(self, q: dict, key: str, default: int) -> int | None:
         try:

@@ -10,6 +10,8 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
+from flocke.viz.gl import GLBackendError
+
 
 def font_scale(height: int) -> mujoco.mjtFontScale:
     """MuJoCo font scale that reads well at a frame height of ``height`` pixels."""
@@ -47,8 +49,12 @@ class Offscreen:
         if cam_id < 0:
             raise ValueError(f"the model has no camera {camera!r}")
         self.model, self.width, self.height = model, width, height
-        self._gl = gl_context_class(width, height)
-        self._gl.make_current()
+        self._con = self._gl = None
+        try:
+            self._gl = gl_context_class(width, height)
+            self._gl.make_current()
+        except Exception as e:  # the backends raise RuntimeError, ctypes and PyOpenGL errors
+            raise GLBackendError(f"cannot create a {width}x{height} OpenGL context: {e}") from None
         self._con = mujoco.MjrContext(model, font_scale(height).value)
         mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN.value, self._con)
         self._scene = mujoco.MjvScene(model, maxgeom=10_000)

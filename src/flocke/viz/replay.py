@@ -46,7 +46,7 @@ def overlay_text(s: RunSeries, k: int) -> tuple[str, str]:
             f"{step:,}",
             f"{step * dt:.1f} s",
             f"{s.distance[k]:.2f} m (max {s.max_distance[k]:.2f})",
-            f"{s.speed[k]:+.2f} m/s",
+            f"{s.speed[k]:+.2f} m/s" if math.isfinite(s.speed[k]) else "-",
             behavior or "-",
             "-" if not math.isfinite(w) else f"{w:.3f}",
             f"{falls}" + (f" (resets {resets})" if resets else ""),
@@ -178,8 +178,10 @@ def write_video(
         writer.close()
         os.replace(tmp, path)
     except BaseException:
-        writer.close()
-        tmp.unlink(missing_ok=True)
+        try:
+            writer.close()
+        finally:
+            tmp.unlink(missing_ok=True)
         raise
     return len(replay)
 
