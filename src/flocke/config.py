@@ -1,9 +1,11 @@
 """Every configurable number of a run, with its default, in one place.
 
 Configurations A, B and C (paper §4.2) are data: `PRESETS` maps each letter to overrides
-of these defaults. A run's configuration is resolved as defaults → the body's defaults
-(`flocke.body.registry.CONFIG_DEFAULTS`) → preset → config file (TOML or JSON) →
-command-line flags, and written to the run directory as ``config.json``.
+of these defaults; `BASELINES` names the non-biological controllers (``ppo``, paper §4.3),
+which run on the same environment with the same metrics. A run's configuration is resolved
+as defaults → the body's defaults (`flocke.body.registry.CONFIG_DEFAULTS`) → preset →
+config file (TOML or JSON) → command-line flags, and written to the run directory as
+``config.json``.
 """
 
 from __future__ import annotations
@@ -130,10 +132,33 @@ class LogConfig:
 
 
 @dataclass(frozen=True)
+class PPOConfig:
+    """The PPO baseline (paper §4.3): Stable-Baselines3 PPO, its defaults written out.
+
+    The paper names lr 3e-4, clip 0.2, minibatch 64 and 2048 steps per update and keeps
+    every other setting at the library default; those defaults are the values below.
+    """
+
+    learning_rate: float = 3e-4
+    clip_range: float = 0.2
+    batch_size: int = 64  # minibatch size
+    n_steps: int = 2048  # environment steps per policy update
+    n_epochs: int = 10  # passes over each rollout
+    gamma: float = 0.99
+    gae_lambda: float = 0.95
+    ent_coef: float = 0.0
+    vf_coef: float = 0.5
+    max_grad_norm: float = 0.5
+    net_width: int = 64  # units per hidden layer of the policy and the value network (tanh)
+    net_depth: int = 2  # hidden layers of each
+    log_std_init: float = 0.0  # initial log standard deviation of the Gaussian policy
+
+
+@dataclass(frozen=True)
 class RunConfig:
     """One run: a body on a terrain driven by a brain configuration for a number of steps."""
 
-    config: str = "A"  # preset: A | B | C
+    config: str = "A"  # preset (A | B | C) or baseline (ppo)
     steps: int = 10_000  # simulation steps (5 ms each)
     seed: int = 0  # seeds every random draw of the run
     body: BodyConfig = field(default_factory=BodyConfig)
@@ -141,12 +166,33 @@ class RunConfig:
     env: EnvConfig = field(default_factory=EnvConfig)
     brain: BrainConfig = field(default_factory=BrainConfig)
     log: LogConfig = field(default_factory=LogConfig)
+    ppo: PPOConfig = field(default_factory=PPOConfig)
 
 
 # Configurations as data (paper §4.2): overrides of the defaults above, by dotted key.
 PRESETS: dict[str, dict[str, Any]] = {
     "A": {},
 }
+
+# Baselines: controllers other than the brain, run by `flocke.train.train` on the same
+# environment and measured by the same metrics (the PPO baseline, paper §4.3).
+BASELINES: dict[str, dict[str, Any]] = {
+    "ppo": {},
+}
+
+
+def config_names() -> list[str]:
+    """Every configuration a run can name: the presets, then the baselines."""
+    return [*PRESETS, *BASELINES]
+
+
+def _config_changes(letter: Any) -> dict[str, Any]:
+    """The overrides of preset or baseline ``letter``; raises `ConfigError` if unknown."""
+    if isinstance(letter, str) and letter in PRESETS:
+        return PRESETS[letter]
+    if isinstance(letter, str) and letter in BASELINES:
+        return BASELINES[letter]
+    raise ConfigError(f"unknown config {letter!r} (known: {', '.join(config_names())})")
 
 
 # --------------------------------------------------------------------------- resolution
@@ -250,8 +296,7 @@ def validate(cfg: RunConfig) -> RunConfig:
     from flocke.body.registry import body_names
     from flocke.body.terrain import make_terrain
 
-    if cfg.config not in PRESETS:
-        raise ConfigError(f"unknown config {cfg.config!r} (known: {', '.join(PRESETS)})")
+    _config_changes(cfg.config)
     if cfg.body.name not in body_names():
         raise ConfigError(f"unknown body {cfg.body.name!r} (known: {', '.join(body_names())})")
     if cfg.steps <= 0:
@@ -269,6 +314,14 @@ def validate(cfg: RunConfig) -> RunConfig:
     g = cfg.brain.gate
     if not 0.0 <= g.w_min < g.w_max <= 1.0:
         raise ConfigError(f"gate weights need 0 <= w_min < w_max <= 1, got {g.w_min}, {g.w_max}")
+    p = cfg.ppo
+    for name in ("n_steps", "batch_size", "n_epochs", "net_width", "net_depth"):
+        if getattr(p, name) <= 0:
+            raise ConfigError(f"ppo.{name} must be a positive integer, got {getattr(p, name)}")
+    if p.batch_size > p.n_steps:
+        raise ConfigError(f"ppo.batch_size ({p.batch_size}) must not exceed ppo.n_steps ({p.n_steps})")
+    if p.learning_rate <= 0 or p.clip_range <= 0:
+        raise ConfigError("ppo.learning_rate and ppo.clip_range must be positive")
     return cfg
 
 
@@ -276,19 +329,18 @@ def resolve(config: str | None = None, file: str | Path | None = None, **flags: 
     """Defaults → body defaults → preset → config file → flags, validated.
 
     Args:
-        config: preset letter (None = the file's or the default).
+        config: preset letter or baseline name (None = the file's or the default).
         file: optional TOML/JSON file of overrides.
         **flags: dotted-key overrides from the command line (None values are ignored).
     """
     file_changes = load_config_file(file) if file is not None else {}
     letter = config or file_changes.get("config") or RunConfig().config
-    if not isinstance(letter, str) or letter not in PRESETS:
-        raise ConfigError(f"unknown config {letter!r} (known: {', '.join(PRESETS)})")
+    preset = _config_changes(letter)
     from flocke.body.registry import CONFIG_DEFAULTS
 
     body = flags.get("body.name") or (file_changes.get("body") or {}).get("name") or RunConfig().body.name
     cfg = override(RunConfig(), CONFIG_DEFAULTS.get(body, {}))
-    cfg = override(cfg, PRESETS[letter])
+    cfg = override(cfg, preset)
     cfg = override(cfg, file_changes)
     cfg = override(cfg, {k: v for k, v in flags.items() if v is not None})
     cfg = dataclasses.replace(cfg, config=letter)

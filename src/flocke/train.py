@@ -1,6 +1,8 @@
 """One run: environment + brain + metrics + FLOG log, resumable from a checkpoint.
 
 The same loop serves every configuration; what differs is the brain the preset composes.
+The PPO baseline (``config = "ppo"``) has its own learner loop (`flocke.experiments.ppo`)
+but writes the same run directory with the frame and summary definitions of this module.
 """
 
 from __future__ import annotations
@@ -17,7 +19,7 @@ import numpy as np
 from flocke import __version__, checkpoint, flog
 from flocke.body.env import QuadrupedEnv
 from flocke.brain import Brain
-from flocke.config import RunConfig, from_dict, to_dict
+from flocke.config import BASELINES, RunConfig, from_dict, to_dict
 from flocke.metrics import RunMetrics
 
 CONFIG_FILE = "config.json"
@@ -65,24 +67,92 @@ def log_meta(cfg: RunConfig, env: QuadrupedEnv) -> dict:
 
 
 @dataclass
-class _Window:
-    """Sums over the current training-stats window."""
+class StatsWindow:
+    """Sums over the current training-stats window (mean reward and forward velocity)."""
 
     reward: float = 0.0
     v_forward: float = 0.0
     n: int = 0
 
     def add(self, reward: float, v: float) -> None:
+        """Adds one step's reward and forward velocity (m/s)."""
         self.reward += reward
         self.v_forward += v
         self.n += 1
 
     def take(self) -> tuple[float, float]:
+        """(mean reward, mean forward velocity) of the window, which then starts afresh."""
         n = max(1, self.n)
         out = (self.reward / n, self.v_forward / n)
         self.reward = self.v_forward = 0.0
         self.n = 0
         return out
+
+
+def physics_frame(env: QuadrupedEnv, step: int, info: dict) -> dict:
+    """A FLOG creature-physics frame of the environment's current state.
+
+    Args:
+        env: the environment (its MuJoCo data is read).
+        step: the run's step count.
+        info: the ``info`` of that step.
+    """
+    d = env.data
+    return {
+        "step": step,
+        "x": info["x"],
+        "y": info["y"],
+        "heading": info["heading"],
+        "speed": info["v_forward"],
+        "pos": d.qpos.tolist(),
+        "vel": d.qvel.tolist(),
+        "com": d.subtree_com[env.world.trunk_id].tolist(),
+    }
+
+
+def metrics_frame(metrics: RunMetrics, window: StatsWindow, step: int, info: dict) -> dict:
+    """The part of a FLOG training frame every controller shares (metrics and window means).
+
+    Args:
+        metrics: the run's metrics so far.
+        window: the current stats window (emptied by this call).
+        step: the run's step count.
+        info: the ``info`` of that step.
+    """
+    reward, vel = window.take()
+    return {
+        "step": step,
+        "distance": metrics.distance,
+        "max_distance": metrics.max_distance,
+        "falls": metrics.falls,
+        "reward": reward,
+        "upright": info["upright"],
+        "is_fallen": info["is_fallen"],
+        "vel_mps": vel,
+        "resets": info["resets"],
+    }
+
+
+def summary_head(cfg: RunConfig, env: QuadrupedEnv, steps: int, wall_s: float, steps_run: int) -> dict:
+    """The identifying and timing fields that open every run's summary.
+
+    Args:
+        cfg: the run's configuration.
+        env: its environment (for the terrain's resolved difficulty).
+        steps: total steps of the run.
+        wall_s: wall time of this invocation's loop (s).
+        steps_run: steps this invocation ran (less than ``steps`` after a resume).
+    """
+    return {
+        "body": cfg.body.name,
+        "config": cfg.config,
+        "terrain": cfg.terrain.name,
+        "difficulty": env.terrain.difficulty,
+        "seed": cfg.seed,
+        "steps": steps,
+        "wall_s": round(wall_s, 3),
+        "steps_per_s": round(steps_run / wall_s, 1) if wall_s > 0 else None,
+    }
 
 
 class Run:
@@ -98,7 +168,7 @@ class Run:
         self.brain = Brain(cfg.brain, self.env.morphology, self.env.dt, cfg.seed)
         self.metrics = RunMetrics()
         self.behavior_steps: Counter[str] = Counter()
-        self.window = _Window()
+        self.window = StatsWindow()
         self.step = 0
         self.obs, self.info = self.env.reset(seed=cfg.seed)
         self.reward = 0.0
@@ -148,7 +218,7 @@ class Run:
             self.behavior_steps[tele["behavior"]] += 1
             self._competence_tail.append(tele["actor_competence"])
             if self.step % phys_every == 0:
-                log.write(flog.PHYSICS, self.step * dt, self._physics_frame(info))
+                log.write(flog.PHYSICS, self.step * dt, physics_frame(env, self.step, info))
             if self.step % stats_every == 0:
                 log.write(flog.TRAINING, self.step * dt, self._training_frame(info, tele))
                 log.flush()
@@ -157,33 +227,8 @@ class Run:
             self.reward = reward
         self.obs, self.info = obs, info
 
-    def _physics_frame(self, info: dict) -> dict:
-        d = self.env.data
-        return {
-            "step": self.step,
-            "x": info["x"],
-            "y": info["y"],
-            "heading": info["heading"],
-            "speed": info["v_forward"],
-            "pos": d.qpos.tolist(),
-            "vel": d.qvel.tolist(),
-            "com": d.subtree_com[self.env.world.trunk_id].tolist(),
-        }
-
     def _training_frame(self, info: dict, tele: dict) -> dict:
-        m = self.metrics
-        reward, vel = self.window.take()
-        frame = {
-            "step": self.step,
-            "distance": m.distance,
-            "max_distance": m.max_distance,
-            "falls": m.falls,
-            "reward": reward,
-            "upright": info["upright"],
-            "is_fallen": info["is_fallen"],
-            "vel_mps": vel,
-            "resets": info["resets"],
-        }
+        frame = metrics_frame(self.metrics, self.window, self.step, info)
         frame.update(tele)
         return frame
 
@@ -192,16 +237,7 @@ class Run:
         cfg, tele = self.cfg, self.brain.telemetry()
         total = sum(self.behavior_steps.values()) or 1
         tail = self._competence_tail
-        out = {
-            "body": cfg.body.name,
-            "config": cfg.config,
-            "terrain": cfg.terrain.name,
-            "difficulty": self.env.terrain.difficulty,
-            "seed": cfg.seed,
-            "steps": self.step,
-            "wall_s": round(wall_s, 3),
-            "steps_per_s": round(steps_run / wall_s, 1) if wall_s > 0 else None,
-        }
+        out = summary_head(cfg, self.env, self.step, wall_s, steps_run)
         out.update(self.metrics.summary())
         out.update(
             {
@@ -227,13 +263,17 @@ def train(cfg: RunConfig, out: str | Path, progress: ProgressFn | None = None, r
         progress: called every few hundred steps with (step, {"distance", "falls"}).
         resume: continue from ``out``'s checkpoint instead of starting afresh.
     """
+    if cfg.config in BASELINES:  # the PPO baseline: its own learner, the same run directory
+        from flocke.experiments.ppo import train_ppo
+
+        return train_ppo(cfg, out, progress, resume)
     out = Path(out)
     run = Run(cfg, out)
     if resume:
         run.load_state_dict(checkpoint.load(out / CHECKPOINT_FILE))
         log = flog.FlogWriter(out / LOG_FILE, log_meta(cfg, run.env), append=True)
     else:
-        (out / CONFIG_FILE).write_text(json.dumps(to_dict(cfg), indent=2) + "\n")
+        write_run_config(out, cfg)
         log = flog.FlogWriter(out / LOG_FILE, log_meta(cfg, run.env))
     start_step = run.step
     t0 = time.perf_counter()
@@ -243,12 +283,22 @@ def train(cfg: RunConfig, out: str | Path, progress: ProgressFn | None = None, r
         log.close()
     wall = time.perf_counter() - t0
     if resume:
-        (out / CONFIG_FILE).write_text(json.dumps(to_dict(cfg), indent=2) + "\n")
+        write_run_config(out, cfg)
     if cfg.log.checkpoint:
         checkpoint.save(out / CHECKPOINT_FILE, run.state_dict())
     summary = run.summary(wall, run.step - start_step)
-    (out / SUMMARY_FILE).write_text(json.dumps(summary, indent=2) + "\n")
+    write_summary(out, summary)
     return summary
+
+
+def write_run_config(out: Path, cfg: RunConfig) -> None:
+    """Writes the resolved configuration as ``config.json`` into run directory ``out``."""
+    (out / CONFIG_FILE).write_text(json.dumps(to_dict(cfg), indent=2) + "\n")
+
+
+def write_summary(out: Path, summary: dict) -> None:
+    """Writes ``summary.json`` into run directory ``out``."""
+    (out / SUMMARY_FILE).write_text(json.dumps(summary, indent=2) + "\n")
 
 
 def load_run_config(run_dir: str | Path) -> RunConfig:

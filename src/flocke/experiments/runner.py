@@ -1,0 +1,305 @@
+"""Runs a sweep into a directory, crash-safely.
+
+Layout of a sweep directory::
+
+    results.sqlite          the store (`flocke.experiments.store`)
+    <run name>/             one finished run: config.json, log.flog, summary.json, checkpoint
+    .tmp/<run name>.<n>/    a run in progress (session n); renamed into place when done
+    .lock                   held (flock) by the sweep running in the directory
+
+Guarantees: a run directory exists only once the run finished (written in ``.tmp`` and
+renamed, an atomic step); the store marks it done right after. Rerunning a sweep skips
+every finished run; runs left queued, running (by a sweep that died, even by SIGKILL) or
+failed are run again; a run directory that was renamed into place just before a crash is
+recognised by its configuration and adopted without running it again. A run that raises
+is recorded as failed with its traceback, and the others go on.
+"""
+
+from __future__ import annotations
+
+import fcntl
+import json
+import os
+import platform
+import shutil
+import sys
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from importlib import metadata
+from pathlib import Path
+
+from flocke import __version__
+from flocke.config import ConfigError, to_dict
+from flocke.experiments.backends import Job, LocalBackend
+from flocke.experiments.estimates import CostModel, InFlight, Timed, eta_seconds, order_longest_first
+from flocke.experiments.store import Store
+from flocke.experiments.sweep import RunSpec, Sweep, config_key
+from flocke.train import CONFIG_FILE, SUMMARY_FILE
+
+TMP_DIR = ".tmp"
+LOCK_FILE = ".lock"
+
+
+class SweepBusy(ConfigError):
+    """Another sweep is running in the same directory."""
+
+
+@dataclass
+class Running:
+    """A run in flight, as the progress display sees it."""
+
+    name: str
+    label: str
+    body: str
+    config: str
+    steps: int
+    started: float
+    step: int = 0
+
+
+@dataclass
+class SweepState:
+    """What the progress display shows; updated by the coordinator after every event.
+
+    Attributes:
+        total: runs of this sweep; skipped: finished before this session;
+        done, failed: in this session; running: key → `Running`; eta_s: estimated
+        seconds left (None while unknown); last_error: first line of the latest failure.
+    """
+
+    total: int
+    skipped: int
+    workers: int
+    done: int = 0
+    failed: int = 0
+    running: dict[str, Running] = field(default_factory=dict)
+    eta_s: float | None = None
+    last_error: str = ""
+
+
+@dataclass(frozen=True)
+class SweepResult:
+    """The outcome of one sweep invocation."""
+
+    directory: Path
+    session: int
+    total: int
+    skipped: int
+    done: int
+    failed: int
+    wall_s: float
+
+
+def machine() -> dict:
+    """The machine a sweep ran on (for the report)."""
+    cpu = platform.processor() or platform.machine()
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    try:
+        mem_gb = round(os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES") / 2**30, 1)
+    except (ValueError, OSError, AttributeError):
+        mem_gb = None
+    versions = {}
+    for pkg in ("mujoco", "numpy", "numba", "torch", "stable-baselines3", "ray"):
+        try:
+            versions[pkg] = metadata.version(pkg)
+        except metadata.PackageNotFoundError:
+            pass
+    return {
+        "host": platform.node(),
+        "platform": platform.platform(),
+        "cpu": cpu,
+        "cores": os.cpu_count(),
+        "memory_gb": mem_gb,
+        "python": sys.version.split()[0],
+        "flocke": __version__,
+        "packages": versions,
+    }
+
+
+class _Lock:
+    """An exclusive lock on a sweep directory (released by the OS when the holder dies)."""
+
+    def __init__(self, directory: Path):
+        self.path = directory / LOCK_FILE
+        self._f = None
+
+    def __enter__(self) -> _Lock:
+        f = open(self.path, "a+")  # held for the sweep's lifetime
+        try:
+            fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            f.seek(0)
+            holder = f.read().strip() or "?"
+            f.close()
+            where = str(self.path.parent)
+            raise SweepBusy(f"sweep directory {where!r} is in use by another sweep (pid {holder})") from None
+        f.truncate(0)
+        f.write(str(os.getpid()))
+        f.flush()
+        self._f = f
+        return self
+
+    def __exit__(self, *exc) -> None:
+        if self._f is not None:
+            self._f.close()
+
+
+def is_sweep_dir(directory: Path) -> bool:
+    """Whether ``directory`` holds a sweep's store."""
+    from flocke.experiments.store import STORE_FILE
+
+    return (directory / STORE_FILE).is_file()
+
+
+def _adoptable(run_dir: Path, key: str) -> dict | None:
+    """The summary of a complete run directory whose configuration hashes to ``key``, else None."""
+    try:
+        from flocke.config import from_dict
+
+        cfg = from_dict(json.loads((run_dir / CONFIG_FILE).read_text()))
+        summary = json.loads((run_dir / SUMMARY_FILE).read_text())
+    except (OSError, ValueError, ConfigError):
+        return None
+    return summary if config_key(cfg) == key else None
+
+
+class _Coordinator:
+    """Turns backend events into store updates, run directories and display state."""
+
+    def __init__(
+        self,
+        out: Path,
+        store: Store,
+        session: int,
+        specs: dict[str, RunSpec],
+        state: SweepState,
+        cost: CostModel,
+        pending: list[Job],
+        on_update: Callable[[SweepState], None] | None,
+    ):
+        self.out, self.store, self.session, self.specs = out, store, session, specs
+        self.state, self.cost, self.pending, self.on_update = state, cost, pending, on_update
+        self._last_touch = 0.0
+
+    def _update(self) -> None:
+        now = time.time()
+        running = [InFlight(r.body, r.config, r.steps, r.step, now - r.started) for r in self.state.running.values()]
+        queued = [(self.specs[j.key].cfg.body.name, self.specs[j.key].cfg.config, j.steps) for j in self.pending]
+        self.state.eta_s = eta_seconds(running, queued, self.cost, self.state.workers)
+        if now - self._last_touch > 5.0:
+            self.store.touch_session(self.session, self.state.done, self.state.failed)
+            self._last_touch = now
+        if self.on_update is not None:
+            self.on_update(self.state)
+
+    def started(self, job: Job, worker: str) -> None:
+        self.pending.remove(job)
+        self.store.mark_running(job.key, self.session, worker)
+        spec = self.specs[job.key]
+        self.state.running[job.key] = Running(
+            job.name, spec.label, spec.cfg.body.name, spec.cfg.config, job.steps, time.time()
+        )
+        self._update()
+
+    def progress(self, job: Job, step: int) -> None:
+        if job.key in self.state.running:
+            self.state.running[job.key].step = step
+        self._update()
+
+    def finished(self, job: Job, summary: dict) -> None:
+        final = self.out / job.name
+        if final.exists():  # cannot happen unless someone wrote it meanwhile; the new run wins
+            shutil.rmtree(final)
+        os.replace(job.tmp, final)
+        self.store.mark_done(job.key, summary)
+        r = self.state.running.pop(job.key)
+        self.cost.add(Timed(r.body, r.config, (time.time() - r.started) / max(1, job.steps)))
+        self.state.done += 1
+        self._update()
+
+    def failed(self, job: Job, error: str) -> None:
+        self.store.mark_failed(job.key, error)
+        shutil.rmtree(job.tmp, ignore_errors=True)
+        self.state.running.pop(job.key, None)
+        self.state.failed += 1
+        lines = [ln for ln in error.strip().splitlines() if ln.strip()]
+        self.state.last_error = f"{job.name}: {lines[-1] if lines else 'failed'}"
+        self._update()
+
+    def tick(self) -> None:
+        self._update()
+
+
+def run_sweep(
+    sweep: Sweep,
+    out: str | Path,
+    backend=None,
+    command: str = "",
+    on_update: Callable[[SweepState], None] | None = None,
+) -> SweepResult:
+    """Runs every run of ``sweep`` that ``out`` does not hold finished yet.
+
+    Args:
+        sweep: the grid (validated here before anything is written).
+        out: the sweep directory (created if needed).
+        backend: a `LocalBackend` (default) or `RayBackend`.
+        command: the command line, for the session record.
+        on_update: called with the `SweepState` after every event and about twice a second.
+
+    Raises:
+        ConfigError: the sweep is invalid; SweepBusy: another sweep holds ``out``.
+    """
+    specs = sweep.runs()
+    backend = backend or LocalBackend()
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    t0 = time.time()
+    with _Lock(out), Store(out) as store:
+        store.add(specs)
+        store.requeue_stale()
+        tmp_root = out / TMP_DIR
+        shutil.rmtree(tmp_root, ignore_errors=True)
+        tmp_root.mkdir()
+        todo, skipped = [], 0
+        for spec in specs:
+            row = store.get(spec.key)
+            run_dir = out / spec.name
+            if row is not None and row.status == "done" and (run_dir / SUMMARY_FILE).is_file():
+                skipped += 1
+                continue
+            adopted = _adoptable(run_dir, spec.key) if run_dir.exists() else None
+            if adopted is not None:
+                store.mark_done(spec.key, adopted)
+                skipped += 1
+                continue
+            if run_dir.exists():
+                shutil.rmtree(run_dir)
+            todo.append(spec)
+        cost = CostModel(Timed(r.body, r.config, r.run_wall_s / r.steps) for r in store.runs("done") if r.run_wall_s)
+        todo = order_longest_first(todo, cost, key=lambda s: (s.cfg.body.name, s.cfg.config, s.cfg.steps))
+        info = backend.describe()
+        session = store.begin_session(
+            command, backend.name, info.get("workers"), {**machine(), **info}, sweep.to_dict(), len(specs), skipped
+        )
+        jobs = [Job(s.key, s.name, to_dict(s.cfg), s.cfg.steps, tmp_root / f"{s.name}.{session}") for s in todo]
+        state = SweepState(total=len(specs), skipped=skipped, workers=int(info.get("workers") or 1))
+        coordinator = _Coordinator(out, store, session, {s.key: s for s in todo}, state, cost, list(jobs), on_update)
+        status = "interrupted"
+        try:
+            coordinator.tick()
+            backend.run(jobs, coordinator)
+            status = "finished"
+        finally:
+            backend.close()
+            store.requeue_stale()  # runs this session had in flight when it was interrupted
+            store.touch_session(session, state.done, state.failed)
+            store.end_session(session, status)
+            shutil.rmtree(tmp_root, ignore_errors=True)
+    return SweepResult(out, session, len(specs), skipped, state.done, state.failed, round(time.time() - t0, 1))
