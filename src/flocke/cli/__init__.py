@@ -13,6 +13,8 @@ COMMANDS = {
     "run": "run",
     "resume": "resume",
     "log": "log",
+    "ablate": "ablate",
+    "report": "report",
 }
 
 

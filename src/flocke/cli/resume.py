@@ -36,6 +36,8 @@ def main(args: argparse.Namespace) -> int:
         cfg = load_run_config(args.run_dir)
     except (OSError, ValueError, ConfigError) as e:
         raise UsageError(f"cannot read the run's configuration: {e}") from None
+    if cfg.config == "ppo":
+        raise UsageError("a PPO run cannot be resumed (its optimiser and rollout state are not checkpointed)")
     done = int(checkpoint.load(ckpt)["step"])
     if args.steps <= done:
         raise UsageError(f"--steps {args.steps} must exceed the {done} steps already run")

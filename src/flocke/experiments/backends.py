@@ -8,6 +8,7 @@ a run gives the same summary on either.
 
 from __future__ import annotations
 
+import importlib.util
 import multiprocessing
 import multiprocessing.connection
 import os
@@ -64,9 +65,12 @@ class Listener(Protocol):
 class LocalBackend:
     """A pool of worker processes on this machine, one fresh process per run.
 
-    Processes fork from a forkserver that has already imported flocke (and whose BLAS,
-    OpenMP and numba pools are single-threaded), so a run starts in milliseconds with its
-    numba caches warm. A worker ends itself when the coordinator dies, even by SIGKILL.
+    Processes fork from a forkserver that has already imported flocke (and torch and
+    Stable-Baselines3 when the sweep has PPO runs), whose BLAS, OpenMP and numba pools are
+    single-threaded, so a run starts in milliseconds. A worker ends itself when the
+    coordinator dies, even by SIGKILL. The forkserver imports the main script like any
+    ``multiprocessing`` child does: a script that calls `run_sweep` needs an
+    ``if __name__ == "__main__":`` guard.
     """
 
     name = "local"
@@ -88,9 +92,12 @@ class LocalBackend:
     def close(self) -> None:
         """Nothing to release (worker processes end with their runs)."""
 
-    def _context(self):
+    def _context(self, jobs: list[Job]):
         ctx = multiprocessing.get_context("forkserver")
-        ctx.set_forkserver_preload(["flocke.experiments.worker"])
+        preload = ["flocke.experiments.worker"]
+        if any(j.cfg.get("config") == "ppo" for j in jobs) and importlib.util.find_spec("stable_baselines3"):
+            preload += ["torch", "stable_baselines3", "flocke.experiments.ppo"]  # saves ~2 s per PPO run
+        ctx.set_forkserver_preload(preload)
         saved = {k: os.environ.get(k) for k in worker.THREAD_ENV}
         os.environ.update(worker.THREAD_ENV)  # inherited by the forkserver when it starts now
         try:
@@ -110,7 +117,7 @@ class LocalBackend:
 
         On KeyboardInterrupt the running workers are killed and the interrupt re-raised.
         """
-        ctx = self._context()
+        ctx = self._context(jobs)
         pending = deque(jobs)
         running: dict[Any, tuple[Job, Any, Any]] = {}  # result conn -> (job, process, lifeline writer)
         try:

@@ -1,0 +1,390 @@
+"""``flocke report DIR``: a sweep's tables, claims and plots as ``report.md`` with PNG figures.
+
+Written for a reader who did not run the sweep: every figure has a caption with its
+units and seed counts, and the report says which command made the data, on what
+machine, in how much wall time. matplotlib is imported lazily (the ``viz`` extra).
+"""
+
+from __future__ import annotations
+
+import statistics
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from flocke import flog
+from flocke.experiments import claims, tables
+from flocke.experiments.store import RunRow, Store
+from flocke.experiments.tables import Condition, Result
+from flocke.extras import require
+from flocke.train import LOG_FILE
+
+PLOTS_DIR = "plots"
+TABLES_DIR = "tables"
+REPORT_FILE = "report.md"
+
+
+@dataclass
+class SweepData:
+    """What a sweep directory holds: finished runs, failures and sessions."""
+
+    directory: Path
+    rows: list[RunRow]
+    sessions: list[dict]
+
+    @property
+    def done(self) -> list[RunRow]:
+        """Finished runs."""
+        return [r for r in self.rows if r.status == "done"]
+
+    @property
+    def failed(self) -> list[RunRow]:
+        """Runs whose last attempt failed."""
+        return [r for r in self.rows if r.status == "failed"]
+
+    def results(self) -> list[Result]:
+        """The finished runs as table inputs."""
+        return [Result(r.summary, r.ablation, r.condition, r.name) for r in self.done]
+
+
+def load(directory: str | Path) -> SweepData:
+    """Reads a sweep directory's store (read-only use; a running sweep may go on writing)."""
+    d = Path(directory)
+    with Store(d) as store:
+        return SweepData(d, store.runs(), store.sessions())
+
+
+def training_frames(run_dir: Path) -> list[dict]:
+    """The training-stats frames of a run's log (every 1,000 steps)."""
+    path = run_dir / LOG_FILE
+    if not path.is_file():
+        return []
+    return flog.read(path, types={flog.TRAINING}).of_type(flog.TRAINING)
+
+
+# ------------------------------------------------------------------ plots
+def _series(cond: Condition, frames: dict[str, list[dict]], key: str) -> tuple[list[int], list[list[float]]]:
+    """Steps and, per step, the values of ``key`` over the condition's seeds (steps all seeds logged)."""
+    per_run = []
+    for r in cond.runs:
+        pts = {f["step"]: f[key] for f in frames.get(r.name, []) if f.get(key) is not None}
+        if pts:
+            per_run.append(pts)
+    if not per_run:
+        return [], []
+    steps = sorted(set.intersection(*(set(p) for p in per_run)))
+    return steps, [[p[s] for p in per_run] for s in steps]
+
+
+def _band(ax, cond: Condition, frames, key: str, color) -> bool:
+    steps, vals = _series(cond, frames, key)
+    if not steps:
+        return False
+    mean = [statistics.fmean(v) for v in vals]
+    sd = [statistics.stdev(v) if len(v) > 1 else 0.0 for v in vals]
+    n = len(vals[0])
+    ax.plot(steps, mean, color=color, label=f"{cond.label} (n={n})")
+    if n > 1:
+        ax.fill_between(
+            steps,
+            [m - s for m, s in zip(mean, sd, strict=True)],
+            [m + s for m, s in zip(mean, sd, strict=True)],
+            color=color,
+            alpha=0.2,
+            linewidth=0,
+        )
+    return True
+
+
+def _line_plot(plt, conds, frames, keys: list[tuple[str, str]], title: str, path: Path) -> list[str]:
+    """One panel per (frame key, y label); returns the labels of the conditions drawn."""
+    fig, axes = plt.subplots(1, len(keys), figsize=(6.5 * len(keys), 4.2), squeeze=False)
+    cmap = plt.get_cmap("tab10")
+    drawn: set[str] = set()
+    for ax, (key, ylabel) in zip(axes[0], keys, strict=True):
+        for i, c in enumerate(conds):
+            if _band(ax, c, frames, key, cmap(i % 10)):
+                drawn.add(c.label)
+        ax.set_xlabel("training step (5 ms each)")
+        ax.set_ylabel(ylabel)
+        ax.grid(alpha=0.3)
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(fontsize=8)
+    fig.suptitle(title)
+    fig.tight_layout()
+    if drawn:
+        fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return [c.label for c in conds if c.label in drawn]
+
+
+def _final_distance_plot(plt, conds: list[Condition], path: Path) -> None:
+    from flocke.experiments import paper_figures
+
+    fig, ax = plt.subplots(figsize=(max(6.0, 1.1 * len(conds) + 2), 4.5))
+    paper_shown = False
+    for i, c in enumerate(conds):
+        d = [r.summary["distance_m"] for r in c.runs]
+        offsets = [((k % 5) - 2) * 0.06 for k in range(len(d))]
+        first = i == 0
+        ax.scatter([i + o for o in offsets], d, s=22, color="tab:blue", zorder=3, label="our seeds" if first else None)
+        ax.hlines(statistics.fmean(d), i - 0.3, i + 0.3, color="tab:blue", lw=2, label="our mean" if first else None)
+        p = paper_figures.table3(c.body, c.config, c.terrain) if not c.ablation else None
+        if p:
+            label = None if paper_shown else "paper mean ± std"
+            ax.errorbar(
+                i + 0.35,
+                p.distance[0],
+                yerr=p.distance[1],
+                fmt="o",
+                mfc="white",
+                color="tab:red",
+                capsize=3,
+                label=label,
+            )
+            paper_shown = True
+    ax.set_xticks(range(len(conds)), [f"{c.label}\n(n={len(c.runs)})" for c in conds], fontsize=8)
+    ax.set_ylabel("distance (m): maximum distance from the start")
+    ax.set_title("Final distance per condition (every seed a dot)")
+    ax.grid(axis="y", alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def _behavior_plot(plt, conds: list[Condition], path: Path) -> bool:
+    bconds = tables.behavior_conditions(conds)
+    if not bconds:
+        return False
+    shares = [c.behavior_shares() for c in bconds]
+    names = sorted({b for s in shares for b in s}, key=lambda b: tables._behavior_rank(b))
+    fig, ax = plt.subplots(figsize=(max(5.0, 1.0 * len(bconds) + 3), 4.5))
+    cmap = plt.get_cmap("tab10")
+    bottom = [0.0] * len(bconds)
+    for j, b in enumerate(names):
+        vals = [s[b].mean if b in s else 0.0 for s in shares]
+        ax.bar(range(len(bconds)), vals, bottom=bottom, color=cmap(j % 10), label=b)
+        bottom = [x + v for x, v in zip(bottom, vals, strict=True)]
+    ax.set_xticks(range(len(bconds)), [f"{c.label}\n(n={len(c.runs)})" for c in bconds], fontsize=8)
+    ax.set_ylabel("share of steps (%), mean over seeds")
+    ax.set_ylim(0, 100)
+    ax.set_title("Behaviour time breakdown")
+    ax.legend(fontsize=8, bbox_to_anchor=(1.01, 1), loc="upper left")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return True
+
+
+# ------------------------------------------------------------------ text
+def _when(t: float | None) -> str:
+    return time.strftime("%Y-%m-%d %H:%M:%S UTC", time.gmtime(t)) if t else "—"
+
+
+def _duration(seconds: float) -> str:
+    s = round(seconds)
+    if s < 60:
+        return f"{s} s"
+    if s < 3600:
+        return f"{s // 60} min {s % 60:02d} s"
+    return f"{s // 3600} h {s % 3600 // 60:02d} min"
+
+
+def _provenance(data: SweepData) -> list[str]:
+    lines = ["## How these numbers were made", ""]
+    total = 0.0
+    lines.append(
+        "| Session | Started | Wall time | Status | Backend | Workers | Runs done / failed / skipped | Command |"
+    )
+    lines.append("|---:|---|---:|---|---|---:|---|---|")
+    for s in data.sessions:
+        end = s["ended_at"] or s["last_seen"] or s["started_at"]
+        wall = max(0.0, end - s["started_at"])
+        total += wall
+        lines.append(
+            f"| {s['id']} | {_when(s['started_at'])} | {_duration(wall)} | {s['status']} | {s['backend']} | "
+            f"{s['workers'] or '—'} | {s['done']} / {s['failed']} / {s['skipped']} | `{s['command'] or '—'}` |"
+        )
+    lines.append("")
+    lines.append(f"Total wall time over all sessions: **{_duration(total)}** ({total:.0f} s).")
+    if data.sessions:
+        m = data.sessions[-1]["machine"]
+        pk = ", ".join(f"{k} {v}" for k, v in (m.get("packages") or {}).items())
+        lines.append("")
+        lines.append(
+            f"Machine (last session): {m.get('cpu')}, {m.get('cores')} cores, {m.get('memory_gb')} GiB, "
+            f"{m.get('platform')}; Python {m.get('python')}, flocke {m.get('flocke')}; {pk}."
+        )
+        if m.get("backend") == "ray":
+            lines.append(f"Ray cluster: {m.get('nodes')} node(s), {m.get('cluster_cpus')} CPUs ({m.get('address')}).")
+    lines.append("")
+    lines += _speed(data)
+    return lines
+
+
+def _speed(data: SweepData) -> list[str]:
+    by: dict[tuple[str, str], list[RunRow]] = {}
+    for r in data.done:
+        by.setdefault((r.body, r.config), []).append(r)
+    if not by:
+        return []
+    lines = [
+        "Speed per run: *loop* = steps/s of the training loop (the summary's `steps_per_s`); *whole run* = "
+        "steps / wall time from the worker's start to its finished run directory (process start, set-up, "
+        "log and checkpoint included).",
+        "",
+        "| Body | Config | Runs | Loop steps/s | Whole-run steps/s | Mean run wall time (s) |",
+        "|---|---|---:|---:|---:|---:|",
+    ]
+    for (body, config), rows in sorted(by.items(), key=lambda kv: (kv[0][0], tables._config_rank(kv[0][1]))):
+        loop = tables.Stat.of(r.summary.get("steps_per_s") for r in rows)
+        whole = tables.Stat.of(r.steps / r.run_wall_s for r in rows if r.run_wall_s)
+        wall = tables.Stat.of(r.run_wall_s for r in rows)
+        lines.append(f"| {body} | {config} | {len(rows)} | {loop.cell(0)} | {whole.cell(0)} | {wall.cell(1)} |")
+    lines.append("")
+    return lines
+
+
+def write_report(directory: str | Path, out: str | Path | None = None) -> Path:
+    """Writes ``report.md``, ``tables/`` (Markdown + CSV) and ``plots/`` (PNG) for a sweep directory.
+
+    Args:
+        directory: the sweep directory (holds ``results.sqlite``).
+        out: where to write (default: the sweep directory itself).
+
+    Returns:
+        The path of ``report.md``.
+    """
+    require("matplotlib", "viz", "flocke report")
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    data = load(directory)
+    out = Path(out) if out is not None else data.directory
+    (out / PLOTS_DIR).mkdir(parents=True, exist_ok=True)
+    (out / TABLES_DIR).mkdir(parents=True, exist_ok=True)
+    conds = tables.group(data.results())
+    t3md, t4md = tables.table3_markdown(conds), tables.table4_markdown(conds)
+    (out / TABLES_DIR / "table3.md").write_text(tables.table3_caption(conds) + "\n\n" + t3md)
+    (out / TABLES_DIR / "table3.csv").write_text(tables.table3_csv(conds))
+    (out / TABLES_DIR / "table4.md").write_text(tables.table4_caption(conds) + "\n\n" + t4md if t4md else "")
+    (out / TABLES_DIR / "table4.csv").write_text(tables.table4_csv(conds))
+    frames = {r.name: training_frames(data.directory / r.name) for r in data.done}
+
+    n_seeds = sorted({len(c.runs) for c in conds})
+    md = [f"# Ablation report: `{data.directory.name}`", ""]
+    md.append(
+        f"{len(data.done)} finished runs in {len(conds)} conditions "
+        f"({'/'.join(map(str, n_seeds)) or 0} seeds each), {len(data.failed)} failed, "
+        f"{sum(1 for r in data.rows if r.status in ('queued', 'running'))} not run yet. "
+        f"Sweep directory: `{data.directory}`. Each run is one continuous life of the stated number of 5 ms steps "
+        "(no episodes; auto-reset 500 steps after a fall), and every metric comes from the same definition "
+        "(`flocke.metrics`) for every configuration, PPO included. See `docs/experiments.md` for the protocol."
+    )
+    md.append("")
+    md += _provenance(data)
+    md += ["## Table 3: results per condition", "", tables.table3_caption(conds), "", t3md]
+    md += ["CSV: [`tables/table3.csv`](tables/table3.csv)", ""]
+    md += ["## Table 4: behaviour time", ""]
+    md += [tables.table4_caption(conds), "", t4md] if t4md else ["No condition reports behaviours.", ""]
+    md += ["CSV: [`tables/table4.csv`](tables/table4.csv)", ""] if t4md else []
+    md += ["## The paper's claims, on our data", "", claims.claims_markdown(conds)]
+    md += ["The rules are fixed in `flocke/experiments/claims.py`; they were not tuned to the paper's numbers.", ""]
+    md += ["## Figures", ""]
+    md += _figures(plt, conds, frames, out)
+    if data.failed:
+        md += ["## Failed runs", "", "| Run | Attempts | Error (last line) |", "|---|---:|---|"]
+        for r in data.failed:
+            last = [ln for ln in (r.error or "").strip().splitlines() if ln.strip()]
+            md.append(f"| {r.name} | {r.attempts} | `{(last[-1] if last else '?').replace('|', '/')}` |")
+        md.append("")
+    md.append(f"_Written by `flocke report` on {_when(time.time())}._")
+    path = out / REPORT_FILE
+    path.write_text("\n".join(md) + "\n")
+    return path
+
+
+def _figures(plt, conds: list[Condition], frames: dict, out: Path) -> list[str]:
+    md: list[str] = []
+    rel = f"{PLOTS_DIR}/"
+    if not conds:
+        return ["No finished runs yet.", ""]
+    drawn = _line_plot(
+        plt,
+        conds,
+        frames,
+        [("max_distance", "distance (m): max distance from start so far")],
+        "Distance over training",
+        out / PLOTS_DIR / "distance_over_training.png",
+    )
+    if drawn:
+        md += [
+            f"![distance over training]({rel}distance_over_training.png)",
+            "",
+            "*Distance over training*: the maximum distance from the start reached so far (m), from the "
+            "training frames logged every 1,000 steps; line = mean over seeds, band = ± one sample std; "
+            "n = seeds per condition.",
+            "",
+        ]
+    else:
+        md += ["*Distance over training*: not drawn — no run logged a training frame (one every 1,000 steps).", ""]
+    _final_distance_plot(plt, conds, out / PLOTS_DIR / "final_distance.png")
+    md += [
+        f"![final distance]({rel}final_distance.png)",
+        "",
+        "*Final distance per condition*: each dot is one seed's distance at the end of its run (m), the bar "
+        "the mean; hollow red markers are the paper's Table 3 mean ± std (50,000 steps, 10 seeds) where it has "
+        "the condition.",
+        "",
+    ]
+    if _behavior_plot(plt, conds, out / PLOTS_DIR / "behavior.png"):
+        md += [
+            f"![behaviour]({rel}behavior.png)",
+            "",
+            "*Behaviour time breakdown*: share of steps in each behaviour (%), mean over seeds (Table 4 has the "
+            "stds). Conditions without behaviours (PPO) are left out.",
+            "",
+        ]
+    else:
+        md += ["*Behaviour time breakdown*: not drawn — no condition reports behaviours.", ""]
+    gate_keys = [
+        ("actor_competence", "actor competence (0 = pure CPG, 1 = CPG at 40 %)"),
+        ("cpg_weight", "w_CPG (CPG share of the motor command)"),
+    ]
+    drawn = _line_plot(plt, conds, frames, gate_keys, "Competence gate", out / PLOTS_DIR / "competence_gate.png")
+    if drawn:
+        md += [
+            f"![competence gate]({rel}competence_gate.png)",
+            "",
+            "*Competence gate (paper Eq. 4)*: actor competence and the CPG weight w_CPG at each training frame "
+            "(every 1,000 steps), mean ± sample std over seeds. Drawn for: " + ", ".join(drawn) + ".",
+            "",
+        ]
+    else:
+        md += ["*Competence gate*: not drawn — no training frame logs `actor_competence` / `cpg_weight`.", ""]
+    drawn = _line_plot(
+        plt,
+        conds,
+        frames,
+        [("pred_error", "e_FM: forward-model prediction error")],
+        "Cerebellar forward model",
+        out / PLOTS_DIR / "pred_error.png",
+    )
+    if drawn:
+        md += [
+            f"![forward model error]({rel}pred_error.png)",
+            "",
+            "*Forward-model error e_FM*: the cerebellar forward model's prediction error at each training "
+            "frame (every 1,000 steps), mean ± sample std over seeds. Drawn for: " + ", ".join(drawn) + ".",
+            "",
+        ]
+    else:
+        md += [
+            "*Forward-model error e_FM*: not drawn — no training frame logs `pred_error` "
+            "(only configurations with a cerebellum have it).",
+            "",
+        ]
+    return md
