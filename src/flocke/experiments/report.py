@@ -83,7 +83,8 @@ def _band(ax, cond: Condition, frames, key: str, color) -> bool:
     mean = [statistics.fmean(v) for v in vals]
     sd = [statistics.stdev(v) if len(v) > 1 else 0.0 for v in vals]
     n = len(vals[0])
-    ax.plot(steps, mean, color=color, label=f"{cond.label} (n={n})")
+    marker = "o" if len(steps) <= 25 else None  # a short series shows its frames
+    ax.plot(steps, mean, color=color, marker=marker, markersize=3, label=f"{cond.label} (n={n})")
     if n > 1:
         ax.fill_between(
             steps,

@@ -1,0 +1,88 @@
+"""`flocke ablate` and `flocke report`: bad input, the default grid's note, a sweep with its report."""
+
+from __future__ import annotations
+
+import csv
+
+import pytest
+
+from flocke.cli import main
+from flocke.config import PRESETS
+
+
+def _usage_error(capsys, argv) -> str:
+    with pytest.raises(SystemExit) as e:
+        main(argv)
+    err = capsys.readouterr().err
+    assert e.value.code == 2
+    assert "Traceback" not in err and len(err.strip().splitlines()) == 1, err
+    return err
+
+
+BAD = {
+    "unknown config": (["--configs", "A,Zeta"], "Zeta"),
+    "too many seeds": (["--seeds", "11"], "seeds"),
+    "no seeds": (["--seeds", "0"], "seeds"),
+    "bad seed list": (["--seed-list", "7,x"], "--seed-list"),
+    "both seed flags": (["--seeds", "2", "--seed-list", "7"], "not allowed"),
+    "zero steps": (["--steps", "0"], "steps"),
+    "unknown terrain": (["--terrains", "lava"], "lava"),
+    "unknown body": (["--body", "cat"], "cat"),
+    "address without ray": (["--address", "auto"], "--backend ray"),
+    "no workers": (["--workers", "0"], "--workers"),
+    "unknown backend": (["--backend", "slurm"], "slurm"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD))
+def test_ablate_bad_input_exits_2_and_writes_nothing(case, tmp_path, capsys):
+    flags, needle = BAD[case]
+    out = tmp_path / "sweep"
+    err = _usage_error(capsys, ["ablate", *flags, "--out", str(out)])
+    assert needle in err
+    assert not out.exists()
+
+
+def test_ablate_refuses_a_foreign_directory_and_bad_sweep_files(tmp_path, capsys):
+    occupied = tmp_path / "occ"
+    occupied.mkdir()
+    (occupied / "notes.txt").write_text("mine")
+    assert "holds no sweep" in _usage_error(capsys, ["ablate", "--out", str(occupied)])
+    f = tmp_path / "s.toml"
+    f.write_text('[[ablation]]\nname = "x"\noverrides = {"brain.nope" = false}\n')
+    assert "brain.nope" in _usage_error(capsys, ["ablate", "--sweep-file", str(f), "--out", str(tmp_path / "o")])
+    assert "does not exist" in _usage_error(capsys, ["ablate", "--sweep-file", str(tmp_path / "no.toml")])
+    assert not (tmp_path / "o").exists()
+
+
+def test_a_missing_paper_configuration_is_named(tmp_path, capsys):
+    absent = [c for c in ("B", "C") if c not in PRESETS]
+    if not absent:
+        pytest.skip("B and C both exist")
+    err = _usage_error(capsys, ["ablate", "--configs", f"A,{absent[0]}", "--out", str(tmp_path / "o")])
+    assert absent[0] in err and "not available" in err
+
+
+def test_ablate_then_report(tmp_path, capsys):
+    pytest.importorskip("matplotlib")
+    out, rep = tmp_path / "sweep", tmp_path / "report"
+    argv = ["ablate", "--seeds", "1", "--terrains", "flat", "--steps", "1000", "--out", str(out), "--workers", "2"]
+    assert main([*argv, "--report", str(rep)]) == 0
+    said = " ".join(capsys.readouterr().out.split())  # rich wraps long lines
+    absent = [c for c in ("B", "C") if c not in PRESETS]
+    if absent:
+        assert "not available in this version" in said and all(c in said for c in absent)
+    md = (rep / "report.md").read_text()
+    for needle in ("Table 3", "A1", "PPO flat", "Total wall time", "flocke ablate", "Machine", "claims"):
+        assert needle in md, needle
+    for plot in ("distance_over_training.png", "final_distance.png", "behavior.png", "competence_gate.png"):
+        assert (rep / "plots" / plot).stat().st_size > 1000, plot
+    rows = list(csv.DictReader((rep / "tables" / "table3.csv").open()))
+    assert {r["condition"] for r in rows} == {"A1", "PPO flat"} and all(r["n"] == "1" for r in rows)
+    assert main(["report", str(out)]) == 0 and (out / "report.md").is_file()
+    assert main(argv) == 0  # everything finished: nothing runs again
+    assert "0 runs finished, 2 already done" in " ".join(capsys.readouterr().out.split())
+
+
+def test_report_needs_a_sweep_directory(tmp_path, capsys):
+    assert "not a sweep directory" in _usage_error(capsys, ["report", str(tmp_path)])
