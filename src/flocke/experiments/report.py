@@ -97,15 +97,17 @@ def _band(ax, cond: Condition, frames, key: str, color) -> bool:
     return True
 
 
-def _line_plot(plt, conds, frames, keys: list[tuple[str, str]], title: str, path: Path) -> list[str]:
-    """One panel per (frame key, y label); returns the labels of the conditions drawn."""
+def _line_plot(plt, conds, frames, keys: list[tuple], title: str, path: Path) -> list[str]:
+    """One panel per (frame key, y label[, y limits]); returns the labels of the conditions drawn."""
     fig, axes = plt.subplots(1, len(keys), figsize=(6.5 * len(keys), 4.2), squeeze=False)
     cmap = plt.get_cmap("tab10")
     drawn: set[str] = set()
-    for ax, (key, ylabel) in zip(axes[0], keys, strict=True):
+    for ax, (key, ylabel, *ylim) in zip(axes[0], keys, strict=True):
         for i, c in enumerate(conds):
             if _band(ax, c, frames, key, cmap(i % 10)):
                 drawn.add(c.label)
+        if ylim:
+            ax.set_ylim(*ylim[0])
         ax.set_xlabel("training step (5 ms each)")
         ax.set_ylabel(ylabel)
         ax.grid(alpha=0.3)
@@ -208,7 +210,8 @@ def _provenance(data: SweepData) -> list[str]:
             f"{s['workers'] or '—'} | {s['done']} / {s['failed']} / {s['skipped']} | `{s['command'] or '—'}` |"
         )
     lines.append("")
-    lines.append(f"Total wall time over all sessions: **{_duration(total)}** ({total:.0f} s).")
+    secs = f" ({total:.0f} s)" if total >= 60 else ""
+    lines.append(f"Total wall time over all sessions: **{_duration(total)}**{secs}.")
     if data.sessions:
         m = data.sessions[-1]["machine"]
         pk = ", ".join(f"{k} {v}" for k, v in (m.get("packages") or {}).items())
@@ -217,6 +220,12 @@ def _provenance(data: SweepData) -> list[str]:
             f"Machine (last session): {m.get('cpu')}, {m.get('cores')} cores, {m.get('memory_gb')} GiB, "
             f"{m.get('platform')}; Python {m.get('python')}, flocke {m.get('flocke')}; {pk}."
         )
+        if m.get("load_avg_1min") is not None:
+            lines.append(
+                f"Load average when the session started: {m['load_avg_1min']} (1 min) on {m.get('cores')} cores; "
+                "a load above the core count means other work shared the CPUs and the timings are slower "
+                "than on an idle machine."
+            )
         if m.get("backend") == "ray":
             lines.append(f"Ray cluster: {m.get('nodes')} node(s), {m.get('cluster_cpus')} CPUs ({m.get('address')}).")
     lines.append("")
@@ -352,8 +361,8 @@ def _figures(plt, conds: list[Condition], frames: dict, out: Path) -> list[str]:
     else:
         md += ["*Behaviour time breakdown*: not drawn — no condition reports behaviours.", ""]
     gate_keys = [
-        ("actor_competence", "actor competence (0 = pure CPG, 1 = CPG at 40 %)"),
-        ("cpg_weight", "w_CPG (CPG share of the motor command)"),
+        ("actor_competence", "actor competence (0 = pure CPG, 1 = CPG at 40 %)", (-0.05, 1.05)),
+        ("cpg_weight", "w_CPG (CPG share of the motor command)", (0.35, 0.95)),
     ]
     drawn = _line_plot(plt, conds, frames, gate_keys, "Competence gate", out / PLOTS_DIR / "competence_gate.png")
     if drawn:

@@ -120,6 +120,7 @@ def machine() -> dict:
         "python": sys.version.split()[0],
         "flocke": __version__,
         "packages": versions,
+        "load_avg_1min": round(os.getloadavg()[0], 2) if hasattr(os, "getloadavg") else None,
     }
 
 
