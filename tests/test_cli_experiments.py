@@ -86,3 +86,11 @@ def test_ablate_then_report(tmp_path, capsys):
 
 def test_report_needs_a_sweep_directory(tmp_path, capsys):
     assert "not a sweep directory" in _usage_error(capsys, ["report", str(tmp_path)])
+
+
+def test_ablate_without_a_ray_cluster_exits_2(tmp_path, capsys, monkeypatch):
+    pytest.importorskip("ray")
+    monkeypatch.delenv("RAY_ADDRESS", raising=False)
+    out = tmp_path / "o"
+    err = _usage_error(capsys, ["ablate", "--backend", "ray", "--address", "auto", "--out", str(out)])
+    assert "cannot connect to Ray at auto" in err and not out.exists()

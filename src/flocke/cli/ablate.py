@@ -92,7 +92,9 @@ def _backend(args: argparse.Namespace):
         raise UsageError(f"--workers must be at least 1, got {args.workers}")
     if args.backend == "ray":
         require("ray", "cluster", "--backend ray")
-        return RayBackend(args.address, args.workers)
+        backend = RayBackend(args.address, args.workers)
+        backend.connect()  # before anything is written: a missing cluster is bad input
+        return backend
     if args.address is not None:
         raise UsageError("--address needs --backend ray")
     return LocalBackend(args.workers)
@@ -201,6 +203,7 @@ def main(args: argparse.Namespace) -> int:
     """Validates everything, then runs the sweep with a progress display; exit 1 if a run failed."""
     from flocke.cli import UsageError
     from flocke.config import ConfigError
+    from flocke.experiments.backends import BackendError
     from flocke.experiments.runner import run_sweep
     from flocke.extras import MissingExtra
 
@@ -216,7 +219,7 @@ def main(args: argparse.Namespace) -> int:
             from flocke.extras import require
 
             require("matplotlib", "viz", "--report")
-    except (ConfigError, MissingExtra) as e:
+    except (ConfigError, MissingExtra, BackendError) as e:
         raise UsageError(str(e)) from None
     out = _out_dir(args.out or Path("runs") / f"{'-'.join(sweep.bodies)}-ablation")
     if args.report is not None and args.report.exists() and not args.report.is_dir():

@@ -24,6 +24,10 @@ from flocke.extras import require
 POLL_SECONDS = 0.5  # how often a backend wakes the listener while runs are in flight
 
 
+class BackendError(RuntimeError):
+    """The backend cannot run anything (e.g. no Ray cluster at the address); the message says why."""
+
+
 @dataclass(frozen=True)
 class Job:
     """One run to execute.
@@ -80,7 +84,7 @@ class LocalBackend:
         workers: processes at a time (default: the number of CPU cores).
         execute: the job function (`flocke.experiments.worker.execute`; tests pass others).
         """
-        self.workers = workers or os.cpu_count() or 1
+        self.workers = (os.cpu_count() or 1) if workers is None else workers
         if self.workers < 1:
             raise ValueError(f"workers must be >= 1, got {self.workers}")
         self.execute = execute
@@ -117,6 +121,8 @@ class LocalBackend:
 
         On KeyboardInterrupt the running workers are killed and the interrupt re-raised.
         """
+        if not jobs:
+            return
         ctx = self._context(jobs)
         pending = deque(jobs)
         running: dict[Any, tuple[Job, Any, Any]] = {}  # result conn -> (job, process, lifeline writer)
@@ -202,16 +208,23 @@ class RayBackend:
         self.workers = workers
         self._started = False
 
-    def _connect(self):
+    def connect(self):
+        """Joins the cluster (or starts a local Ray); raises `BackendError` with a one-line reason."""
         ray = require("ray", "cluster", "the Ray backend")
         if not ray.is_initialized():
-            ray.init(address=self.address, include_dashboard=False, log_to_driver=False, logging_level="warning")
+            try:
+                ray.init(address=self.address, include_dashboard=False, log_to_driver=False, logging_level="warning")
+            except (ConnectionError, ValueError, RuntimeError) as e:
+                first = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
+                raise BackendError(
+                    f"cannot connect to Ray at {self.address or 'a new local instance'}: {first}"
+                ) from None
             self._started = True
         return ray
 
     def describe(self) -> dict:
         """What the backend is, for the session record (connects to the cluster)."""
-        ray = self._connect()
+        ray = self.connect()
         res = ray.cluster_resources()
         return {
             "backend": self.name,
@@ -234,7 +247,7 @@ class RayBackend:
 
     def run(self, jobs: list[Job], listener: Listener) -> None:
         """Executes ``jobs``, keeping ``workers`` tasks in flight; returns when all have ended."""
-        ray = self._connect()
+        ray = self.connect()
         task = ray.remote(num_cpus=1, max_calls=1, max_retries=0)(worker.ray_task)
         pending = deque(jobs)
         in_flight: dict[Any, Job] = {}

@@ -30,10 +30,10 @@ from importlib import metadata
 from pathlib import Path
 
 from flocke import __version__
-from flocke.config import ConfigError, to_dict
+from flocke.config import ConfigError, from_dict, to_dict
 from flocke.experiments.backends import Job, LocalBackend
 from flocke.experiments.estimates import CostModel, InFlight, Timed, eta_seconds, order_longest_first
-from flocke.experiments.store import Store
+from flocke.experiments.store import STORE_FILE, Store
 from flocke.experiments.sweep import RunSpec, Sweep, config_key
 from flocke.train import CONFIG_FILE, SUMMARY_FILE
 
@@ -154,16 +154,12 @@ class _Lock:
 
 def is_sweep_dir(directory: Path) -> bool:
     """Whether ``directory`` holds a sweep's store."""
-    from flocke.experiments.store import STORE_FILE
-
     return (directory / STORE_FILE).is_file()
 
 
 def _adoptable(run_dir: Path, key: str) -> dict | None:
     """The summary of a complete run directory whose configuration hashes to ``key``, else None."""
     try:
-        from flocke.config import from_dict
-
         cfg = from_dict(json.loads((run_dir / CONFIG_FILE).read_text()))
         summary = json.loads((run_dir / SUMMARY_FILE).read_text())
     except (OSError, ValueError, ConfigError):
@@ -285,7 +281,7 @@ def run_sweep(
             todo.append(spec)
         cost = CostModel(Timed(r.body, r.config, r.run_wall_s / r.steps) for r in store.runs("done") if r.run_wall_s)
         todo = order_longest_first(todo, cost, key=lambda s: (s.cfg.body.name, s.cfg.config, s.cfg.steps))
-        info = backend.describe()
+        info = backend.describe() if todo else {"backend": backend.name, "workers": None}
         session = store.begin_session(
             command, backend.name, info.get("workers"), {**machine(), **info}, sweep.to_dict(), len(specs), skipped
         )
