@@ -128,7 +128,7 @@ def _final_distance_plot(plt, conds: list[Condition], path: Path) -> None:
     paper_shown = False
     for i, c in enumerate(conds):
         d = [r.summary["distance_m"] for r in c.runs]
-        offsets = [((k % 5) - 2) * 0.06 for k in range(len(d))]
+        offsets = [0.0] if len(d) == 1 else [-0.2 + 0.4 * k / (len(d) - 1) for k in range(len(d))]
         first = i == 0
         ax.scatter([i + o for o in offsets], d, s=22, color="tab:blue", zorder=3, label="our seeds" if first else None)
         ax.hlines(statistics.fmean(d), i - 0.3, i + 0.3, color="tab:blue", lw=2, label="our mean" if first else None)
