@@ -17,6 +17,8 @@ COMMANDS = {
     "plot": "plot",
     "replay": "replay",
     "dashboard": "dashboard",
+    "ablate": "ablate",
+    "report": "report",
 }
 
 
