@@ -145,3 +145,24 @@ def test_resume_equals_an_uninterrupted_run_in_configuration_b(tmp_path):
         sa.pop(k), sb.pop(k)
     assert sa == sb
     assert (a / "log.flog").read_bytes() == (b / "log.flog").read_bytes()
+
+
+def test_resume_equals_an_uninterrupted_run_in_configuration_c(tmp_path):
+    """Every cognitive step's state (memory, graph, world model, neuromodulators, generators) resumes exactly.
+
+    The cut at step 700 falls after a dream (tick 499) and a PCI measurement (tick 399), between
+    the next ones, and inside an episode, a spike window and a stats window.
+    """
+    f = tmp_path / "c.toml"
+    f.write_text("[brain.cognition.pci]\nevery = 400\n[log]\nstats_every = 300\n")
+    a, b = tmp_path / "a", tmp_path / "b"
+    args = ["--config", "C", "--seed", "5", "--config-file", str(f)]
+    main(["run", "--steps", "1300", *args, "--out", str(a)])
+    main(["run", "--steps", "700", *args, "--out", str(b)])
+    assert main(["resume", str(b), "--steps", "1300"]) == 0
+    sa, sb = (json.loads((d / "summary.json").read_text()) for d in (a, b))
+    for k in ("wall_s", "steps_per_s"):
+        sa.pop(k), sb.pop(k)
+    assert sa == sb
+    assert sa["dream_replays"] > 0 and sa["pci_measurements"] == 3
+    assert (a / "log.flog").read_bytes() == (b / "log.flog").read_bytes()

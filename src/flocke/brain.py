@@ -3,9 +3,12 @@
 One tick (5 ms) flows one way::
 
     observation → cerebellum learns (first, paper §3.4) → vestibular sense → competence gate
-      → behavior layer: drives → planner → executor (CPG modulation), olfactory steering
-      → CPG (70 % amplitude while babbling)
-      → spiking network: sensory code (+ smell, sound, steering) → actor, critic, R-STDP
+      → cognitive steps 1–7 (B: 1–6, C: 1–7; docs/cognition.md), step 6 stepping the
+        behavior layer: drives → planner → executor (CPG modulation), olfactory steering
+      → substrate: CPG (70 % amplitude while babbling), babbling noise (× the exploration
+        scale of step 15), spiking network (sensory code + smell, sound, steering + the
+        workspace broadcast) → actor [critic, R-STDP on R_ext unless step 11 runs]
+      → cognitive steps 8–15 (B: 15; C: 8–15: … step 11 critic and R-STDP on R_ext + R_int …)
 
 and the motor path (paper Eq. 4, Eq. 3, §3.6, §6.2)::
 
@@ -32,6 +35,8 @@ from flocke.behavior.steering import SNN_INPUT
 from flocke.body.env import OBS
 from flocke.body.morphology import Morphology
 from flocke.body.sensory import SensoryObservation
+from flocke.cognition.loop import CognitiveLoop, wanted
+from flocke.cognition.state import CognitiveState
 from flocke.config import BrainConfig
 from flocke.neural import NeuralCore
 from flocke.neural.cerebellum import Cerebellum
@@ -84,12 +89,18 @@ class Brain:
         )
         self.behavior = "walk"
         self.m_cpg = np.zeros(12)
+        self._noise: np.ndarray | None = None  # babbling noise of this tick
+        self._obs = np.zeros(0)
+        self._reward = 0.0
         self.m_pre = np.zeros(12)  # pre-cerebellar command
         self.m_desc = np.zeros(12)  # descending command after Δm_CB (the cerebellum's efference copy)
         self.m_out = np.zeros(12)  # final descending command (before the spinal reflexes)
         self.action = np.zeros(12)
         self._sum_w = 0.0
         self._n = 0
+        self.cognition = (
+            CognitiveLoop(cfg.cognition, self, morphology) if wanted(cfg.cognition, self.neural.driven) else None
+        )
 
     @property
     def steering_signal(self) -> float:
@@ -124,22 +135,16 @@ class Brain:
         self.gate.update(info["v_forward"])
         bl = self.behavior_layer
         babbling = self.babbling.active()
-        if bl is not None:  # sets the CPG's modulation for this tick
+        loop = self.cognition
+        if bl is not None and (loop is None or not loop.drives_in_loop):  # else cognitive step 6 steps it
             bl.step(info, self.vestibular.upright, babbling_active=babbling)
-            self.cpg.amplitude_scale *= self.babbling.amplitude_scale
+        self._obs, self._reward = obs, reward
+        if loop is not None:  # steps 1–7, the substrate, steps 8–15
+            loop.tick(obs, info, reward, q_n, babbling, self.action)
         else:
-            self.cpg.amplitude_scale = self.babbling.amplitude_scale
-        self.m_cpg = self.cpg.step(self.dt)
-        noise = self.babbling.step()
-        m_actor = self.neural.step(
-            obs,
-            self.cpg.phase,
-            self._extra_senses(obs),
-            self.m_cpg,
-            reward,
-            cb.predicted_joints if cb is not None else None,
-            self.m_desc if cb is not None else None,
-        )
+            self.substrate(None)
+        m_actor = self.neural.m_actor
+        noise = self._noise
         m = self.gate.blend(self.m_cpg, m_actor if self.has_actor else None)  # Eq. 4, a fresh array
         if noise is not None:
             m += noise
@@ -167,6 +172,43 @@ class Brain:
         self._n += 1
         return self.action
 
+    def substrate(self, state: CognitiveState | None) -> None:
+        """CPG, babbling noise and the network's 5 ms step (between cognitive steps 7 and 8).
+
+        Args:
+            state: the loop's state (its exploration scale, broadcast, learning mode) or None.
+        """
+        if self.behavior_layer is not None:  # the behavior set the CPG's modulation for this tick
+            self.cpg.amplitude_scale *= self.babbling.amplitude_scale
+        else:
+            self.cpg.amplitude_scale = self.babbling.amplitude_scale
+        self.m_cpg = self.cpg.step(self.dt)
+        noise = self.babbling.step()
+        broadcast, learn = None, True
+        if state is not None:
+            if noise is not None and state.exploration_scale != 1.0:
+                noise = noise * state.exploration_scale
+            if state.broadcasting:
+                broadcast = state.broadcast
+            learn = not self.cognition.defers_learning
+        self._noise = noise
+        cb = self.cerebellum
+        obs = self._obs
+        self.neural.step(
+            obs,
+            self.cpg.phase,
+            self._extra_senses(obs),
+            self.m_cpg,
+            self._reward,
+            cb.predicted_joints if cb is not None else None,
+            self.m_desc if cb is not None else None,
+            broadcast=broadcast,
+            learn=learn,
+        )
+        if state is not None and learn:
+            state.reward_signal = self.neural.reward_signal
+            state.td_error = self.neural.critic.delta
+
     @property
     def actor_competence(self) -> float:
         """(w_max − w_CPG)/(w_max − w_min) of this tick."""
@@ -191,7 +233,13 @@ class Brain:
         if self.cerebellum is not None:
             e, corr = self.cerebellum.take_means()
             out.update({"pred_error": e, "correction_mag": corr, "cf_pulses": self.cerebellum.fm.pulses})
+        if self.cognition is not None:
+            out.update(self.cognition.window_stats())
         return out
+
+    def cognition_summary(self) -> dict:
+        """The cognitive loop's summary fields (``pci`` null without a driven network)."""
+        return self.cognition.summary() if self.cognition is not None else {"pci": None}
 
     def network_summary(self) -> dict:
         """Neurons and synapses, in total and per population."""
@@ -216,6 +264,8 @@ class Brain:
             out["behavior_layer"] = self.behavior_layer.state_dict()
         if self.cerebellum is not None:
             out["cerebellum"] = self.cerebellum.state_dict()
+        if self.cognition is not None:
+            out["cognition"] = self.cognition.state_dict()
         return out
 
     def load_state_dict(self, s: dict) -> None:
@@ -235,3 +285,5 @@ class Brain:
             self.behavior_layer.load_state_dict(s["behavior_layer"])
         if self.cerebellum is not None:
             self.cerebellum.load_state_dict(s["cerebellum"])
+        if self.cognition is not None:
+            self.cognition.load_state_dict(s["cognition"])

@@ -345,6 +345,266 @@ class BehaviorConfig:
     steering: SteeringConfig = field(default_factory=SteeringConfig)
 
 
+# --------------------------------------------------------------------------- cognitive loop
+# The 15 steps of paper §3.7 (docs/cognition.md). Every step has its own section with an
+# ``enabled`` switch; all are off by default (configuration A), preset B switches on steps
+# 1–6 and 15, preset C all 15 and the couplings of §6.1/§7 (see `PRESETS`).
+@dataclass(frozen=True)
+class SenseConfig:
+    """Step 1 SENSE: the tick's proprioceptive and exteroceptive state vector s(t)."""
+
+    enabled: bool = False
+
+
+@dataclass(frozen=True)
+class BodySchemaConfig:
+    """Step 2 BODY SCHEMA: efference copy (last joint command) against the joints' actual positions."""
+
+    enabled: bool = False
+    stats_tau: float = 2.0  # s, running mean and variance of each joint's command-tracking error
+    z_threshold: float = 4.0  # a joint is anomalous when its error deviates by more than this many σ
+    min_std: float = 0.02  # normalised units: floor of the error σ (a still joint is no hair trigger)
+    tilt_upright: float = 0.7  # posture flag: uprightness below this (the fall detector's arming level)
+    sag_height: float = -0.3  # posture flag: normalised trunk height below this (sagging, collapsing)
+    joint_weight: float = 0.25  # anomaly score per flagged joint
+    posture_weight: float = 0.5  # anomaly score per posture flag (tilt, sag, airborne)
+
+
+@dataclass(frozen=True)
+class WorldModelConfig:
+    """Step 3 WORLD MODEL: an MLP predicting Δs from [s(t); a(t)], trained online by SGD."""
+
+    enabled: bool = False
+    hidden: int = 32  # tanh units of the one hidden layer (16 + 12 inputs → hidden → 16 outputs)
+    learning_rate: float = 0.02  # SGD step per tick on ½‖Δŝ − Δs‖²
+    grad_clip: float = 1.0  # largest norm of the output error used for one SGD step
+    error_tau: float = 20.0  # s, slow average of the prediction error (the curiosity reference)
+    ach_learning: bool = True  # acetylcholine scales the learning rate (attention, step 15)
+
+
+@dataclass(frozen=True)
+class EmotionsConfig:
+    """Step 4 EMOTIONS: valence and arousal from body signals; somatic markers for step 15."""
+
+    enabled: bool = False
+    valence_tau: float = 1.0  # s, valence follows its target (× (1 + serotonin_stability·(5-HT − base)))
+    arousal_tau: float = 0.5  # s
+    serotonin_stability: float = 1.0  # how much serotonin slows valence changes (mood stability)
+    w_upright: float = 0.3  # valence per unit of (2·upright − 1)
+    w_progress: float = 0.4  # valence per unit of progress_scale·v_forward/v_max (clipped to ±1)
+    progress_scale: float = 2.0
+    w_satisfaction: float = 0.5  # valence per unit of satisfaction_scale·D_sat (clipped to ±1)
+    satisfaction_scale: float = 10.0
+    w_anomaly: float = 0.3  # valence lost per unit of body-schema anomaly
+    w_threat: float = 0.6  # valence lost per unit of survival drive
+    w_fatigue: float = 0.2  # valence lost per unit of comfort (fatigue) drive
+    a_speed: float = 0.3  # arousal per unit of 2·|v_forward|/v_max
+    a_curiosity: float = 0.3  # arousal per unit of world-model curiosity
+    a_anomaly: float = 0.3
+    a_threat: float = 0.5
+    a_sound: float = 0.4  # arousal per unit of received sound intensity
+    neutral_valence: float = 0.1  # |valence| below this …
+    neutral_arousal: float = 0.3  # … with arousal below this is "neutral"
+    arousal_mid: float = 0.5  # circumplex split: above it joy / fear, below it calm / sadness
+
+
+@dataclass(frozen=True)
+class MemoryConfig:
+    """Step 5 MEMORY: a bounded ring of sensorimotor episodes, retrieved by similarity."""
+
+    enabled: bool = False
+    capacity: int = 256  # episodes kept (the oldest is overwritten)
+    episode_ticks: int = 100  # ticks per episode (0.5 s)
+    retrieve_every: int = 20  # ticks between retrievals
+    similarity_width: float = 0.35  # σ of the Gaussian similarity over the context key (per dimension)
+    min_weight: float = 0.5  # summed similarity a behavior needs before memory biases it
+    bias_gain: float = 0.2  # planner threshold shift per unit of recalled outcome advantage
+    bias_limit: float = 0.05  # largest threshold shift either way
+
+
+@dataclass(frozen=True)
+class DrivesStepConfig:
+    """Step 6 DRIVES: the behavior layer's drives, planner and executor stepped inside the loop."""
+
+    enabled: bool = False
+
+
+@dataclass(frozen=True)
+class WorkspaceConfig:
+    """Step 7 GLOBAL WORKSPACE: five modules compete; the winner is broadcast into the SNN."""
+
+    enabled: bool = False
+    baseline_tau: float = 5.0  # s, running mean and σ of each module's salience (salience is its z-score)
+    novelty_tau: float = 1.0  # s, running mean of the senses for the sensory module's novelty
+    hysteresis: float = 0.5  # σ added to the incumbent's score
+    ignition: float = 1.0  # score (σ above usual) the winner needs for its content to be broadcast
+    broadcast_pool: int = 8  # hidden neurons per content channel and sign (8 channels × 2 × pool)
+    broadcast_gain: float = 8.0  # current per unit of broadcast content
+    # salience gains by modulator (arousal, negative valence, positive valence, survival, exploration)
+    mod_sensory: tuple[float, ...] = (0.5, 0.0, 0.0, 0.5, 0.5)
+    mod_motor: tuple[float, ...] = (0.0, 0.0, 0.5, 0.0, 0.0)
+    mod_predictive: tuple[float, ...] = (0.0, 0.0, 0.5, 0.0, 0.5)
+    mod_error: tuple[float, ...] = (0.5, 1.0, 0.0, 0.5, 0.0)
+    mod_memory: tuple[float, ...] = (0.0, 0.5, 0.0, 0.0, 0.5)
+
+
+@dataclass(frozen=True)
+class MetacognitionConfig:
+    """Step 8 METACOGNITION: confidence, learning progress, module activity, PCI."""
+
+    enabled: bool = False
+    fast_tau: float = 1.0  # s, recent prediction error and |TD error|
+    slow_tau: float = 10.0  # s, their usual level
+    k_surprise: float = 1.0  # confidence lost per unit of (recent / usual prediction error − 1)
+    k_td: float = 1.0  # … per unit of (recent / usual |TD error| − 1)
+    k_anomaly: float = 1.0  # … per unit of recent body-schema anomaly
+    k_conflict: float = 1.0  # … per unit of recent consistency conflict
+    activity_tau: float = 5.0  # s, module activity (share of workspace wins)
+
+
+@dataclass(frozen=True)
+class PCIConfig:
+    """Perturbational complexity (§2.4, §4.4), measured on a copy of the network; never acts."""
+
+    enabled: bool = True  # for every configuration whose SNN is driven (A's silent network: null)
+    every: int = 5000  # ticks between measurements
+    window_ticks: int = 10  # response window after the pulse (50 ms)
+    pulse_current: float = 20.0  # current of the synthetic pulse, for one tick
+    pulse_fraction: float = 0.5  # share of the sensory (input) neurons the pulse reaches (seeded)
+
+
+@dataclass(frozen=True)
+class ConsistencyConfig:
+    """Step 9 CONSISTENCY: conflicts between prediction, body and memory (anterior cingulate)."""
+
+    enabled: bool = False
+    threshold: float = 0.2  # a pair of (smoothed) evidences in conflict disagrees by more than this
+    memory_scale: float = 1.0  # valence difference that counts as a full memory mismatch
+    tau: float = 0.5  # s, smoothing of each evidence before they are compared
+
+
+@dataclass(frozen=True)
+class CombinedRewardConfig:
+    """Step 10 COMBINED REWARD: R = R_ext + R_int (§3.9.5), each λ in [0, 0.3]."""
+
+    enabled: bool = False
+    lambda_curiosity: float = 0.1  # λ_c · PE_world (as curiosity in [0, 1))
+    lambda_empowerment: float = 0.05  # λ_e · empowerment in [0, 1)
+    lambda_drive: float = 0.2  # λ_d · D_sat
+    lambda_valence: float = 0.1  # λ_v · valence
+    neuromodulated: bool = True  # λ_c × ACh/base, λ_e and λ_d × DA/base, λ_v × 5-HT/base (capped at 0.3)
+    empowerment_every: int = 20  # ticks between empowerment estimates
+    empowerment_action_std: float = 0.1  # std of the action channel (normalised units)
+    empowerment_half: float = 1.0  # bits at which the squashed empowerment is 0.5
+
+
+@dataclass(frozen=True)
+class LearningStepConfig:
+    """Step 11 R-STDP LEARNING on the combined reward (off: the neural core's R-STDP on R_ext, as in B)."""
+
+    enabled: bool = False
+
+
+@dataclass(frozen=True)
+class SynaptogenesisConfig:
+    """Step 12 SYNAPTOGENESIS: recurring hidden-layer spike patterns → concept nodes; astrocytes."""
+
+    enabled: bool = False
+    window_ticks: int = 10  # ticks per spike pattern (50 ms)
+    signature_bits: int = 64  # random-hyperplane hash of a pattern (≤ 64)
+    match_bits: int = 12  # a pattern recurs within this Hamming distance of a stored signature
+    min_recurrence: int = 3  # occurrences that turn a candidate pattern into a concept node
+    capacity: int = 128  # concept nodes in the knowledge graph (the least used is replaced)
+    candidates: int = 64  # candidate patterns awaiting recurrence
+    usage_tau: float = 60.0  # s, decay of a concept's usage count (eviction order)
+    activity_tau: float = 2.0  # s, mean activity per neuron that patterns are centred on
+    astrocyte_tau: float = 2.0  # s, calcium trace per neuron
+    astrocyte_ref: float = 4.0  # calcium (spikes) at which the gate is fully open; it closes above and below
+
+
+@dataclass(frozen=True)
+class HebbianConfig:
+    """Step 13 HEBBIAN LEARNING: coincidence learning on the plastic (non-cerebellar) synapses, sampled."""
+
+    enabled: bool = False
+    every: int = 10  # ticks per coincidence window
+    samples: int = 32  # active presynaptic neurons whose rows learn per window (seeded draw)
+    learning_rate: float = 0.001  # Δw = η_H · gate_j · (y_j − θ) per sampled row
+    target_activity: float = 0.2  # θ: a silent post depresses by this much per unit of η_H
+
+
+@dataclass(frozen=True)
+class DreamConfig:
+    """Step 14 DREAM MODE: replay stored sequences through R-STDP (§3.7, [25])."""
+
+    enabled: bool = False
+    interval: int = 500  # ticks between dreams (paper: dream_interval = 500)
+    n_replay: int = 20  # sequences per dream (paper: n_replay = 20)
+    seq_len: int = 4  # ticks per stored sequence (the last ticks of each episode)
+
+
+@dataclass(frozen=True)
+class NeuromodulationConfig:
+    """Step 15 NEUROMODULATION: DA, 5-HT, NE, ACh from somatic markers; NE scales exploration noise."""
+
+    enabled: bool = False
+    da_base: float = 0.5
+    serotonin_base: float = 0.5
+    ne_base: float = 0.3
+    ach_base: float = 0.3
+    da_tau: float = 0.5  # s
+    serotonin_tau: float = 5.0  # s (mood is slow)
+    ne_tau: float = 0.2  # s
+    ach_tau: float = 0.5  # s
+    da_reward: float = 0.3  # DA per unit of reward marker
+    da_threat: float = 0.3  # DA lost per unit of threat marker
+    da_td: float = 0.5  # DA per unit of the critic's TD error (phasic dopamine)
+    serotonin_calm: float = 0.3
+    serotonin_threat: float = 0.3
+    ne_threat: float = 0.5
+    ne_novelty: float = 0.3
+    ne_conflict: float = 0.3
+    ach_novelty: float = 0.5
+    ach_conflict: float = 0.3
+    ach_concept: float = 0.2  # ACh per unit of concept novelty (an unrecognised spike pattern)
+    noise_gain: float = 1.0  # exploration noise scale = 1 + noise_gain·(NE − ne_base) …
+    noise_min: float = 0.5  # … clipped to [noise_min, noise_max]
+    noise_max: float = 1.5
+
+
+@dataclass(frozen=True)
+class CouplingsConfig:
+    """The couplings the paper names as missing (§6.1, §7)."""
+
+    dopamine_learning_rate: bool = False  # η_eff = η · clip(DA / da_base, 0, dopamine_max) (needs steps 11, 15)
+    dopamine_max: float = 2.0
+    confidence_exploration: bool = False  # exploration noise × (floor + (1 − floor)·confidence) (needs step 8)
+    confidence_floor: float = 0.3
+
+
+@dataclass(frozen=True)
+class CognitionConfig:
+    """The 15-step cognitive loop (paper §3.7); each step switched by its section's ``enabled``."""
+
+    sense: SenseConfig = field(default_factory=SenseConfig)
+    body_schema: BodySchemaConfig = field(default_factory=BodySchemaConfig)
+    world_model: WorldModelConfig = field(default_factory=WorldModelConfig)
+    emotions: EmotionsConfig = field(default_factory=EmotionsConfig)
+    memory: MemoryConfig = field(default_factory=MemoryConfig)
+    drives: DrivesStepConfig = field(default_factory=DrivesStepConfig)
+    workspace: WorkspaceConfig = field(default_factory=WorkspaceConfig)
+    metacognition: MetacognitionConfig = field(default_factory=MetacognitionConfig)
+    consistency: ConsistencyConfig = field(default_factory=ConsistencyConfig)
+    combined_reward: CombinedRewardConfig = field(default_factory=CombinedRewardConfig)
+    rstdp: LearningStepConfig = field(default_factory=LearningStepConfig)
+    synaptogenesis: SynaptogenesisConfig = field(default_factory=SynaptogenesisConfig)
+    hebbian: HebbianConfig = field(default_factory=HebbianConfig)
+    dream: DreamConfig = field(default_factory=DreamConfig)
+    neuromodulation: NeuromodulationConfig = field(default_factory=NeuromodulationConfig)
+    pci: PCIConfig = field(default_factory=PCIConfig)
+    couplings: CouplingsConfig = field(default_factory=CouplingsConfig)
+
+
 # --------------------------------------------------------------------------- brain
 @dataclass(frozen=True)
 class BrainConfig:
@@ -361,6 +621,7 @@ class BrainConfig:
     critic: CriticConfig = field(default_factory=CriticConfig)
     cerebellum: CerebellumConfig = field(default_factory=CerebellumConfig)
     behavior: BehaviorConfig = field(default_factory=BehaviorConfig)
+    cognition: CognitionConfig = field(default_factory=CognitionConfig)
 
 
 @dataclass(frozen=True)
@@ -451,11 +712,20 @@ class DashboardConfig:
     live_s: float = 120.0  # s: a run without summary.json counts as running if its log changed this recently
 
 
+# The cognitive steps of B and those only C adds (paper §3.7: "Steps 1–6 and 15 run in every seed
+# and configuration. Steps 7–14 are active only in the full-system (C) configuration").
+COGNITION_B = ("sense", "body_schema", "world_model", "emotions", "memory", "drives", "neuromodulation")
+COGNITION_C = ("workspace", "metacognition", "consistency", "combined_reward", "rstdp", "synaptogenesis",
+               "hebbian", "dream")  # fmt: skip
+
 # Configurations as data (paper §4.2): overrides of the defaults above, by dotted key.
 # A: CPG + reflexes + vestibular; the SNN is present but silent (no input, no reward), no
 #    actor in the motor path, no cerebellum, no babbling.
 # B: adds the SNN with R-STDP, the actor and its critic, motor babbling, the cerebellar
-#    forward model, the drives and behavior planner, and the sensory world.
+#    forward model, the drives and behavior planner, and the sensory world; cognitive steps
+#    1–6 and 15 (R-STDP on R_ext).
+# C: B with all 15 cognitive steps (R-STDP on R_ext + R_int) and the couplings of §6.1/§7
+#    (dopamine → R-STDP learning rate, confidence → exploration); see docs/cognition.md.
 PRESETS: dict[str, dict[str, Any]] = {
     "A": {
         "brain.snn.driven": False,
@@ -469,6 +739,16 @@ PRESETS: dict[str, dict[str, Any]] = {
         "brain.cerebellum.enabled": True,
         "brain.behavior.enabled": True,
         "env.sensory.enabled": True,
+        **{f"brain.cognition.{step}.enabled": True for step in COGNITION_B},
+    },
+    "C": {
+        "brain.babbling.enabled": True,
+        "brain.cerebellum.enabled": True,
+        "brain.behavior.enabled": True,
+        "env.sensory.enabled": True,
+        **{f"brain.cognition.{step}.enabled": True for step in COGNITION_B + COGNITION_C},
+        "brain.cognition.couplings.dopamine_learning_rate": True,
+        "brain.cognition.couplings.confidence_exploration": True,
     },
 }
 
@@ -518,6 +798,11 @@ def _coerce(value: Any, tp: Any, key: str) -> Any:
             except ConfigError:
                 pass
         raise ConfigError(f"{key}: {value!r} is not a valid {tp}")
+    if origin is tuple:  # tuple[float, ...]: a list of equal-typed numbers
+        (item, *_) = typing.get_args(tp)
+        if not isinstance(value, list | tuple):
+            raise ConfigError(f"{key}: expected a list, got {value!r}")
+        return tuple(_coerce(v, item, key) for v in value)
     if tp is bool:
         if isinstance(value, bool):
             return value
@@ -621,6 +906,7 @@ def validate(cfg: RunConfig) -> RunConfig:
         raise ConfigError(
             f"unknown steering mode {cfg.brain.behavior.steering.mode!r} (known: {', '.join(STEERING_MODES)})"
         )
+    _validate_cognition(cfg.brain)
     p = cfg.ppo
     for name in ("n_steps", "batch_size", "n_epochs", "net_width", "net_depth"):
         if getattr(p, name) <= 0:
@@ -633,6 +919,73 @@ def validate(cfg: RunConfig) -> RunConfig:
 
 
 STEERING_MODES = ("snn_input", "post_cerebellar")
+
+
+def _validate_cognition(brain: BrainConfig) -> None:
+    """Dependencies between the cognitive steps and the ranges the paper fixes."""
+    c = brain.cognition
+    on = {name for name in COGNITION_B + COGNITION_C if getattr(c, name).enabled}
+    needs = {
+        "body_schema": "sense",
+        "world_model": "sense",
+        "emotions": "sense",
+        "memory": "sense",
+        "workspace": "sense",
+        "dream": "memory",
+    }
+    for step, required in needs.items():
+        if step in on and required not in on:
+            raise ConfigError(f"brain.cognition.{step} needs brain.cognition.{required}.enabled")
+    if "drives" in on and not brain.behavior.enabled:
+        raise ConfigError("brain.cognition.drives needs brain.behavior.enabled (it steps the behavior layer)")
+    network_steps = on & {"workspace", "rstdp", "synaptogenesis", "hebbian", "dream"}
+    if network_steps and not brain.snn.driven:
+        raise ConfigError(f"brain.cognition.{sorted(network_steps)[0]} needs a driven network (brain.snn.driven)")
+    r = c.combined_reward
+    for k in ("lambda_curiosity", "lambda_empowerment", "lambda_drive", "lambda_valence"):
+        if not 0.0 <= getattr(r, k) <= 0.3:
+            raise ConfigError(f"brain.cognition.combined_reward.{k} must be in [0, 0.3] (paper §3.9.5)")
+    positive = {
+        "memory.capacity": c.memory.capacity,
+        "memory.episode_ticks": c.memory.episode_ticks,
+        "memory.retrieve_every": c.memory.retrieve_every,
+        "world_model.hidden": c.world_model.hidden,
+        "workspace.broadcast_pool": c.workspace.broadcast_pool,
+        "synaptogenesis.window_ticks": c.synaptogenesis.window_ticks,
+        "synaptogenesis.capacity": c.synaptogenesis.capacity,
+        "synaptogenesis.candidates": c.synaptogenesis.candidates,
+        "synaptogenesis.min_recurrence": c.synaptogenesis.min_recurrence,
+        "hebbian.samples": c.hebbian.samples,
+        "dream.interval": c.dream.interval,
+        "dream.n_replay": c.dream.n_replay,
+        "dream.seq_len": c.dream.seq_len,
+        "combined_reward.empowerment_every": c.combined_reward.empowerment_every,
+        "pci.every": c.pci.every,
+    }
+    for k, v in positive.items():
+        if v <= 0:
+            raise ConfigError(f"brain.cognition.{k} must be positive, got {v}")
+    if c.dream.seq_len > c.memory.episode_ticks:
+        raise ConfigError("brain.cognition.dream.seq_len must not exceed memory.episode_ticks")
+    if not 1 <= c.synaptogenesis.signature_bits <= 64:
+        raise ConfigError("brain.cognition.synaptogenesis.signature_bits must be in 1…64")
+    if not 1 <= c.pci.window_ticks <= 62:
+        raise ConfigError("brain.cognition.pci.window_ticks must be in 1…62")
+    if not 0.0 < c.pci.pulse_fraction <= 1.0:
+        raise ConfigError("brain.cognition.pci.pulse_fraction must be in (0, 1]")
+    w = c.workspace
+    for k in ("mod_sensory", "mod_motor", "mod_predictive", "mod_error", "mod_memory"):
+        if len(getattr(w, k)) != 5:
+            raise ConfigError(
+                f"brain.cognition.workspace.{k} needs 5 gains (arousal, −valence, +valence, survival, exploration)"
+            )
+    n = c.neuromodulation
+    if min(n.da_base, n.serotonin_base, n.ne_base, n.ach_base) <= 0.0:
+        raise ConfigError("brain.cognition.neuromodulation base levels must be positive")
+    if not 0.0 < n.noise_min <= 1.0 <= n.noise_max:
+        raise ConfigError("brain.cognition.neuromodulation needs 0 < noise_min <= 1 <= noise_max")
+    if not 0.0 <= c.couplings.confidence_floor <= 1.0:
+        raise ConfigError("brain.cognition.couplings.confidence_floor must be in [0, 1]")
 
 
 def _validate_sensory(s: SensoryConfig) -> None:

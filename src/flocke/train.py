@@ -263,10 +263,10 @@ class Run:
             {
                 "actor_competence": round(float(np.mean(tail)) if tail else brain.actor_competence, 4),
                 "cpg_weight_final": round(brain.gate.w, 4),
-                "pci": None,
                 "behavior_time": {k: round(v / total, 4) for k, v in sorted(self.behavior_steps.items())},
             }
         )
+        out.update(brain.cognition_summary())
         out.update(brain.network_summary())
         if brain.cerebellum is not None:
             cb = brain.cerebellum

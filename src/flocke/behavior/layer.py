@@ -67,13 +67,14 @@ class BehaviorLayer:
         """Signed steering signal in [−1, 1] (+ = scent to the left), an SNN input in snn_input mode."""
         return self.steering.signal
 
-    def step(self, info: dict, upright: float, babbling_active: bool) -> None:
+    def step(self, info: dict, upright: float, babbling_active: bool, memory_bias: np.ndarray | None = None) -> None:
         """One tick: drives, behavior choice, CPG modulation, posture offset and steering.
 
         Args:
             info: the environment's ``info`` of the last step.
             upright: vestibular uprightness in [0, 1].
             babbling_active: the neural core's motor babbling is running this tick.
+            memory_bias: episodic memory's per-behavior entry-level shift (cognitive step 5), or None.
         """
         planner, drives = self.planner, self.drives
         if "smell" in info:  # the sensory world's percepts
@@ -87,7 +88,7 @@ class BehaviorLayer:
         b = planner.behavior
         activity = LOCOMOTION if b in LOCOMOTION_BEHAVIORS else (RESTING if b == REST else STANDING)
         drives.step(upright, info["is_fallen"], effort, planner.smell_memory, found, sound, planner.marked, activity)
-        b = planner.step(drives, smell, sound, sound_direction, babbling_active)
+        b = planner.step(drives, smell, sound, sound_direction, babbling_active, memory_bias)
         ex, st = self.executor, self.steering
         self.posture_dm = ex.step(b, drives.survival, planner.look_direction, planner.mark_side)
         self.posture_active = ex.active

@@ -21,6 +21,10 @@ lasted its minimum dwell time, or at once when it is pre-emptive (a fall, a soun
 thresholds are latches with separate enter/exit levels (hysteresis). The only random
 draws are tie-breaks from the seeded generator: which hind leg a mark lifts and which way
 a casting look_around sweeps first.
+
+Episodic memory (cognitive step 5) may bias the selection: ``bias[b]`` (planner order
+`BEHAVIORS`) lowers the entry level of behavior b — rest's fatigue latch, sniff, trot,
+mark's social level, casting's exploration level — never below the latch's exit level.
 """
 
 from __future__ import annotations
@@ -43,6 +47,7 @@ WALK, TROT, SNIFF, ALERT, REST, LOOK_AROUND, MARK, MOTOR_BABBLING = (
     "motor_babbling",
 )
 BEHAVIORS = (WALK, TROT, SNIFF, ALERT, REST, LOOK_AROUND, MARK, MOTOR_BABBLING)
+_TROT, _SNIFF, _REST, _LOOK_AROUND, _MARK = (BEHAVIORS.index(b) for b in (TROT, SNIFF, REST, LOOK_AROUND, MARK))
 LOCOMOTION_BEHAVIORS = frozenset((WALK, TROT, SNIFF, MOTOR_BABBLING))
 
 
@@ -70,25 +75,34 @@ class Planner:
         self.mark_side = 1.0  # hind leg a mark lifts: +1 left (RL), −1 right (RR)
         self.threatened = self.fatigued = self.sniffing = self.searching = False
         self.cast_done = False
+        self._social_enter, self._cast_min = cfg.social_enter, cfg.cast_min_exploration  # entry levels now
         self.marked = False  # a mark was completed this tick
         self.switches = 0
 
-    def _update_latches(self, d: Drives) -> None:
+    def _update_latches(self, d: Drives, bias: np.ndarray | None) -> None:
         c = self.cfg
+        fatigue_enter, sniff_enter, trot_enter = c.fatigue_enter, c.sniff_enter, c.trot_enter
+        self._social_enter, self._cast_min = c.social_enter, c.cast_min_exploration
+        if bias is not None:  # memory's advantage of each behavior lowers its entry level
+            fatigue_enter = max(c.fatigue_exit, fatigue_enter - bias[_REST])
+            sniff_enter = max(c.sniff_exit, sniff_enter - bias[_SNIFF])
+            trot_enter = max(c.trot_exit, trot_enter - bias[_TROT])
+            self._social_enter -= bias[_MARK]
+            self._cast_min -= bias[_LOOK_AROUND]
         if d.survival >= c.survival_enter:
             self.threatened = True
         elif d.survival < c.survival_exit:
             self.threatened = False
-        if d.comfort >= c.fatigue_enter:
+        if d.comfort >= fatigue_enter:
             self.fatigued = True
         elif d.comfort < c.fatigue_exit:
             self.fatigued = False
         m = self.smell_memory
-        if m >= c.sniff_enter:
+        if m >= sniff_enter:
             self.sniffing = True
         elif m < c.sniff_exit:
             self.sniffing = False
-        if d.exploration >= c.trot_enter:
+        if d.exploration >= trot_enter:
             self.searching = True
         elif d.exploration < c.trot_exit:
             self.searching = False
@@ -106,13 +120,9 @@ class Planner:
             return REST, False
         if self.sniffing:
             return SNIFF, False
-        if d.social >= c.social_enter:
+        if d.social >= self._social_enter:
             return MARK, False
-        if (
-            not self.cast_done
-            and self.ticks_since_contact >= self._cast_ticks
-            and d.exploration >= c.cast_min_exploration
-        ):
+        if not self.cast_done and self.ticks_since_contact >= self._cast_ticks and d.exploration >= self._cast_min:
             return LOOK_AROUND, False
         if babbling_active:
             return MOTOR_BABBLING, False
@@ -125,7 +135,15 @@ class Planner:
             return TROT, False
         return WALK, False
 
-    def step(self, drives: Drives, smell: float, sound: bool, sound_bearing: float, babbling_active: bool) -> str:
+    def step(
+        self,
+        drives: Drives,
+        smell: float,
+        sound: bool,
+        sound_bearing: float,
+        babbling_active: bool,
+        bias: np.ndarray | None = None,
+    ) -> str:
         """Chooses this tick's behavior.
 
         Args:
@@ -134,6 +152,7 @@ class Planner:
             sound: a sound began this tick.
             sound_bearing: body-frame bearing of the last sound (rad, + left).
             babbling_active: the neural core's motor babbling is running.
+            bias: per behavior (`BEHAVIORS` order), how much to lower its entry level (memory), or None.
         """
         if smell > 0.0:
             self.ticks_since_contact = 0
@@ -144,7 +163,7 @@ class Planner:
             self.smell_memory *= self._mem_decay
         if sound:
             self.sound_bearing = sound_bearing
-        self._update_latches(drives)
+        self._update_latches(drives, bias)
         self.ticks_in += 1
         cur = self.behavior
         # a mark is complete once it has lasted its dwell; the drives relieve the social need next tick

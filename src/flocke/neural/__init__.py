@@ -47,6 +47,7 @@ class NeuralCore:
         pops = self.net.populations
         self._sens, self._act, self._crit = pops["sensory"].slice, pops["actor_e"].slice, pops["critic_e"].slice
         self._pkc, self._dcn = pops["purkinje"].slice, pops["dcn"].slice
+        self._hid0 = pops["hidden_e"].start
         self.actor = Actor(cfg.actor, n_joints, s.actor_pool, 1000 * dt)
         self.critic = Critic(cfg.critic, pops["critic_e"].size, 1000 * dt)
         self._drive = np.zeros(self.net.n)
@@ -65,6 +66,8 @@ class NeuralCore:
         reward: float,
         predicted_joints: np.ndarray | None,
         command: np.ndarray | None,
+        broadcast: np.ndarray | None = None,
+        learn: bool = True,
     ) -> np.ndarray:
         """Drives the network for one tick and returns m_actor.
 
@@ -76,13 +79,48 @@ class NeuralCore:
             reward: R_ext of the transition that led here.
             predicted_joints: the forward model's prediction for now (Purkinje drive) or None.
             command: the descending command of the previous tick (mossy drive of the nuclei) or None.
+            broadcast: extra currents for the first ``len(broadcast)`` hidden excitatory neurons
+                (the global workspace's broadcast, cognitive step 7) or None.
+            learn: run the critic and R-STDP on ``reward`` now; False leaves it to `reinforce`
+                (cognitive step 11 learns from the combined reward).
         """
         if not self.driven:
             return self.m_actor
+        drive = self.assemble_drive(self.encoder.channels(obs, phase, extra), m_cpg, predicted_joints, command)
+        if broadcast is not None:
+            drive[self._hid0 : self._hid0 + broadcast.shape[0]] += broadcast
+        counts = self.net.step(drive)
+        if self.cfg.actor.enabled:
+            self.m_actor = self.actor.decode(counts[self._act])
+        if learn:
+            self.reinforce(reward)
+        self._n += 1
+        if self._n % 10 == 0:  # population rates, sampled every 10th tick
+            for name, p in self.net.populations.items():
+                self._rate_sums[name] += counts[p.slice].sum() / (p.size * self.net.dt_ms * 1e-3)
+        return self.m_actor
+
+    def assemble_drive(
+        self,
+        channels: np.ndarray,
+        m_cpg: np.ndarray,
+        predicted_joints: np.ndarray | None,
+        command: np.ndarray | None,
+        out: np.ndarray | None = None,
+    ) -> np.ndarray:
+        """The input current of every neuron for one tick (without background noise).
+
+        Args:
+            channels: sensor channel vector (`SensoryEncoder.channels`).
+            m_cpg: the CPG command (efference copy into the motor pools).
+            predicted_joints: the forward model's prediction (Purkinje drive) or None.
+            command: the previous descending command (drive of the nuclei) or None.
+            out: array to fill (default: the core's own drive buffer).
+        """
         s = self.cfg.snn
-        drive = self._drive
+        drive = self._drive if out is None else out
         drive[:] = 0.0
-        self.encoder.currents(self.encoder.channels(obs, phase, extra), drive[self._sens])
+        self.encoder.currents(channels, drive[self._sens])
         if self.cfg.actor.efference_gain:
             push_pull(m_cpg, self.cfg.actor.efference_gain, s.actor_pool, drive[self._act])
         drive[self._pkc] = s.purkinje_tonic
@@ -91,17 +129,25 @@ class NeuralCore:
             push_pull(predicted_joints, s.cerebellar_drive, s.purkinje_pool, drive[self._pkc])
         if command is not None:
             push_pull(command, s.cerebellar_drive, s.dcn_pool, drive[self._dcn])
-        counts = self.net.step(drive)
-        if self.cfg.actor.enabled:
-            self.m_actor = self.actor.decode(counts[self._act])
-        self.reward_signal = self.critic.update(counts[self._crit], reward)
-        self.net.apply_reward(self.reward_signal)
+        return drive
+
+    @property
+    def drive(self) -> np.ndarray:
+        """The input current of the last tick (the core's drive buffer; read-only use)."""
+        return self._drive
+
+    def reinforce(self, reward: float, eta_scale: float = 1.0) -> float:
+        """Critic and R-STDP for this tick: δ on ``reward``, R(t) = clip(δ), Δw = η·eta_scale·R(t)·e.
+
+        Args:
+            reward: the reward of the transition that led here (R_ext, or R_ext + R_int in C).
+            eta_scale: factor on the learning rate η (dopamine coupling; Eq. 2 is linear in η·R).
+        Returns R(t).
+        """
+        self.reward_signal = self.critic.update(self.net.counts[self._crit], reward)
+        self.net.apply_reward(self.reward_signal * eta_scale)
         self._reward_sum += self.reward_signal
-        self._n += 1
-        if self._n % 10 == 0:  # population rates, sampled every 10th tick
-            for name, p in self.net.populations.items():
-                self._rate_sums[name] += counts[p.slice].sum() / (p.size * self.net.dt_ms * 1e-3)
-        return self.m_actor
+        return self.reward_signal
 
     def start_spike_window(self, steps: int) -> None:
         """Records every spike of the next ``steps`` ticks (a raster window for the log)."""

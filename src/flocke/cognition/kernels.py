@@ -1,0 +1,175 @@
+"""Compiled loops of the cognitive steps (each runs every tick or every window, on small arrays).
+
+Python and NumPy pay about a microsecond per call on arrays of a dozen numbers; the loop's
+budget is a few microseconds per step, so the per-tick arithmetic of the body schema, the
+world model and the workspace is compiled, and so are the sparse synapse walks of the
+Hebbian step and of dream replay.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+
+# ------------------------------------------------------------------ step 2: body schema
+@numba.njit(cache=True)
+def schema_update(q, command, mu, var, alpha, z_threshold, min_std):
+    """Flags joints whose efference-copy error q − command deviates from its running statistics.
+
+    Updates the running mean ``mu`` and variance ``var`` of each joint's error (EMA, ``alpha``)
+    and returns (bitmask of flagged joints, number flagged).
+    """
+    flags = 0
+    n = 0
+    for j in range(q.shape[0]):
+        d = (q[j] - command[j]) - mu[j]
+        sd = math.sqrt(var[j])
+        if sd < min_std:
+            sd = min_std
+        if abs(d) > z_threshold * sd:
+            flags |= 1 << j
+            n += 1
+        mu[j] += alpha * d
+        var[j] += alpha * (d * d - var[j])
+    return flags, n
+
+
+# ------------------------------------------------------------------ step 3: world model
+@numba.njit(cache=True)
+def mlp_forward(W1, b1, W2, b2, x, h, y):
+    """y = W2·tanh(W1·x + b1) + b2, hidden activations into ``h``."""
+    for k in range(W1.shape[0]):
+        acc = b1[k]
+        for i in range(W1.shape[1]):
+            acc += W1[k, i] * x[i]
+        h[k] = math.tanh(acc)
+    for o in range(W2.shape[0]):
+        acc = b2[o]
+        for k in range(W2.shape[1]):
+            acc += W2[o, k] * h[k]
+        y[o] = acc
+
+
+@numba.njit(cache=True)
+def mlp_sgd(W1, b1, W2, b2, x, target, lr, clip, h, y, e, dh):
+    """One SGD step on ½‖y − target‖² at input ``x``; returns the mean squared error before it.
+
+    ``y`` receives the prediction made before the step, ``e`` its error y − target (the norm
+    of the error used for the step is clipped to ``clip``).
+    """
+    mlp_forward(W1, b1, W2, b2, x, h, y)
+    sq = 0.0
+    for o in range(y.shape[0]):
+        e[o] = y[o] - target[o]
+        sq += e[o] * e[o]
+    norm = math.sqrt(sq)
+    g = lr if norm <= clip else lr * clip / norm
+    for k in range(W2.shape[1]):
+        acc = 0.0
+        for o in range(W2.shape[0]):
+            acc += W2[o, k] * e[o]
+        dh[k] = acc * (1.0 - h[k] * h[k])
+    for o in range(W2.shape[0]):
+        b2[o] -= g * e[o]
+        for k in range(W2.shape[1]):
+            W2[o, k] -= g * e[o] * h[k]
+    for k in range(W1.shape[0]):
+        b1[k] -= g * dh[k]
+        for i in range(W1.shape[1]):
+            W1[k, i] -= g * dh[k] * x[i]
+    return sq / y.shape[0]
+
+
+@numba.njit(cache=True)
+def action_jacobian(W1, W2, h, first_action, out):
+    """∂y/∂a of the MLP at hidden state ``h``: W2·diag(1 − h²)·W1[:, first_action:]."""
+    n_out, n_hidden = W2.shape
+    n_act = W1.shape[1] - first_action
+    for o in range(n_out):
+        for a in range(n_act):
+            acc = 0.0
+            for k in range(n_hidden):
+                acc += W2[o, k] * (1.0 - h[k] * h[k]) * W1[k, first_action + a]
+            out[o, a] = acc
+
+
+# ------------------------------------------------------------------ step 12: concept codes
+@numba.njit(cache=True)
+def _popcount(x):
+    n = 0
+    while x:
+        x &= x - np.uint64(1)
+        n += 1
+    return n
+
+
+@numba.njit(cache=True)
+def nearest_code(codes, used, code):
+    """(index, Hamming distance) of the stored code nearest to ``code`` among ``used`` slots; (−1, 65) if none."""
+    best, best_d = -1, 65
+    for i in range(codes.shape[0]):
+        if not used[i]:
+            continue
+        d = _popcount(codes[i] ^ code)
+        if d < best_d:
+            best, best_d = i, d
+    return best, best_d
+
+
+# ------------------------------------------------------------------ step 13: Hebbian learning
+@numba.njit(cache=True)
+def hebbian_rows(pres, ptr, col, proj, w, w_lo, w_hi, active, gate, eta, theta):
+    """Δw_ij = η·gate_j·(y_j − θ) on every plastic synapse of the presynaptic neurons ``pres``.
+
+    y_j = 1 if the postsynaptic neuron was active in the window. Weights stay in their
+    projection's bounds. Returns the number of synapses updated.
+    """
+    n = 0
+    for s in range(pres.shape[0]):
+        i = pres[s]
+        for q in range(ptr[i], ptr[i + 1]):
+            j = col[q]
+            y = 1.0 if active[j] else 0.0
+            pr = proj[q]
+            v = w[q] + eta * gate[j] * (y - theta)
+            w[q] = min(w_hi[pr], max(w_lo[pr], v))
+            n += 1
+    return n
+
+
+# ------------------------------------------------------------------ step 14: dream replay
+@numba.njit(cache=True)
+def dream_stdp(spikers, counts, x_pre, y_post, ptr, col, proj, w, w_lo, w_hi, in_ptr, in_pre, ltp, ltd_k, ltp_k):
+    """One replayed tick of R-STDP (Eq. 2) with the sequence's reward applied at once.
+
+    Eligibility created now earns G = Σ_{k' ≥ k} R_k'·exp(−(t_k' − t_k)/τe) of the replayed
+    sequence; so each spike pairing changes the weight directly by η·G·STDP (``ltd_k`` =
+    η·A−·G, ``ltp_k`` = η·A+·G) and no eligibility outlives the sequence. Pairings are at tick
+    resolution (5 ms bins) over traces of earlier ticks: a presynaptic spike depresses by the
+    postsynaptic trace (LTD, into ``w``), a postsynaptic spike potentiates by the presynaptic
+    trace (LTP, into the pending change ``ltp``, merged at the next epoch like waking LTP).
+    The traces jump after both pairings.
+    """
+    for s in range(spikers.shape[0]):
+        i = spikers[s]
+        c = counts[i]
+        for q in range(ptr[i], ptr[i + 1]):
+            yj = y_post[col[q]]
+            if yj > 0.0:
+                pr = proj[q]
+                v = w[q] - ltd_k * c * yj
+                w[q] = min(w_hi[pr], max(w_lo[pr], v))
+    for s in range(spikers.shape[0]):
+        j = spikers[s]
+        c = counts[j]
+        for m in range(in_ptr[j], in_ptr[j + 1]):
+            xi = x_pre[in_pre[m]]
+            if xi > 0.0:
+                ltp[m] += ltp_k * c * xi
+    for s in range(spikers.shape[0]):
+        i = spikers[s]
+        x_pre[i] += counts[i]
+        y_post[i] += counts[i]

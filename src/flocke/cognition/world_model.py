@@ -1,0 +1,115 @@
+"""Step 3 WORLD MODEL (paper §3.7, §3.9.5): an MLP state predictor trained online; its error → curiosity.
+
+    Δŝ(t) = W₂·tanh(W₁·[s(t−1); a(t−1)] + b₁) + b₂,    ŝ(t) = s(t−1) + Δŝ(t)
+    PE_world(t) = ‖s(t) − ŝ(t)‖² / 16
+    one SGD step per tick on ½‖Δŝ − (s(t) − s(t−1))‖² (error norm clipped), rate η_WM·ACh/ACh₀
+    curiosity(t) = PE_world / (PE_world + PE_slow),  PE_slow: EMA of PE_world over ``error_tau``
+
+16 + 12 inputs (s(t), the command sent), ``hidden`` tanh units, 16 outputs. Curiosity is
+0.5 when the transition is as surprising as usual, → 1 for a surprising one and → 0 for a
+perfectly predicted one. It also predicts the next state ŝ(t+1) from s(t) and the last
+command (the workspace's predictive module) and exposes the action Jacobian ∂Δŝ/∂a for
+the empowerment estimate of step 10.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from flocke.cognition.kernels import action_jacobian, mlp_forward, mlp_sgd
+from flocke.cognition.pipeline import Step
+from flocke.cognition.state import N_JOINTS, N_STATE, CognitiveState
+from flocke.config import WorldModelConfig
+
+ACH_RANGE = (0.25, 2.0)  # acetylcholine's factor on the learning rate stays in this range
+
+
+class WorldModel(Step):
+    """16+12 → hidden → 16 MLP, trained by one SGD step per tick."""
+
+    number, name = 3, "world_model"
+
+    def __init__(self, cfg: WorldModelConfig, dt: float, rng: np.random.Generator, ach_base: float):
+        """Args:
+        cfg: world-model settings.
+        dt: control period (s).
+        rng: generator of the initial weights (a child of the cognition stream).
+        ach_base: acetylcholine's resting level (its factor on the learning rate is ACh / ach_base).
+        """
+        self.cfg = cfg
+        n_in, nh = N_STATE + N_JOINTS, cfg.hidden
+        self.W1 = rng.uniform(-1.0, 1.0, (nh, n_in)) / math.sqrt(n_in)
+        self.b1 = np.zeros(nh)
+        self.W2 = rng.uniform(-1.0, 1.0, (N_STATE, nh)) * (0.1 / math.sqrt(nh))
+        self.b2 = np.zeros(N_STATE)
+        self._x = np.zeros(n_in)
+        self._target = np.zeros(N_STATE)
+        self._h = np.zeros(nh)
+        self._y = np.zeros(N_STATE)
+        self._e = np.zeros(N_STATE)
+        self._dh = np.zeros(nh)
+        self.h_now = np.zeros(nh)  # hidden state at (s(t), a(t−1)), for the Jacobian
+        self._y_next = np.zeros(N_STATE)
+        self.alpha_slow = 1.0 - math.exp(-dt / cfg.error_tau)
+        self.ach_base = ach_base
+        self.pe_slow = 0.0
+        self.started = False
+        self.pe_sum = 0.0
+        self.pe_n = 0
+
+    def run(self, state: CognitiveState) -> None:
+        """Learns from the last transition, writes PE_world, curiosity, s(t) − ŝ(t) and ŝ(t+1)."""
+        c, x = self.cfg, self._x
+        if self.started:
+            x[:N_STATE] = state.s_prev
+            x[N_STATE:] = state.action
+            np.subtract(state.s, state.s_prev, out=self._target)
+            lr = c.learning_rate
+            if c.ach_learning:
+                f = state.ach / self.ach_base
+                lr *= ACH_RANGE[0] if f < ACH_RANGE[0] else (ACH_RANGE[1] if f > ACH_RANGE[1] else f)
+            pe = mlp_sgd(
+                self.W1, self.b1, self.W2, self.b2, x, self._target, lr, c.grad_clip, self._h, self._y, self._e,
+                self._dh,
+            )  # fmt: skip
+            np.negative(self._e, out=state.prediction_error)  # s − ŝ = target − Δŝ
+            if self.pe_n == 0:
+                self.pe_slow = pe
+            self.pe_slow += self.alpha_slow * (pe - self.pe_slow)
+            state.pe_world = pe
+            state.curiosity = pe / (pe + self.pe_slow) if pe + self.pe_slow > 0.0 else 0.0
+            self.pe_sum += pe
+            self.pe_n += 1
+        self.started = True
+        x[:N_STATE] = state.s
+        x[N_STATE:] = state.action
+        mlp_forward(self.W1, self.b1, self.W2, self.b2, x, self.h_now, self._y_next)
+        np.add(state.s, self._y_next, out=state.predicted)
+
+    def jacobian(self, out: np.ndarray) -> np.ndarray:
+        """∂Δŝ/∂a (16 × 12) at the current state and command, into ``out``."""
+        action_jacobian(self.W1, self.W2, self.h_now, N_STATE, out)
+        return out
+
+    def state_dict(self) -> dict:
+        """Weights and error statistics (for checkpoints)."""
+        return {
+            "W1": self.W1.copy(),
+            "b1": self.b1.copy(),
+            "W2": self.W2.copy(),
+            "b2": self.b2.copy(),
+            "h_now": self.h_now.copy(),
+            "pe_slow": self.pe_slow,
+            "started": self.started,
+            "pe_sum": self.pe_sum,
+            "pe_n": self.pe_n,
+        }
+
+    def load_state_dict(self, s: dict) -> None:
+        """Restores `state_dict` output."""
+        for k in ("W1", "b1", "W2", "b2", "h_now"):
+            getattr(self, k)[:] = s[k]
+        self.pe_slow, self.started = float(s["pe_slow"]), bool(s["started"])
+        self.pe_sum, self.pe_n = float(s["pe_sum"]), int(s["pe_n"])
