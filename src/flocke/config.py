@@ -493,7 +493,7 @@ class CombinedRewardConfig:
     lambda_drive: float = 0.2  # λ_d · D_sat
     lambda_valence: float = 0.1  # λ_v · valence
     neuromodulated: bool = True  # λ_c × ACh/base, λ_e and λ_d × DA/base, λ_v × 5-HT/base (capped at 0.3)
-    empowerment_every: int = 20  # ticks between empowerment estimates
+    empowerment_every: int = 50  # ticks between empowerment estimates (0.25 s)
     empowerment_action_std: float = 0.1  # std of the action channel (normalised units)
     empowerment_half: float = 1.0  # bits at which the squashed empowerment is 0.5
 

@@ -63,7 +63,7 @@ class Emotions(Step):
         if state.fallen:
             v_t, a_t = -1.0, 1.0
         else:
-            v = state.s[4]  # v_forward / v_max
+            v = float(state.s[4])  # v_forward / v_max
             v_t = (
                 c.w_upright * (2.0 * state.upright - 1.0)
                 + c.w_progress * _clip(c.progress_scale * v, -1.0, 1.0)

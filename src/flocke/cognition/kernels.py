@@ -84,6 +84,37 @@ def mlp_sgd(W1, b1, W2, b2, x, target, lr, clip, h, y, e, dh):
 
 
 @numba.njit(cache=True)
+def world_model_tick(
+    W1, b1, W2, b2, s_prev, s, action, lr, clip, learn, x, target, h, y, e, dh, h_now, error, predicted
+):
+    """One tick of the world model (see `flocke.cognition.world_model`); returns PE_world (0 without learning).
+
+    With ``learn``: SGD on the transition [s_prev; action] → s − s_prev, writing s − ŝ into
+    ``error``. Then the prediction ŝ(t+1) = s + Δŝ([s; action]) into ``predicted``, hidden
+    state into ``h_now``.
+    """
+    n = s.shape[0]
+    pe = 0.0
+    if learn:
+        for i in range(n):
+            x[i] = s_prev[i]
+            target[i] = s[i] - s_prev[i]
+        for j in range(action.shape[0]):
+            x[n + j] = action[j]
+        pe = mlp_sgd(W1, b1, W2, b2, x, target, lr, clip, h, y, e, dh)
+        for i in range(n):
+            error[i] = -e[i]
+    for i in range(n):
+        x[i] = s[i]
+    for j in range(action.shape[0]):
+        x[n + j] = action[j]
+    mlp_forward(W1, b1, W2, b2, x, h_now, y)
+    for i in range(n):
+        predicted[i] = s[i] + y[i]
+    return pe
+
+
+@numba.njit(cache=True)
 def action_jacobian(W1, W2, h, first_action, out):
     """∂y/∂a of the MLP at hidden state ``h``: W2·diag(1 − h²)·W1[:, first_action:]."""
     n_out, n_hidden = W2.shape
@@ -119,6 +150,16 @@ def nearest_code(codes, used, code):
     return best, best_d
 
 
+@numba.njit(cache=True)
+def astrocyte_update(calcium, counts, alpha, inv_window, inv_ref, gate):
+    """calcium += α·(rate − calcium) with rate = counts/window; gate = (Ca/ref)·exp(1 − Ca/ref)."""
+    for i in range(calcium.shape[0]):
+        ca = calcium[i] + alpha * (counts[i] * inv_window - calcium[i])
+        calcium[i] = ca
+        r = ca * inv_ref
+        gate[i] = r * math.exp(1.0 - r)
+
+
 # ------------------------------------------------------------------ step 13: Hebbian learning
 @numba.njit(cache=True)
 def hebbian_rows(pres, ptr, col, proj, w, w_lo, w_hi, active, gate, eta, theta):
@@ -142,7 +183,7 @@ def hebbian_rows(pres, ptr, col, proj, w, w_lo, w_hi, active, gate, eta, theta):
 
 # ------------------------------------------------------------------ step 14: dream replay
 @numba.njit(cache=True)
-def dream_stdp(spikers, counts, x_pre, y_post, ptr, col, proj, w, w_lo, w_hi, in_ptr, in_pre, ltp, ltd_k, ltp_k):
+def dream_stdp(spikers, counts, x_pre, y_post, ptr, col, proj, w, w_lo, w_hi, in_ptr, in_pre, ltp, ltd_k, ltp_k, pair):
     """One replayed tick of R-STDP (Eq. 2) with the sequence's reward applied at once.
 
     Eligibility created now earns G = Σ_{k' ≥ k} R_k'·exp(−(t_k' − t_k)/τe) of the replayed
@@ -151,9 +192,11 @@ def dream_stdp(spikers, counts, x_pre, y_post, ptr, col, proj, w, w_lo, w_hi, in
     resolution (5 ms bins) over traces of earlier ticks: a presynaptic spike depresses by the
     postsynaptic trace (LTD, into ``w``), a postsynaptic spike potentiates by the presynaptic
     trace (LTP, into the pending change ``ltp``, merged at the next epoch like waking LTP).
-    The traces jump after both pairings.
+    The traces jump after both pairings; with ``pair`` False (the first tick of a sequence, when
+    no trace exists yet) only the traces jump.
     """
-    for s in range(spikers.shape[0]):
+    n_pair = spikers.shape[0] if pair else 0
+    for s in range(n_pair):
         i = spikers[s]
         c = counts[i]
         for q in range(ptr[i], ptr[i + 1]):
@@ -162,7 +205,7 @@ def dream_stdp(spikers, counts, x_pre, y_post, ptr, col, proj, w, w_lo, w_hi, in
                 pr = proj[q]
                 v = w[q] - ltd_k * c * yj
                 w[q] = min(w_hi[pr], max(w_lo[pr], v))
-    for s in range(spikers.shape[0]):
+    for s in range(n_pair):
         j = spikers[s]
         c = counts[j]
         for m in range(in_ptr[j], in_ptr[j + 1]):

@@ -19,6 +19,7 @@ that went well in similar situations is entered more readily and one that went b
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 
 from flocke.behavior.planner import BEHAVIORS
@@ -28,6 +29,16 @@ from flocke.config import MemoryConfig
 
 N_KEY = N_CONTENT + 4
 BEHAVIOR_INDEX = {b: i for i, b in enumerate(BEHAVIORS)}
+
+
+@numba.njit(cache=True)
+def _context(s, survival, exploration, comfort, social, key, key_sum):
+    """key = [s(t)[0:8], the 4 drives]; key_sum += key."""
+    for c in range(8):
+        key[c] = s[c]
+    key[8], key[9], key[10], key[11] = survival, exploration, comfort, social
+    for c in range(key.shape[0]):
+        key_sum[c] += key[c]
 
 
 class EpisodicMemory(Step):
@@ -70,12 +81,10 @@ class EpisodicMemory(Step):
     def run(self, state: CognitiveState) -> None:
         """Accumulates the episode, stores it when complete, retrieves every ``retrieve_every`` ticks."""
         k = self._key
-        k[:N_CONTENT] = state.s[:N_CONTENT]
-        k[N_CONTENT] = state.drive_survival
-        k[N_CONTENT + 1] = state.drive_exploration
-        k[N_CONTENT + 2] = state.drive_comfort
-        k[N_CONTENT + 3] = state.drive_social
-        self._key_sum += k
+        _context(
+            state.s, state.drive_survival, state.drive_exploration, state.drive_comfort, state.drive_social, k,
+            self._key_sum,
+        )  # fmt: skip
         self._valence_sum += state.valence
         self._behavior_ticks[BEHAVIOR_INDEX[self.current_behavior()]] += 1
         self._ticks += 1

@@ -27,7 +27,7 @@ import math
 
 import numpy as np
 
-from flocke.cognition.kernels import nearest_code
+from flocke.cognition.kernels import astrocyte_update, nearest_code
 from flocke.cognition.pipeline import Step
 from flocke.cognition.state import CognitiveState
 from flocke.config import SynaptogenesisConfig
@@ -84,9 +84,7 @@ class Astrocytes:
 
     def update(self, window_counts: np.ndarray) -> None:
         """One window: calcium follows the window's rate, the gate follows the calcium."""
-        self.calcium += self.alpha * (window_counts / self.window_s - self.calcium)
-        r = self.calcium / self.ref
-        np.multiply(r, np.exp(1.0 - r), out=self.gate)
+        astrocyte_update(self.calcium, window_counts, self.alpha, 1.0 / self.window_s, 1.0 / self.ref, self.gate)
 
 
 class Synaptogenesis(Step):

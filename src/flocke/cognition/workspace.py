@@ -46,7 +46,8 @@ LEG_THIGH_KNEE = np.array([1, 2, 4, 5, 7, 8, 10, 11])  # motor content: thigh an
 
 @numba.njit(cache=True)
 def _raw_salience(s, s_mean, a_novelty, action, action_prev, predicted, error, err_ms, a_err, out):
-    """Fills the 5 raw saliences except the bonuses; updates the running sense mean and error power."""
+    """Fills the raw saliences of the sensory, motor, predictive and error modules (without bonuses);
+    updates the running sense mean and the error power per content channel."""
     r_s = 0.0
     for c in range(8):
         r_s += abs(s[c] - s_mean[c])
@@ -68,8 +69,21 @@ def _raw_salience(s, s_mean, a_novelty, action, action_prev, predicted, error, e
 
 
 @numba.njit(cache=True)
+def _gains(modulation, mods, attention, confidence, out):
+    """1 + M·m per module, with attention (ACh) on sensory and error and confidence on predictive and error."""
+    for k in range(modulation.shape[0]):
+        acc = 1.0
+        for j in range(modulation.shape[1]):
+            acc += modulation[k, j] * mods[j]
+        out[k] = acc
+    out[0] *= attention
+    out[2] *= confidence
+    out[3] *= attention * (2.0 - confidence)
+
+
+@numba.njit(cache=True)
 def _compete(raw, mean, var, a_base, started, gains, incumbent, hysteresis, score):
-    """z-scored, modulated saliences into ``score``; updates the running statistics; returns the winner."""
+    """z-scored, modulated log-saliences into ``score``; updates the running statistics; returns the winner."""
     best, best_score = 0, -1e300
     for k in range(raw.shape[0]):
         lv = math.log(raw[k] + 1e-3)
@@ -87,6 +101,23 @@ def _compete(raw, mean, var, a_base, started, gains, incumbent, hysteresis, scor
         if v > best_score:
             best, best_score = k, v
     return best
+
+
+@numba.njit(cache=True)
+def _content(winner, s, action, motor_index, predicted, error, err_ms, recalled, out):
+    """The winner's 8 content channels, clipped to [−1, 1]."""
+    for c in range(out.shape[0]):
+        if winner == 0:
+            v = s[c]
+        elif winner == 1:
+            v = action[motor_index[c]]
+        elif winner == 2:
+            v = predicted[c]
+        elif winner == 3:
+            v = error[c] / math.sqrt(err_ms[c])
+        else:
+            v = recalled[c]
+        out[c] = -1.0 if v < -1.0 else (1.0 if v > 1.0 else v)
 
 
 class GlobalWorkspace(Step):
@@ -133,39 +164,20 @@ class GlobalWorkspace(Step):
         v = state.valence
         m[0], m[1], m[2] = state.arousal, max(0.0, -v), max(0.0, v)
         m[3], m[4] = state.drive_survival, state.drive_exploration
-        g = self._gains
-        np.dot(self.modulation, m, out=g)
-        g += 1.0
-        att = state.ach / self.ach_base
-        conf = state.confidence
-        g[SENSORY] *= att
-        g[ERROR] *= att * (2.0 - conf)
-        g[PREDICTIVE] *= conf
-        w = _compete(raw, self.mean, self.var, self.a_base, self.started, g, state.winner, c.hysteresis, state.salience)
+        _gains(self.modulation, m, state.ach / self.ach_base, state.confidence, self._gains)
+        w = _compete(raw, self.mean, self.var, self.a_base, self.started, self._gains, state.winner, c.hysteresis,
+                     state.salience)  # fmt: skip
         self.started = True
         state.winner = w
         self.wins[w] += 1
-        self._content(w, state)
+        _content(w, state.s, state.action, LEG_THIGH_KNEE, state.predicted, err, self.err_ms, state.recalled,
+                 state.content)  # fmt: skip
         state.broadcasting = state.salience[w] >= c.ignition
         if state.broadcasting:
             b = state.broadcast
             b[:] = 0.0
             push_pull(state.content, c.broadcast_gain, c.broadcast_pool, b)
             self.broadcasts += 1
-
-    def _content(self, w: int, state: CognitiveState) -> None:
-        out = state.content
-        if w == SENSORY:
-            out[:] = state.s[:N_CONTENT]
-        elif w == MOTOR:
-            out[:] = state.action[LEG_THIGH_KNEE]
-        elif w == PREDICTIVE:
-            out[:] = state.predicted[:N_CONTENT]
-        elif w == ERROR:
-            np.divide(state.prediction_error[:N_CONTENT], np.sqrt(self.err_ms), out=out)
-        else:
-            out[:] = state.recalled
-        np.clip(out, -1.0, 1.0, out=out)
 
     def state_dict(self) -> dict:
         """Running means, baselines, counts (for checkpoints)."""

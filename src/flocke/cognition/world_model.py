@@ -18,7 +18,7 @@ import math
 
 import numpy as np
 
-from flocke.cognition.kernels import action_jacobian, mlp_forward, mlp_sgd
+from flocke.cognition.kernels import action_jacobian, world_model_tick
 from flocke.cognition.pipeline import Step
 from flocke.cognition.state import N_JOINTS, N_STATE, CognitiveState
 from flocke.config import WorldModelConfig
@@ -51,7 +51,6 @@ class WorldModel(Step):
         self._e = np.zeros(N_STATE)
         self._dh = np.zeros(nh)
         self.h_now = np.zeros(nh)  # hidden state at (s(t), a(t−1)), for the Jacobian
-        self._y_next = np.zeros(N_STATE)
         self.alpha_slow = 1.0 - math.exp(-dt / cfg.error_tau)
         self.ach_base = ach_base
         self.pe_slow = 0.0
@@ -61,32 +60,26 @@ class WorldModel(Step):
 
     def run(self, state: CognitiveState) -> None:
         """Learns from the last transition, writes PE_world, curiosity, s(t) − ŝ(t) and ŝ(t+1)."""
-        c, x = self.cfg, self._x
-        if self.started:
-            x[:N_STATE] = state.s_prev
-            x[N_STATE:] = state.action
-            np.subtract(state.s, state.s_prev, out=self._target)
-            lr = c.learning_rate
-            if c.ach_learning:
-                f = state.ach / self.ach_base
-                lr *= ACH_RANGE[0] if f < ACH_RANGE[0] else (ACH_RANGE[1] if f > ACH_RANGE[1] else f)
-            pe = mlp_sgd(
-                self.W1, self.b1, self.W2, self.b2, x, self._target, lr, c.grad_clip, self._h, self._y, self._e,
-                self._dh,
-            )  # fmt: skip
-            np.negative(self._e, out=state.prediction_error)  # s − ŝ = target − Δŝ
-            if self.pe_n == 0:
-                self.pe_slow = pe
-            self.pe_slow += self.alpha_slow * (pe - self.pe_slow)
-            state.pe_world = pe
-            state.curiosity = pe / (pe + self.pe_slow) if pe + self.pe_slow > 0.0 else 0.0
-            self.pe_sum += pe
-            self.pe_n += 1
+        c = self.cfg
+        lr = c.learning_rate
+        if c.ach_learning:
+            f = state.ach / self.ach_base
+            lr *= ACH_RANGE[0] if f < ACH_RANGE[0] else (ACH_RANGE[1] if f > ACH_RANGE[1] else f)
+        learn = self.started
+        pe = world_model_tick(
+            self.W1, self.b1, self.W2, self.b2, state.s_prev, state.s, state.action, lr, c.grad_clip, learn, self._x,
+            self._target, self._h, self._y, self._e, self._dh, self.h_now, state.prediction_error, state.predicted,
+        )  # fmt: skip
         self.started = True
-        x[:N_STATE] = state.s
-        x[N_STATE:] = state.action
-        mlp_forward(self.W1, self.b1, self.W2, self.b2, x, self.h_now, self._y_next)
-        np.add(state.s, self._y_next, out=state.predicted)
+        if not learn:
+            return
+        if self.pe_n == 0:
+            self.pe_slow = pe
+        self.pe_slow += self.alpha_slow * (pe - self.pe_slow)
+        state.pe_world = pe
+        state.curiosity = pe / (pe + self.pe_slow) if pe + self.pe_slow > 0.0 else 0.0
+        self.pe_sum += pe
+        self.pe_n += 1
 
     def jacobian(self, out: np.ndarray) -> np.ndarray:
         """∂Δŝ/∂a (16 × 12) at the current state and command, into ``out``."""
