@@ -336,27 +336,36 @@ def test_neuromodulators_follow_the_markers_and_set_exploration_and_learning_rat
 
 
 def test_recurring_spike_patterns_become_concept_nodes_and_the_graph_stays_bounded():
-    cfg = SynaptogenesisConfig(window_ticks=1, capacity=4, candidates=8)
-    n = 300
+    cfg = SynaptogenesisConfig(window_ticks=1, capacity=4, candidates=8, activity_tau=0.05)  # centring: 10 windows
+    n = 400
     window = SpikeWindow(n, 1)
-    syn = Synaptogenesis(cfg, window, slice(0, n), DT, np.random.default_rng(0))
+    syn = Synaptogenesis(cfg, window, np.arange(n), DT, np.random.default_rng(0))
     rng = np.random.default_rng(1)
-    patterns = [rng.random(n) < 0.2 for _ in range(6)]
+    prototypes = [rng.random(n) < 0.2 for _ in range(6)]
     st = CognitiveState()
-    for rep in range(5):
-        for p in patterns:
-            window.add(p.astype(np.int64))
-            syn.run(st)
-            if rep == 0:
-                assert st.concept_novelty == 1.0
-    assert syn.nodes == 4 and syn.formed >= 6  # six concepts through four slots: the least used replaced
-    assert syn.recognised > 0 and syn.n_edges > 0 and syn.edges.shape == (4, 4)
-    noise = [rng.random(n) < 0.2 for _ in range(40)]  # never recurring: candidates only
-    before = syn.formed
-    for p in noise:
-        window.add(p.astype(np.int64))
+
+    def show(p):
+        noisy = p ^ (rng.random(n) < 0.03)  # each presentation flips 3 % of the neurons
+        window.add(noisy.astype(np.int64))
         syn.run(st)
-    assert syn.formed == before and syn.cand_codes.shape == (8,)
+
+    for p in prototypes[:4]:  # the first presentations are novel
+        show(p)
+        assert st.concept_novelty == 1.0
+    for _ in range(4):
+        for p in prototypes[:4]:
+            show(p)
+    assert syn.nodes == 4 and syn.recognised > 0 and st.concept_novelty == 0.0
+    assert syn.n_edges >= 3  # the cycle 0 → 1 → 2 → 3 → 0 is in the graph
+    for _ in range(5):  # two more concepts through four slots: the least used are replaced
+        for p in prototypes[4:]:
+            show(p)
+    assert syn.nodes == 4 and syn.formed == 6 and syn.edges.shape == (4, 4)
+    before = syn.formed
+    for _ in range(40):  # patterns that never recur stay candidates
+        window.add((rng.random(n) < 0.2).astype(np.int64))
+        syn.run(st)
+    assert syn.formed == before and syn.cand.shape == (8, cfg.signature_dims)
 
 
 def test_astrocyte_gate_opens_at_its_reference_rate_and_closes_above_and_below():
@@ -436,6 +445,15 @@ def test_every_store_is_bounded(c_run):
     cfg = CognitionConfig()
     mem, syn = loop.pipeline.get("memory"), loop.pipeline.get("synaptogenesis")
     assert mem.keys.shape[0] == cfg.memory.capacity and mem.seqs.shape[:2] == (cfg.memory.capacity, cfg.dream.seq_len)
-    assert syn.codes.shape == (cfg.synaptogenesis.capacity,) and syn.nodes <= cfg.synaptogenesis.capacity
+    assert syn.centroids.shape[0] == cfg.synaptogenesis.capacity and syn.nodes <= cfg.synaptogenesis.capacity
     assert syn.edges.shape == (cfg.synaptogenesis.capacity,) * 2
     assert loop.state.broadcast.shape == (2 * 8 * cfg.workspace.broadcast_pool,)
+
+
+def test_the_configurations_population_names_are_the_networks():
+    from flocke.config import POPULATION_NAMES, SNNConfig
+    from flocke.neural.network import layout
+
+    assert tuple(p.name for p in layout(SNNConfig(), 49, 12)) == POPULATION_NAMES
+    with pytest.raises(ConfigError, match="population"):
+        resolve("C", **{"brain.cognition.synaptogenesis.populations": ["cortex"]})

@@ -198,6 +198,10 @@ class SNNConfig:
     spike_window_steps: int = 200  # control steps per recorded spike window
 
 
+# the network's populations, in layout order (`flocke.neural.network.layout`; a test keeps them equal)
+POPULATION_NAMES = ("sensory", "hidden_e", "hidden_i", "actor_e", "actor_i", "critic_e", "critic_i", "purkinje", "dcn")
+
+
 @dataclass(frozen=True)
 class RSTDPConfig:
     """Reward-modulated STDP (paper Eq. 2); cerebellar synapses are excluded."""
@@ -507,19 +511,22 @@ class LearningStepConfig:
 
 @dataclass(frozen=True)
 class SynaptogenesisConfig:
-    """Step 12 SYNAPTOGENESIS: recurring hidden-layer spike patterns → concept nodes; astrocytes."""
+    """Step 12 SYNAPTOGENESIS: recurring spike patterns → concept nodes in a knowledge graph; astrocytes."""
 
     enabled: bool = False
-    window_ticks: int = 10  # ticks per spike pattern (50 ms)
-    signature_bits: int = 64  # random-hyperplane hash of a pattern (≤ 64)
-    match_bits: int = 12  # a pattern recurs within this Hamming distance of a stored signature
+    window_ticks: int = 10  # ticks per spike pattern (50 ms); also the Hebbian step's window
+    # populations whose spike counts form the pattern (the hidden layer's did not recur: docs/cognition.md)
+    populations: tuple[str, ...] = ("sensory", "actor_e", "critic_e")
+    signature_dims: int = 128  # random projection of a pattern (cosine between random ones: σ ≈ 0.09)
+    match_cosine: float = 0.4  # a pattern recurs at this cosine to a concept's (or candidate's) centroid
     min_recurrence: int = 3  # occurrences that turn a candidate pattern into a concept node
     capacity: int = 128  # concept nodes in the knowledge graph (the least used is replaced)
-    candidates: int = 64  # candidate patterns awaiting recurrence
+    candidates: int = 64  # candidate patterns awaiting recurrence (the oldest is replaced)
+    centroid_memory: int = 20  # a centroid moves by 1/min(matches, this) toward each match
     usage_tau: float = 60.0  # s, decay of a concept's usage count (eviction order)
     activity_tau: float = 2.0  # s, mean activity per neuron that patterns are centred on
-    astrocyte_tau: float = 2.0  # s, calcium trace per neuron
-    astrocyte_ref: float = 4.0  # calcium (spikes) at which the gate is fully open; it closes above and below
+    astrocyte_tau: float = 2.0  # s, calcium trace per neuron (its recent rate)
+    astrocyte_ref: float = 10.0  # Hz of calcium at which the gate is fully open; it closes above and below
 
 
 @dataclass(frozen=True)
@@ -967,8 +974,12 @@ def _validate_cognition(brain: BrainConfig) -> None:
             raise ConfigError(f"brain.cognition.{k} must be positive, got {v}")
     if c.dream.seq_len > c.memory.episode_ticks:
         raise ConfigError("brain.cognition.dream.seq_len must not exceed memory.episode_ticks")
-    if not 1 <= c.synaptogenesis.signature_bits <= 64:
-        raise ConfigError("brain.cognition.synaptogenesis.signature_bits must be in 1…64")
+    sy = c.synaptogenesis
+    if sy.signature_dims <= 0 or not sy.populations or not 0.0 < sy.match_cosine < 1.0:
+        raise ConfigError("brain.cognition.synaptogenesis needs populations, signature_dims > 0, 0 < match_cosine < 1")
+    unknown = [p for p in sy.populations if p not in POPULATION_NAMES]
+    if unknown:
+        raise ConfigError(f"brain.cognition.synaptogenesis.populations: unknown population {unknown[0]!r}")
     if not 1 <= c.pci.window_ticks <= 62:
         raise ConfigError("brain.cognition.pci.window_ticks must be in 1…62")
     if not 0.0 < c.pci.pulse_fraction <= 1.0:

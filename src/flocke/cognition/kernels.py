@@ -11,7 +11,6 @@ from __future__ import annotations
 import math
 
 import numba
-import numpy as np
 
 
 # ------------------------------------------------------------------ step 2: body schema
@@ -127,29 +126,7 @@ def action_jacobian(W1, W2, h, first_action, out):
             out[o, a] = acc
 
 
-# ------------------------------------------------------------------ step 12: concept codes
-@numba.njit(cache=True)
-def _popcount(x):
-    n = 0
-    while x:
-        x &= x - np.uint64(1)
-        n += 1
-    return n
-
-
-@numba.njit(cache=True)
-def nearest_code(codes, used, code):
-    """(index, Hamming distance) of the stored code nearest to ``code`` among ``used`` slots; (−1, 65) if none."""
-    best, best_d = -1, 65
-    for i in range(codes.shape[0]):
-        if not used[i]:
-            continue
-        d = _popcount(codes[i] ^ code)
-        if d < best_d:
-            best, best_d = i, d
-    return best, best_d
-
-
+# ------------------------------------------------------------------ step 12: astrocytes
 @numba.njit(cache=True)
 def astrocyte_update(calcium, counts, alpha, inv_window, inv_ref, gate):
     """calcium += α·(rate − calcium) with rate = counts/window; gate = (Ca/ref)·exp(1 − Ca/ref)."""

@@ -115,8 +115,9 @@ class CognitiveLoop:
         )
         synapto = None
         if "synaptogenesis" in on:
-            synapto = Synaptogenesis(cfg.synaptogenesis, self.window, net.populations["hidden_e"].slice, dt,
-                                     rngs["synaptogenesis"])  # fmt: skip
+            pops = net.populations
+            neurons = np.concatenate([np.arange(pops[p].start, pops[p].stop) for p in cfg.synaptogenesis.populations])
+            synapto = Synaptogenesis(cfg.synaptogenesis, self.window, neurons, dt, rngs["synaptogenesis"])
             steps.append(synapto)
         if "hebbian" in on:
             astro = synapto.astrocytes if synapto is not None else None

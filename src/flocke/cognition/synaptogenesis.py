@@ -3,17 +3,22 @@
 'Synaptogenesis' here is spike-pattern-driven concept formation, as in the paper (§3.7), not
 the creation of synapses.
 
-Spike patterns. Over each window of ``window_ticks`` ticks the hidden excitatory layer's
-active set x ∈ {0,1}^H is centred on each neuron's mean activity p̄ (EMA, ``activity_tau``)
-and hashed by random hyperplanes (a seeded Gaussian matrix R, ``signature_bits`` rows):
-code = sign(R·(x − p̄)) packed into 64 bits, so similar patterns get codes a small Hamming
-distance apart. A code within ``match_bits`` of a concept node recognises it (its usage
-grows, and the edge from the previously recognised concept is counted: the knowledge graph
-of successive concepts). Otherwise it is matched against candidates; a candidate that
-recurs ``min_recurrence`` times becomes a concept node. Nodes are bounded (``capacity``; the
-least used, usage decaying with ``usage_tau``, is replaced, its edges cleared), candidates
-too (the oldest is replaced). An unrecognised pattern is *concept novelty*, which raises
-acetylcholine (step 15).
+Spike patterns. Over each window of ``window_ticks`` ticks the spike counts x of the
+``populations`` (default: the input, actor and critic layers) are centred on each neuron's
+mean count p̄ (EMA over ``activity_tau``) and projected by a seeded Gaussian matrix onto
+``signature_dims`` dimensions, y = R·(x − p̄)/‖R·(x − p̄)‖ — a random projection keeps the
+cosine between patterns (Johnson–Lindenstrauss) while two unrelated ones land near 0
+(σ ≈ 1/√dims). A concept node is the centroid of the patterns it recognised: a pattern with
+cosine ≥ ``match_cosine`` to a centroid recognises that concept (the centroid moves toward
+it by 1/min(matches, ``centroid_memory``), its usage grows, and the edge from the previously
+recognised concept is counted — the knowledge graph of successive concepts). Otherwise it
+is matched against candidate centroids the same way; a candidate that recurs
+``min_recurrence`` times becomes a concept node. Nodes are bounded (``capacity``; the least
+used, usage decaying with ``usage_tau``, is replaced and its edges cleared), candidates too
+(the oldest is replaced). An unrecognised pattern is *concept novelty*, which raises
+acetylcholine (step 15). Centroids, not single patterns, are stored because a window's
+counts are noisy: two windows of the same gait phase have a cosine of only 0.2–0.4, a
+centroid and a member about √ of that.
 
 Astrocytes. Each neuron's calcium is its recent rate (Hz, EMA over ``astrocyte_tau``); its
 astrocyte gates local plasticity (the Hebbian step 13) by
@@ -27,12 +32,10 @@ import math
 
 import numpy as np
 
-from flocke.cognition.kernels import astrocyte_update, nearest_code
+from flocke.cognition.kernels import astrocyte_update
 from flocke.cognition.pipeline import Step
 from flocke.cognition.state import CognitiveState
 from flocke.config import SynaptogenesisConfig
-
-_BITS = 2 ** np.arange(64, dtype=np.uint64)
 
 
 class SpikeWindow:
@@ -88,36 +91,35 @@ class Astrocytes:
 
 
 class Synaptogenesis(Step):
-    """Concept nodes in a bounded knowledge graph, and the astrocyte field."""
+    """Concept nodes (centroids) in a bounded knowledge graph, and the astrocyte field."""
 
     number, name = 12, "synaptogenesis"
 
     def __init__(
-        self, cfg: SynaptogenesisConfig, window: SpikeWindow, hidden: slice, dt: float, rng: np.random.Generator
+        self, cfg: SynaptogenesisConfig, window: SpikeWindow, neurons: np.ndarray, dt: float, rng: np.random.Generator
     ):
         """Args:
         cfg: settings.
         window: the shared spike window (its length is ``cfg.window_ticks``).
-        hidden: the hidden excitatory population's index range.
+        neurons: indices of the neurons whose counts form the pattern.
         dt: control period (s).
-        rng: generator of the hyperplanes (a child of the cognition stream).
+        rng: generator of the projection (a child of the cognition stream).
         """
-        if not 1 <= cfg.signature_bits <= 64:
-            raise ValueError("signature_bits must be in 1…64")
-        self.cfg, self.window, self.hidden = cfg, window, hidden
-        n_hidden = hidden.stop - hidden.start
+        self.cfg, self.window, self.neurons = cfg, window, neurons
         window_s = cfg.window_ticks * dt
-        self.planes = rng.standard_normal((cfg.signature_bits, n_hidden)).astype(np.float32)
-        self.p_mean = np.zeros(n_hidden, dtype=np.float32)
+        d = cfg.signature_dims
+        self.projection = rng.standard_normal((d, neurons.size)).astype(np.float32)
+        self.p_mean = np.zeros(neurons.size, dtype=np.float32)
         self.a_activity = 1.0 - math.exp(-window_s / cfg.activity_tau)
         self.usage_decay = math.exp(-window_s / cfg.usage_tau)
         self.astrocytes = Astrocytes(window.counts.shape[0], window_s, cfg.astrocyte_tau, cfg.astrocyte_ref)
         cap, nc = cfg.capacity, cfg.candidates
-        self.codes = np.zeros(cap, dtype=np.uint64)
+        self.centroids = np.zeros((cap, d), dtype=np.float32)
         self.used = np.zeros(cap, dtype=bool)
+        self.matches = np.zeros(cap, dtype=np.int64)
         self.usage = np.zeros(cap)
         self.edges = np.zeros((cap, cap), dtype=np.uint32)
-        self.cand_codes = np.zeros(nc, dtype=np.uint64)
+        self.cand = np.zeros((nc, d), dtype=np.float32)
         self.cand_used = np.zeros(nc, dtype=bool)
         self.cand_count = np.zeros(nc, dtype=np.int64)
         self.cand_head = 0
@@ -125,7 +127,7 @@ class Synaptogenesis(Step):
         self.formed = 0  # concept nodes formed over the run
         self.patterns = 0
         self.recognised = 0
-        self._x = np.zeros(n_hidden, dtype=np.float32)
+        self._x = np.zeros(neurons.size, dtype=np.float32)
 
     @property
     def nodes(self) -> int:
@@ -137,13 +139,15 @@ class Synaptogenesis(Step):
         """Distinct directed edges between concept nodes."""
         return int(np.count_nonzero(self.edges))
 
-    def signature(self, active: np.ndarray) -> np.uint64:
-        """The 64-bit code of an active set (bool per hidden neuron), centred on the mean activity."""
+    def signature(self, counts: np.ndarray) -> np.ndarray:
+        """The unit projection of a pattern (spike counts of the pattern's neurons), centred on the mean."""
         x = self._x
-        np.subtract(active, self.p_mean, out=x, dtype=np.float32)
-        self.p_mean += self.a_activity * (active - self.p_mean)
-        bits = (self.planes @ x) > 0.0
-        return np.uint64(_BITS[: bits.shape[0]][bits].sum())
+        self.patterns += 1
+        np.subtract(counts, self.p_mean, out=x, dtype=np.float32)
+        self.p_mean += max(self.a_activity, 1.0 / self.patterns) * x  # a plain mean until the EMA takes over
+        y = self.projection @ x
+        n = float(np.sqrt(y @ y))
+        return y / n if n > 0.0 else y
 
     def run(self, state: CognitiveState) -> None:
         """On each completed window: astrocytes, one pattern → recognise or form a concept."""
@@ -152,18 +156,34 @@ class Synaptogenesis(Step):
             return
         counts = self.window.counts
         self.astrocytes.update(counts)
-        h = self.hidden
-        code = self.signature(counts[h.start : h.stop] > 0)
-        self.patterns += 1
+        y = self.signature(counts[self.neurons])
         self.usage *= self.usage_decay
-        i, d = nearest_code(self.codes, self.used, code)
-        if i >= 0 and d <= self.cfg.match_bits:
+        i = self._nearest(self.centroids, self.used, y)
+        if i >= 0:
+            self.matches[i] += 1
+            self._move(self.centroids, i, y, self.matches[i])
             self._visit(i)
             self.recognised += 1
         else:
             state.concept_novelty = 1.0
-            self._candidate(code)
+            self._candidate(y)
         state.concept_id = self.previous
+
+    def _nearest(self, centroids: np.ndarray, used: np.ndarray, y: np.ndarray) -> int:
+        """Index of the used centroid most similar to ``y`` if its cosine reaches the match level, else −1."""
+        if not used.any():
+            return -1
+        sim = centroids @ y
+        sim[~used] = -2.0
+        i = int(np.argmax(sim))
+        return i if sim[i] >= self.cfg.match_cosine else -1
+
+    def _move(self, centroids: np.ndarray, i: int, y: np.ndarray, n: int) -> None:
+        c = centroids[i]
+        c += (y - c) / min(n, self.cfg.centroid_memory)
+        norm = float(np.sqrt(c @ c))
+        if norm > 0.0:
+            c /= norm
 
     def _visit(self, i: int) -> None:
         self.usage[i] += 1.0
@@ -171,23 +191,24 @@ class Synaptogenesis(Step):
             self.edges[self.previous, i] += 1
         self.previous = i
 
-    def _candidate(self, code: np.uint64) -> None:
+    def _candidate(self, y: np.ndarray) -> None:
         c = self.cfg
-        j, d = nearest_code(self.cand_codes, self.cand_used, code)
-        if j >= 0 and d <= c.match_bits:
+        j = self._nearest(self.cand, self.cand_used, y)
+        if j >= 0:
             self.cand_count[j] += 1
+            self._move(self.cand, j, y, self.cand_count[j])
             if self.cand_count[j] >= c.min_recurrence:
                 self.cand_used[j] = False
-                self._visit(self._new_node(self.cand_codes[j]))
+                self._visit(self._new_node(self.cand[j], int(self.cand_count[j])))
             return
         j = self.cand_head
-        self.cand_codes[j], self.cand_used[j], self.cand_count[j] = code, True, 1
+        self.cand[j], self.cand_used[j], self.cand_count[j] = y, True, 1
         self.cand_head = (j + 1) % c.candidates
 
-    def _new_node(self, code: np.uint64) -> int:
+    def _new_node(self, centroid: np.ndarray, matches: int) -> int:
         free = np.flatnonzero(~self.used)
         i = int(free[0]) if free.size else int(np.argmin(self.usage))
-        self.codes[i], self.used[i], self.usage[i] = code, True, 0.0
+        self.centroids[i], self.used[i], self.matches[i], self.usage[i] = centroid, True, matches, 0.0
         self.edges[i, :] = 0
         self.edges[:, i] = 0
         if self.previous == i:
@@ -201,11 +222,12 @@ class Synaptogenesis(Step):
             "p_mean": self.p_mean.copy(),
             "calcium": self.astrocytes.calcium.copy(),
             "gate": self.astrocytes.gate.copy(),
-            "codes": self.codes.copy(),
+            "centroids": self.centroids.copy(),
             "used": self.used.copy(),
+            "matches": self.matches.copy(),
             "usage": self.usage.copy(),
             "edges": self.edges.copy(),
-            "cand_codes": self.cand_codes.copy(),
+            "cand": self.cand.copy(),
             "cand_used": self.cand_used.copy(),
             "cand_count": self.cand_count.copy(),
             "counters": [self.cand_head, self.previous, self.formed, self.patterns, self.recognised],
@@ -213,7 +235,15 @@ class Synaptogenesis(Step):
 
     def load_state_dict(self, s: dict) -> None:
         """Restores `state_dict` output."""
-        for k in ("p_mean", "codes", "used", "usage", "edges", "cand_codes", "cand_used", "cand_count"):
+        for k in ("p_mean", "centroids", "used", "matches", "usage", "edges", "cand", "cand_used", "cand_count"):
             getattr(self, k)[:] = s[k]
         self.astrocytes.calcium[:], self.astrocytes.gate[:] = s["calcium"], s["gate"]
-        self.cand_head, self.previous, self.formed, self.patterns, self.recognised = (int(v) for v in s["counters"])
+        head, prev, formed, patterns, recognised, primed = (int(v) for v in s["counters"])
+        self.cand_head, self.previous, self.formed, self.patterns, self.recognised = (
+            head,
+            prev,
+            formed,
+            patterns,
+            recognised,
+        )
+        self._primed = bool(primed)

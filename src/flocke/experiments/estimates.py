@@ -4,7 +4,8 @@ Seconds per step are learned from the store (finished runs of the same body and
 configuration, in this or an earlier session) and from the runs in flight. A configuration
 with no finished run is estimated from `PRIOR_COST` — relative seconds per step, scaled by
 what the finished runs of other configurations measured: C composes every layer of B and
-is 5–10× slower per step (paper §6.4), B runs a spiking network, PPO adds gradient updates
+adds the cognitive loop (measured: about 1.1–1.2× B per step; the paper's C was 5–10× its
+B, §6.4), B runs a spiking network, PPO adds gradient updates
 to the bare environment (measured: about 2× A), A is the spinal layer only. The order
 changes only the wall time of a sweep, never a result.
 """
@@ -16,7 +17,7 @@ from collections import defaultdict
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 
-PRIOR_COST = {"A": 1.0, "ppo": 2.0, "B": 4.0, "C": 16.0}  # relative s/step; unlisted = the heaviest
+PRIOR_COST = {"A": 1.0, "ppo": 2.0, "B": 4.0, "C": 4.8}  # relative s/step; unlisted = the heaviest
 
 
 @dataclass(frozen=True)
