@@ -66,12 +66,10 @@ def test_a_missing_paper_configuration_is_named(tmp_path, capsys):
 def test_ablate_then_report(tmp_path, capsys):
     pytest.importorskip("matplotlib")
     out, rep = tmp_path / "sweep", tmp_path / "report"
-    argv = ["ablate", "--seeds", "1", "--terrains", "flat", "--steps", "1000", "--out", str(out), "--workers", "2"]
+    argv = ["ablate", "--configs", "A,ppo", "--seeds", "1", "--terrains", "flat", "--steps", "1000"]
+    argv += ["--out", str(out), "--workers", "2"]
     assert main([*argv, "--report", str(rep)]) == 0
-    said = " ".join(capsys.readouterr().out.split())  # rich wraps long lines
-    absent = [c for c in ("B", "C") if c not in PRESETS]
-    if absent:
-        assert "not available in this version" in said and all(c in said for c in absent)
+    capsys.readouterr()
     md = (rep / "report.md").read_text()
     for needle in ("Table 3", "A1", "PPO flat", "Total wall time", "flocke ablate", "Machine", "claims"):
         assert needle in md, needle
