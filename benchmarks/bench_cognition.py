@@ -11,7 +11,7 @@ PCI spread over all ticks). Memory (``--rss-steps N``): one C process runs N tic
 its resident set size (psutil) and its peak (getrusage) at N/4 and at N, and the growth of
 the peak.
 
-    python benchmarks/bench_cognition.py [--steps 5000] [--warmup 1000] [--repeats 3] [--rss-steps 0]
+    python benchmarks/bench_cognition.py [--steps 5000] [--warmup 1000] [--repeats 3] [--rss-steps N [--rss-only]]
 """
 
 from __future__ import annotations
@@ -91,7 +91,11 @@ def main() -> None:
     ap.add_argument("--warmup", type=int, default=1000, help="untimed ticks first (JIT caches, the loop's averages)")
     ap.add_argument("--repeats", type=int, default=3, help="fresh processes per configuration, B and C alternating")
     ap.add_argument("--rss-steps", type=int, default=0, help="also run C for this many ticks and report RSS growth")
+    ap.add_argument("--rss-only", action="store_true", help="only the memory measurement")
     args = ap.parse_args()
+    if args.rss_only:
+        print(json.dumps(rss(args), indent=2))
+        return
     rates: dict[str, list[float]] = {"B": [], "C": []}
     for _ in range(args.repeats):
         for config in ("B", "C"):
@@ -124,12 +128,20 @@ def main() -> None:
         "python": platform.python_version(),
     }
     if args.rss_steps:
-        r = worker("rss", "C", args, steps=args.rss_steps)
-        q, e = str(r["quarter"]), str(r["end"])
-        out["C_rss_mb"] = {q: round(r["rss_quarter_mb"], 1), e: round(r["rss_end_mb"], 1)}
-        out["C_peak_rss_mb"] = {q: round(r["peak_quarter_mb"], 1), e: round(r["peak_end_mb"], 1)}
-        out["C_peak_rss_growth"] = round(r["peak_end_mb"] / r["peak_quarter_mb"], 4)
+        out.update(rss(args))
     print(json.dumps(out, indent=2))
+
+
+def rss(args) -> dict:
+    """C's resident set size and its peak at a quarter of ``--rss-steps`` and at the end, one process."""
+    r = worker("rss", "C", args, steps=args.rss_steps)
+    q, e = str(r["quarter"]), str(r["end"])
+    return {
+        "C_rss_mb": {q: round(r["rss_quarter_mb"], 1), e: round(r["rss_end_mb"], 1)},
+        "C_peak_rss_mb": {q: round(r["peak_quarter_mb"], 1), e: round(r["peak_end_mb"], 1)},
+        "C_peak_rss_growth": round(r["peak_end_mb"] / r["peak_quarter_mb"], 4),
+        "load_average": [round(v, 2) for v in os.getloadavg()],
+    }
 
 
 if __name__ == "__main__":

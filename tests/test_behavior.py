@@ -218,6 +218,24 @@ def test_a_lost_plume_makes_an_explorer_cast_once_and_boredom_without_smell_make
     assert s.run(ticks(3.0), exploration=0.7, comfort=0.65)[-1] == WALK  # too tired to trot
 
 
+def test_an_orienting_look_around_does_not_hold_an_explorer_that_lost_the_plume():
+    """A look_around after a sound, long after the last plume contact, ends after its dwell.
+
+    (It used to be held for as long as no plume was found: the casting rule wanted the
+    behavior already running, so the cast was never marked done.)
+    """
+    s = _Senses()
+    s.run(ticks(6.0), exploration=0.55)  # contact lost long ago, cast once
+    s.run(ticks(3.0), exploration=0.55)
+    s.planner.cast_done = False  # e.g. a brief contact since
+    seq = s.run(ticks(8.0), exploration=0.55, sound=True, bearing=2.5)
+    assert seq[ticks(PlannerConfig().dwell_alert)] == LOOK_AROUND
+    looking = [b == LOOK_AROUND for b in seq]
+    longest = max(len(run) for run in "".join("1" if x else "0" for x in looking).split("0"))
+    assert longest <= ticks(PlannerConfig().dwell_look_around) + 1
+    assert seq[-1] != LOOK_AROUND
+
+
 def test_selection_is_stimulus_driven_not_random():
     a, b = _Senses(seed=1), _Senses(seed=2)
     script = [

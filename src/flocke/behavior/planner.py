@@ -10,7 +10,7 @@ priority order and the first that holds names the wanted behavior:
     5. strong smell latch (smell memory ≥ enter, held until < exit)  → sniff (slow approach)
     6. social drive ≥ enter                                          → mark
     7. no plume contact for cast_after s, exploration high, not yet
-       cast since the last contact                                   → look_around (casting)
+       cast since the last contact, not looking around already       → look_around (casting)
     8. locomotion: motor babbling active                             → motor_babbling
                    search latch (exploration ≥ enter, held until < exit) with no smell,
                    low survival and comfort drives                   → trot
@@ -122,7 +122,12 @@ class Planner:
             return SNIFF, False
         if d.social >= self._social_enter:
             return MARK, False
-        if not self.cast_done and self.ticks_since_contact >= self._cast_ticks and d.exploration >= self._cast_min:
+        if (  # casting is a sweep of its own: an orienting look_around (after a sound) does not stand in for it
+            not self.cast_done
+            and cur != LOOK_AROUND
+            and self.ticks_since_contact >= self._cast_ticks
+            and d.exploration >= self._cast_min
+        ):
             return LOOK_AROUND, False
         if babbling_active:
             return MOTOR_BABBLING, False
