@@ -420,7 +420,9 @@ class MemoryConfig:
     capacity: int = 256  # episodes kept (the oldest is overwritten)
     episode_ticks: int = 100  # ticks per episode (0.5 s)
     retrieve_every: int = 20  # ticks between retrievals
-    similarity_width: float = 0.35  # σ of the Gaussian similarity over the context key (per dimension)
+    # σ of the Gaussian similarity, per key dimension (RMS over the 12): episodes of a C1 run lie a median
+    # 0.16 apart (10 % within 0.08), so the nearest weigh ~0.7, a typical one ~0.3, a new context ~0
+    similarity_width: float = 0.1
     min_weight: float = 0.5  # summed similarity a behavior needs before memory biases it
     bias_gain: float = 0.2  # planner threshold shift per unit of recalled outcome advantage
     bias_limit: float = 0.05  # largest threshold shift either way

@@ -54,6 +54,8 @@ class Telemetry:
         self.winner_total = [0] * len(MODULES)
         self.conflict_window = 0
         self.anomaly_window = 0
+        self.broadcast_window = 0
+        self.broadcast_total = 0
 
     def add(self, st: CognitiveState) -> None:
         """Adds one tick."""
@@ -65,6 +67,8 @@ class Telemetry:
             self.emotion_window[st.emotion] += 1
         if st.winner >= 0:
             self.winner_window[st.winner] += 1
+            if st.broadcasting:
+                self.broadcast_window += 1
         if st.conflict_flags:
             self.conflict_window += 1
         if st.anomaly_flags:
@@ -88,9 +92,12 @@ class Telemetry:
             if sum(wins):
                 out["gwt"] = MODULES[max(range(len(wins)), key=wins.__getitem__)]
                 out["gwt_shares"] = {m: round(wins[i] / n, 4) for i, m in enumerate(MODULES)}
+            out["gwt_broadcast"] = round(self.broadcast_window / n, 4)
             for i in range(len(wins)):
                 self.winner_total[i] += wins[i]
                 wins[i] = 0
+            self.broadcast_total += self.broadcast_window
+            self.broadcast_window = 0
         if "body_schema" in self.steps:
             out["anomaly_ticks"] = self.anomaly_window
         if "consistency" in self.steps:
@@ -115,6 +122,7 @@ class Telemetry:
         if "workspace" in self.steps:
             wins = [self.winner_total[i] + self.winner_window[i] for i in range(len(MODULES))]
             out["gwt_time"] = {m: round(wins[i] / n, 4) for i, m in enumerate(MODULES)}
+            out["gwt_broadcast"] = round((self.broadcast_total + self.broadcast_window) / n, 4)
         return out
 
     def state_dict(self) -> dict:
@@ -122,7 +130,14 @@ class Telemetry:
         return {
             "window": list(self.window),
             "total": list(self.total),
-            "n": [self.n_window, self.n_total, self.conflict_window, self.anomaly_window],
+            "n": [
+                self.n_window,
+                self.n_total,
+                self.conflict_window,
+                self.anomaly_window,
+                self.broadcast_window,
+                self.broadcast_total,
+            ],
             "emotion_window": dict(self.emotion_window),
             "emotion_total": dict(self.emotion_total),
             "winner_window": list(self.winner_window),
@@ -132,7 +147,14 @@ class Telemetry:
     def load_state_dict(self, s: dict) -> None:
         """Restores `state_dict` output."""
         self.window, self.total = [float(v) for v in s["window"]], [float(v) for v in s["total"]]
-        self.n_window, self.n_total, self.conflict_window, self.anomaly_window = (int(v) for v in s["n"])
+        (
+            self.n_window,
+            self.n_total,
+            self.conflict_window,
+            self.anomaly_window,
+            self.broadcast_window,
+            self.broadcast_total,
+        ) = (int(v) for v in s["n"])
         self.emotion_window, self.emotion_total = Counter(s["emotion_window"]), Counter(s["emotion_total"])
         self.winner_window = [int(v) for v in s["winner_window"]]
         self.winner_total = [int(v) for v in s["winner_total"]]
