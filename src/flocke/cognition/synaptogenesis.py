@@ -238,12 +238,4 @@ class Synaptogenesis(Step):
         for k in ("p_mean", "centroids", "used", "matches", "usage", "edges", "cand", "cand_used", "cand_count"):
             getattr(self, k)[:] = s[k]
         self.astrocytes.calcium[:], self.astrocytes.gate[:] = s["calcium"], s["gate"]
-        head, prev, formed, patterns, recognised, primed = (int(v) for v in s["counters"])
-        self.cand_head, self.previous, self.formed, self.patterns, self.recognised = (
-            head,
-            prev,
-            formed,
-            patterns,
-            recognised,
-        )
-        self._primed = bool(primed)
+        self.cand_head, self.previous, self.formed, self.patterns, self.recognised = (int(v) for v in s["counters"])
