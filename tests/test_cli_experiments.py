@@ -78,10 +78,11 @@ def test_ablate_then_report(tmp_path, capsys):
     for plot in ("distance_over_training.png", "final_distance.png", "behavior.png", "competence_gate.png"):
         assert (rep / "plots" / plot).stat().st_size > 1000, plot
     rows = list(csv.DictReader((rep / "tables" / "table3.csv").open()))
-    assert {r["condition"] for r in rows} == {"A1", "PPO flat"} and all(r["n"] == "1" for r in rows)
+    expected = {f"{c}1" for c in ("A", "B", "C") if c in PRESETS} | {"PPO flat"}
+    assert {r["condition"] for r in rows} == expected and all(r["n"] == "1" for r in rows)
     assert main(["report", str(out)]) == 0 and (out / "report.md").is_file()
     assert main(argv) == 0  # everything finished: nothing runs again
-    assert "0 runs finished, 2 already done" in " ".join(capsys.readouterr().out.split())
+    assert f"0 runs finished, {len(expected)} already done" in " ".join(capsys.readouterr().out.split())
 
 
 def test_report_needs_a_sweep_directory(tmp_path, capsys):
