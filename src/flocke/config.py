@@ -176,8 +176,8 @@ class SNNConfig:
     fs_d: float = 2.0
     substeps: int = 10  # coarse integration sub-steps per 5 ms control step (0.5 ms)
     refine_steps: int = 5  # micro-steps per sub-step near threshold (0.1 ms)
-    v_refine: float = -50.0  # mV; refine above this membrane potential …
-    dv_refine: float = 1.0  # … or when a sub-step would move v by more than this (mV)
+    v_refine: float = -45.0  # mV; refine above this membrane potential …
+    dv_refine: float = 4.0  # … or when a sub-step would move v by more than this (mV)
     tau_syn: float = 5.0  # ms, decay of synaptic currents
     noise_exc: float = 1.5  # std of the background current of excitatory neurons
     noise_inh: float = 1.0  # std of the background current of inhibitory neurons

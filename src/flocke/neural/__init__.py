@@ -7,8 +7,11 @@ import numpy as np
 from flocke.body.morphology import Morphology
 from flocke.config import BrainConfig
 from flocke.neural.actor_critic import Actor, Critic
-from flocke.neural.encoding import SensoryEncoder, push_pull
+from flocke.neural.encoding import SensoryEncoder, assemble_drive
 from flocke.neural.network import SpikingNetwork
+
+
+_NONE = np.zeros(0)
 
 
 class NeuralCore:
@@ -79,19 +82,13 @@ class NeuralCore:
         """
         if not self.driven:
             return self.m_actor
-        s = self.cfg.snn
-        drive = self._drive
-        drive[:] = 0.0
-        self.encoder.currents(self.encoder.channels(obs, phase, extra), drive[self._sens])
-        if self.cfg.actor.efference_gain:
-            push_pull(m_cpg, self.cfg.actor.efference_gain, s.actor_pool, drive[self._act])
-        drive[self._pkc] = s.purkinje_tonic
-        drive[self._dcn] = s.dcn_tonic
-        if predicted_joints is not None:
-            push_pull(predicted_joints, s.cerebellar_drive, s.purkinje_pool, drive[self._pkc])
-        if command is not None:
-            push_pull(command, s.cerebellar_drive, s.dcn_pool, drive[self._dcn])
-        counts = self.net.step(drive)
+        s, enc = self.cfg.snn, self.encoder
+        assemble_drive(self._drive, enc.channels(obs, phase, extra), enc.centres, enc.inv_two_sigma2, enc.peak,
+                       self._sens.start, m_cpg, self.cfg.actor.efference_gain, self._act.start, s.actor_pool,
+                       self._pkc.start, s.purkinje_pool, s.purkinje_tonic,
+                       _NONE if predicted_joints is None else predicted_joints, self._dcn.start, s.dcn_pool,
+                       s.dcn_tonic, _NONE if command is None else command, s.cerebellar_drive)  # fmt: skip
+        counts = self.net.step(self._drive)
         if self.cfg.actor.enabled:
             self.m_actor = self.actor.decode(counts[self._act])
         self.reward_signal = self.critic.update(counts[self._crit], reward)

@@ -10,10 +10,41 @@ The modulatory signal of R-STDP in configuration B is the critic's TD error (doc
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 
 from flocke.config import ActorConfig, CriticConfig
 from flocke.neural.encoding import PoolRates
+
+
+@numba.njit(cache=True)
+def _push_minus_pull(rates, scale, out):
+    for j in range(out.shape[0]):
+        out[j] = min(1.0, max(-1.0, (rates[2 * j] - rates[2 * j + 1]) / scale))
+
+
+@numba.njit(cache=True)
+def _td_step(r, prev_r, w, b, value, reward, gamma, lr, started):
+    """One TD(0) step of the linear readout; returns (δ, b, V(t)) and updates w, prev_r in place."""
+    v = b
+    for k in range(r.shape[0]):
+        v += w[k] * r[k]
+    delta = 0.0
+    if started:
+        delta = reward + gamma * v - value
+        norm = 1.0
+        for k in range(r.shape[0]):
+            norm += prev_r[k] * prev_r[k]
+        step = lr * delta
+        g = step / norm
+        v = b + step
+        for k in range(r.shape[0]):
+            w[k] += g * prev_r[k]
+            v += w[k] * r[k]
+        b += step
+    for k in range(r.shape[0]):
+        prev_r[k] = r[k]
+    return delta, b, v
 
 
 class Actor:
@@ -32,8 +63,7 @@ class Actor:
 
     def decode(self, actor_counts: np.ndarray) -> np.ndarray:
         """m_actor from this step's spike counts of the actor's excitatory neurons."""
-        r = self.rates.update(actor_counts).reshape(-1, 2)
-        np.clip((r[:, 0] - r[:, 1]) / self.cfg.rate_scale, -1.0, 1.0, out=self.command)
+        _push_minus_pull(self.rates.update(actor_counts), self.cfg.rate_scale, self.command)
         return self.command
 
     def state_dict(self) -> dict:
@@ -61,22 +91,17 @@ class Critic:
         self.value = 0.0
         self.delta = 0.0
         self._prev_r = np.zeros(n_neurons)
+        self._r = np.zeros(n_neurons)
         self._started = False
 
     def update(self, critic_counts: np.ndarray, reward: float) -> float:
         """Reads V(t), computes δ for the transition that earned ``reward``, learns; returns R(t)."""
         c = self.cfg
-        r = self.rates.update(critic_counts) * 0.01
-        v = float(self.w @ r) + self.b
-        if self._started:
-            self.delta = reward + c.gamma * v - self.value
-            step = c.learning_rate * self.delta
-            self.w += step * self._prev_r / (float(self._prev_r @ self._prev_r) + 1.0)
-            self.b += step
-            v = float(self.w @ r) + self.b
+        np.multiply(self.rates.update(critic_counts), 0.01, out=self._r)
+        self.delta, self.b, self.value = _td_step(
+            self._r, self._prev_r, self.w, self.b, self.value, float(reward), c.gamma, c.learning_rate, self._started
+        )
         self._started = True
-        self.value = v
-        self._prev_r[:] = r
         return max(-c.td_clip, min(c.td_clip, self.delta))
 
     def state_dict(self) -> dict:

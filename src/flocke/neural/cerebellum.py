@@ -21,11 +21,58 @@ each tick, before anything else in the brain may skip work (paper §3.4, Issue #
 
 from __future__ import annotations
 
+import math
+
+import numba
 import numpy as np
 
-from flocke.body.env import OBS
 from flocke.config import CerebellumConfig
-from flocke.spinal.vestibular import tilt
+
+
+@numba.njit(cache=True)
+def _predict(W, m, s, out):
+    """out = W · [m; s]."""
+    nm = m.shape[0]
+    for r in range(W.shape[0]):
+        acc = 0.0
+        for k in range(nm):
+            acc += W[r, k] * m[k]
+        for k in range(s.shape[0]):
+            acc += W[r, nm + k] * s[k]
+        out[r] = acc
+
+
+@numba.njit(cache=True)
+def _lms(W, err, u, alpha):
+    """W += α·err·uᵀ (the climbing-fibre update)."""
+    for r in range(W.shape[0]):
+        e = alpha * err[r]
+        for k in range(W.shape[1]):
+            W[r, k] += e * u[k]
+
+
+@numba.njit(cache=True)
+def _state(obs, stand, inv_scale, imu_scale, rate_scale, out):
+    """s(t): 12 normalised joint angles, then roll, pitch, roll rate, pitch rate (scaled)."""
+    n = stand.shape[0]
+    for j in range(n):
+        out[j] = (obs[j] - stand[j]) * inv_scale[j]
+    w, x, y, z = obs[24], obs[25], obs[26], obs[27]  # as vestibular.tilt
+    out[n] = imu_scale * math.asin(max(-1.0, min(1.0, 2.0 * (y * z + w * x))))
+    out[n + 1] = imu_scale * math.asin(max(-1.0, min(1.0, -2.0 * (x * z - w * y))))
+    out[n + 2] = rate_scale * obs[28]
+    out[n + 3] = rate_scale * obs[29]
+
+
+@numba.njit(cache=True)
+def _dcn(command, predicted, gain, limit, gate, out):
+    """out = gate·clip(gain·(m − ŝ_q), ±limit); returns mean |out|."""
+    total = 0.0
+    for j in range(command.shape[0]):
+        c = gate * min(limit, max(-limit, gain * (command[j] - predicted[j])))
+        out[j] = c
+        total += abs(c)
+    return total / command.shape[0]
 
 
 class ForwardModel:
@@ -41,33 +88,35 @@ class ForwardModel:
         self.W = np.zeros((n_state, n_motor + n_state))
         self.threshold, self.alpha = threshold, learning_rate
         self.n_motor = n_motor
-        self._u = np.zeros(n_motor + n_state)
+        self._u_last = np.zeros(n_motor + n_state)
         self.prediction = np.zeros(n_state)
+        self._out = np.zeros(n_state)
+        self._err = np.zeros(n_state)
         self.error = 0.0  # e_FM of the last transition
         self.pulses = 0  # climbing-fibre pulses so far
         self._has_prediction = False
 
     def predict(self, m: np.ndarray, s: np.ndarray) -> np.ndarray:
-        """ŝ(t+1) for command ``m`` in state ``s`` (does not change the model)."""
-        u = self._u
-        u[: self.n_motor] = m
-        u[self.n_motor :] = s
-        return self.W @ u
+        """ŝ(t+1) for command ``m`` in state ``s`` (does not change the model; the array is reused)."""
+        _predict(self.W, m, s, self._out)
+        return self._out
 
     def commit(self, m: np.ndarray, s: np.ndarray) -> None:
         """Stores the efference copy [m; s] and its prediction for the next `learn`."""
-        self.prediction = self.predict(m, s)
-        self._u_last = self._u.copy()
+        _predict(self.W, m, s, self.prediction)
+        self._u_last[: self.n_motor] = m
+        self._u_last[self.n_motor :] = s
         self._has_prediction = True
 
     def learn(self, s_next: np.ndarray, plastic: bool = True) -> float:
         """Compares the outcome with the stored prediction; a climbing-fibre pulse updates W_PF."""
         if not self._has_prediction:
             return 0.0
-        err = s_next - self.prediction
+        err = self._err
+        np.subtract(s_next, self.prediction, out=err)
         self.error = float(err @ err)
         if plastic and self.error > self.threshold:
-            self.W += self.alpha * np.outer(err, self._u_last)
+            _lms(self.W, err, self._u_last, self.alpha)
             self.pulses += 1
         return self.error
 
@@ -76,7 +125,7 @@ class ForwardModel:
         return {
             "W": self.W.copy(),
             "prediction": self.prediction.copy(),
-            "u_last": getattr(self, "_u_last", np.zeros_like(self._u)).copy(),
+            "u_last": self._u_last.copy(),
             "error": self.error,
             "pulses": self.pulses,
             "has_prediction": self._has_prediction,
@@ -85,8 +134,8 @@ class ForwardModel:
     def load_state_dict(self, s: dict) -> None:
         """Restores `state_dict` output."""
         self.W[:] = s["W"]
-        self.prediction = np.asarray(s["prediction"]).copy()
-        self._u_last = np.asarray(s["u_last"]).copy()
+        self.prediction[:] = s["prediction"]
+        self._u_last[:] = s["u_last"]
         self.error, self.pulses = float(s["error"]), int(s["pulses"])
         self._has_prediction = bool(s["has_prediction"])
 
@@ -102,7 +151,8 @@ class Cerebellum:
         self.cfg = cfg
         self.n_joints = standing_pose.shape[0]
         self.fm = ForwardModel(self.n_joints + 4, self.n_joints, cfg.threshold, cfg.learning_rate)
-        self._stand, self._inv_scale = standing_pose, 1.0 / action_scale
+        self._stand = np.asarray(standing_pose, dtype=float)
+        self._inv_scale = 1.0 / np.asarray(action_scale, dtype=float)
         self.state = np.zeros(self.n_joints + 4)
         self.correction = np.zeros(self.n_joints)
         self.predicted_joints = np.zeros(self.n_joints)  # the prediction for now, made one tick ago
@@ -114,12 +164,8 @@ class Cerebellum:
 
     def sense(self, obs: np.ndarray) -> np.ndarray:
         """s(t): normalised joint angles and the 4 IMU channels."""
-        c, s = self.cfg, self.state
-        s[: self.n_joints] = (obs[OBS.joint_pos] - self._stand) * self._inv_scale
-        _, roll, pitch = tilt(obs[OBS.orientation])
-        w = obs[OBS.angular_velocity]
-        s[self.n_joints :] = (c.imu_scale * roll, c.imu_scale * pitch, c.rate_scale * w[0], c.rate_scale * w[1])
-        return s
+        _state(obs, self._stand, self._inv_scale, self.cfg.imu_scale, self.cfg.rate_scale, self.state)
+        return self.state
 
     def learn(self, obs: np.ndarray) -> float:
         """Senses s(t) and lets the forward model learn from the last transition (first thing in a tick)."""
@@ -136,10 +182,8 @@ class Cerebellum:
     def correct(self, command: np.ndarray, gate: float) -> np.ndarray:
         """Δm_CB = gate·clip(gain·(m − ŝ_q)) for the command about to be sent."""
         c = self.cfg
-        predicted = self.fm.predict(command, self.state)[: self.n_joints]
-        np.clip(c.dcn_gain * (command - predicted), -c.correction_limit, c.correction_limit, out=self.correction)
-        self.correction *= gate
-        self._sum_correction += float(np.abs(self.correction).mean())
+        predicted = self.fm.predict(command, self.state)
+        self._sum_correction += _dcn(command, predicted, c.dcn_gain, c.correction_limit, gate, self.correction)
         self._n += 1
         return self.correction
 

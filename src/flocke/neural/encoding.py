@@ -1,4 +1,5 @@
-"""Sensor channels, their population code (encoder) and the rate decoding of motor pools."""
+"""Sensor channels, their population code (encoder), the network's input drive and the rate
+decoding of motor pools."""
 
 from __future__ import annotations
 
@@ -8,7 +9,6 @@ import numba
 import numpy as np
 
 from flocke.body.env import OBS
-from flocke.spinal.vestibular import tilt
 
 # Channels of the proprioceptive/vestibular state, each scaled to about [−1, 1].
 PROPRIO_CHANNELS = (
@@ -32,6 +32,30 @@ def _population_code(x, centres, inv_two_sigma2, peak, out):
         for j in range(k):
             dx = xc - centres[j]
             out[c * k + j] = peak * math.exp(-dx * dx * inv_two_sigma2)
+
+
+@numba.njit(cache=True)
+def _channels(obs, phase, extra, stand, inv_scale, h0, v_inv, x):
+    """The channel vector (layout: PROPRIO_CHANNELS, then the extra senses)."""
+    for j in range(12):
+        x[j] = (obs[j] - stand[j]) * inv_scale[j]
+        x[12 + j] = obs[12 + j] * (1.0 / JOINT_VEL_SCALE)
+    w, qx, qy, qz = obs[24], obs[25], obs[26], obs[27]  # as vestibular.tilt
+    gx = 2.0 * (qx * qz - w * qy)
+    gy = 2.0 * (qy * qz + w * qx)
+    gz = 1.0 - 2.0 * (qx * qx + qy * qy)
+    x[24] = 2.0 * math.asin(max(-1.0, min(1.0, gy)))
+    x[25] = 2.0 * math.asin(max(-1.0, min(1.0, -gx)))
+    x[26] = 2.0 * min(1.0, max(0.0, gz)) - 1.0
+    for j in range(3):
+        x[27 + j] = obs[28 + j] * (1.0 / ANG_VEL_SCALE)
+        x[31 + j] = obs[32 + j] * v_inv
+    x[30] = (obs[31] - h0) / (0.5 * h0)
+    for leg in range(4):
+        x[34 + 2 * leg] = math.sin(phase[leg])
+        x[35 + 2 * leg] = math.cos(phase[leg])
+    for j in range(extra.shape[0]):
+        x[42 + j] = extra[j]
 
 
 class SensoryEncoder:
@@ -61,31 +85,30 @@ class SensoryEncoder:
         k = neurons_per_channel
         self.centres = np.linspace(-1.0, 1.0, k)
         sigma = width * (2.0 / (k - 1))
-        self._inv = 1.0 / (2 * sigma * sigma)
+        self.inv_two_sigma2 = 1.0 / (2 * sigma * sigma)
         self.peak = peak_current
-        self._stand, self._inv_scale = standing_pose, 1.0 / action_scale
-        self._h0, self._v_inv = standing_height, 1.0 / v_max
+        self._stand, self._inv_scale = np.asarray(standing_pose, float), 1.0 / np.asarray(action_scale, float)
+        self._h0, self._v_inv = float(standing_height), 1.0 / v_max
         self.x = np.zeros(self.n_channels)
+        self._no_extra = np.zeros(0)
 
     def channels(self, obs: np.ndarray, phase: np.ndarray, extra: np.ndarray | None = None) -> np.ndarray:
         """The channel vector (reused array) from the observation, CPG phase and extra senses."""
-        x = self.x
-        x[0:12] = (obs[OBS.joint_pos] - self._stand) * self._inv_scale
-        x[12:24] = obs[OBS.joint_vel] * (1.0 / JOINT_VEL_SCALE)
-        up, roll, pitch = tilt(obs[OBS.orientation])
-        x[24], x[25], x[26] = 2.0 * roll, 2.0 * pitch, 2.0 * up - 1.0
-        x[27:30] = obs[OBS.angular_velocity] * (1.0 / ANG_VEL_SCALE)
-        x[30] = (obs[OBS.height] - self._h0) / (0.5 * self._h0)
-        x[31:34] = obs[OBS.linear_velocity] * self._v_inv
-        x[34:42:2] = np.sin(phase)
-        x[35:42:2] = np.cos(phase)
-        if extra is not None:
-            x[42:] = extra
-        return x
+        _channels(
+            obs,
+            phase,
+            self._no_extra if extra is None else extra,
+            self._stand,
+            self._inv_scale,
+            self._h0,
+            self._v_inv,
+            self.x,
+        )
+        return self.x
 
     def currents(self, x: np.ndarray, out: np.ndarray) -> None:
         """Writes the sensory neurons' input currents for channel vector ``x`` into ``out``."""
-        _population_code(x, self.centres, self._inv, self.peak, out)
+        _population_code(x, self.centres, self.inv_two_sigma2, self.peak, out)
 
 
 def push_pull(command: np.ndarray, gain: float, pool: int, out: np.ndarray) -> None:
@@ -121,6 +144,42 @@ class PoolRates:
 
     def update(self, counts: np.ndarray) -> np.ndarray:
         """Adds one step's spike counts of the pools' neurons (pool-contiguous)."""
-        per_pool = counts.reshape(self.n_pools, self.pool).sum(axis=1) * self._hz
-        self.rates += self.alpha * (per_pool - self.rates)
+        _filter_pools(counts, self.pool, self._hz, self.alpha, self.rates)
         return self.rates
+
+
+@numba.njit(cache=True)
+def _filter_pools(counts, pool, hz, alpha, rates):
+    for p in range(rates.shape[0]):
+        n = 0
+        for k in range(p * pool, (p + 1) * pool):
+            n += counts[k]
+        rates[p] += alpha * (n * hz - rates[p])
+
+
+@numba.njit(cache=True)
+def assemble_drive(drive, x, centres, inv_two_sigma2, peak, sensory, m_cpg, efference_gain, actor, actor_pool,
+                   purkinje, purkinje_pool, purkinje_tonic, predicted, dcn, dcn_pool, dcn_tonic, command,
+                   cerebellar_gain):  # fmt: skip
+    """The network's input current for one tick, written into ``drive`` (start indices per population).
+
+    Sensory neurons: the population code of ``x``. Motor pools: the CPG efference copy
+    (push-pull). Purkinje pools: tonic + the forward model's prediction; nuclei: tonic + the
+    last command (both push-pull; pass empty arrays when there is no cerebellum).
+    """
+    drive[:] = 0.0
+    k = centres.shape[0]
+    for c in range(x.shape[0]):
+        xc = min(1.0, max(-1.0, x[c]))
+        for j in range(k):
+            dx = xc - centres[j]
+            drive[sensory + c * k + j] = peak * math.exp(-dx * dx * inv_two_sigma2)
+    if efference_gain != 0.0:
+        _push_pull(m_cpg, efference_gain, actor_pool, drive[actor:])
+    n_joints = m_cpg.shape[0]
+    drive[purkinje : purkinje + 2 * n_joints * purkinje_pool] = purkinje_tonic
+    drive[dcn : dcn + 2 * n_joints * dcn_pool] = dcn_tonic
+    if predicted.shape[0]:
+        _push_pull(predicted, cerebellar_gain, purkinje_pool, drive[purkinje:])
+    if command.shape[0]:
+        _push_pull(command, cerebellar_gain, dcn_pool, drive[dcn:])

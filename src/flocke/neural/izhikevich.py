@@ -6,11 +6,12 @@
 
 Integration: explicit Euler on a coarse sub-step h (default 0.5 ms, ten per 5 ms control
 step), refined to ``n_fine`` micro-steps of h/n_fine where the membrane moves fast — when
-v > ``v_refine`` or a coarse step would change v by more than ``dv_refine`` mV — i.e.
-near and right after a spike. Far from threshold the dynamics are slow and the coarse step
-is accurate; near threshold the micro-steps are those of a 0.1 ms reference. This keeps
-firing rates of RS and FS neurons within 2 % of a 0.1 ms Euler reference
-(tests/test_neural_izhikevich.py) at a fraction of its cost.
+v > ``v_refine`` (−45 mV) or a coarse step would change v by more than ``dv_refine``
+(4 mV) — i.e. near and right after a spike. Far from threshold the dynamics are slow and
+the coarse step is accurate; near threshold the micro-steps are those of a 0.1 ms
+reference. This keeps firing rates of RS and FS neurons within 3 % of a 0.1 ms Euler
+reference (tests/test_neural_izhikevich.py) while refining only ~2 % of the neurons of an
+active network per sub-step.
 """
 
 from __future__ import annotations
@@ -83,8 +84,8 @@ def firing_rate(
     duration_ms: float = 4000.0,
     h: float = 0.5,
     n_fine: int = 5,
-    v_refine: float = -50.0,
-    dv_refine: float = 1.0,
+    v_refine: float = -45.0,
+    dv_refine: float = 4.0,
 ) -> float:
     """Firing rate (Hz) of one isolated neuron under a constant current, with flocke's integrator.
 

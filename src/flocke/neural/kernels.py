@@ -21,7 +21,9 @@ R-STDP (paper Eq. 2) without touching every synapse every step:
   t adds δ/D(t) to ẽ, so no synapse is touched between its events.
 * Reward without a dense pass: Δw = η·R(s)·e(s) at every control step s sums to
   η·ẽ·(C(t) − c), with the global C(t) = Σ_s R(s)·D(s) and c = C when the synapse was last
-  visited (then the weight is clipped to its bounds). At every epoch all synapses are
+  visited (then the weight is clipped to its bounds). A row's synapses are always visited
+  together (at a presynaptic spike), and so are a column's (at a postsynaptic spike): c
+  is kept once per row and once per column, not per synapse. At every epoch all synapses are
   brought up to date, Δw^LTP merged, and t₀ moves to now, keeping D(t) and the sums well
   conditioned.
 """
@@ -31,17 +33,42 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from flocke.neural.izhikevich import advance
+from flocke.neural.izhikevich import V_PEAK, advance
 
-TRACE_FLOOR = 1e-6  # presynaptic traces below this (no spike for > 13 τ+) are skipped at LTP
+
+@numba.njit(cache=True)
+def _static_row(start, stop, s_col, s_cur, i_syn):
+    """A spike on its static row: each target's synaptic current grows by gain·w."""
+    for q in range(start, stop):
+        i_syn[s_col[q]] += s_cur[q]
+
+
+@numba.njit(cache=True)
+def _postsynaptic_column(start, stop, in_pre, p_csc, x_pre, pending, ltp):
+    """A postsynaptic spike on its plastic column: pending reward, then LTP (+A+·x_i/D)."""
+    for m in range(start, stop):
+        p_csc[m, 0] += p_csc[m, 1] * pending
+        p_csc[m, 1] += ltp * x_pre[in_pre[m]]  # pre before post: LTP
+
+
+@numba.njit(cache=True)
+def _presynaptic_row(start, stop, p_col, p_proj, p_csr, w_lo, w_hi, gain, y_post, i_syn, pending, ltd):
+    """A presynaptic spike on its plastic row: pending reward, clip, LTD (−A−·y_j/D), propagation."""
+    for q in range(start, stop):
+        j = p_col[q]
+        pr = p_proj[q]
+        w = min(w_hi[pr], max(w_lo[pr], p_csr[q, 0] + p_csr[q, 1] * pending))
+        p_csr[q, 0] = w
+        p_csr[q, 1] -= ltd * y_post[j]  # post before pre: LTD
+        i_syn[j] += gain[pr] * w
 
 
 @numba.njit(cache=True)
 def network_step(
     n_sub, h, n_fine, v_refine, dv_refine,
-    v, u, a, b, c, d, i_ext, i_syn, syn_decay,
+    v, u, a, b, c, d, i_ext, noise, noise_std, i_syn, syn_decay,
     s_ptr, s_col, s_cur,
-    p_ptr, p_col, p_proj, p_csr, in_ptr, in_pre, in_proj, p_csc, gain, w_lo, w_hi,
+    p_ptr, p_col, p_proj, p_csr, c_row, in_ptr, in_pre, p_csc, c_col, gain, w_lo, w_hi,
     x_pre, y_post, decay_plus, decay_minus,
     plastic, a_plus, a_minus, eta, reward_sum, d_start, d_factor,
     counts, spike_idx, rec_t, rec_i, rec_n, rec_cap,
@@ -50,24 +77,57 @@ def network_step(
 
     ``counts`` receives this step's spikes per neuron; while ``rec_cap`` > 0 spikes are
     appended to (rec_t: sub-step in this step, rec_i: neuron) from position ``rec_n``.
-    p_csr rows are (w, ẽ^LTD, c^LTD); p_csc rows are (Δw^LTP, ẽ^LTP, c^LTP).
+    p_csr rows are (w, ẽ^LTD) with c^LTD per presynaptic row (c_row); p_csc rows are
+    (Δw^LTP, ẽ^LTP) with c^LTP per postsynaptic column (c_col).
     """
     n = v.shape[0]
     dcur = d_start
+    ext = np.empty(n)  # this step's external current: drive + background noise
+    for i in range(n):
+        ext[i] = i_ext[i] + noise_std[i] * noise[i]
+    n_words = (n + 7) // 8
+    flag = np.zeros(8 * n_words, dtype=np.uint8)
+    flag_words = flag.view(np.uint64)  # to skip eight unflagged neurons at a time
     for k in range(n_sub):
-        n_spk = 0
+        # 1. every neuron, branch-free (vectorisable): synaptic current and STDP traces decay,
+        #    one coarse Euler step under I = I_ext + I_syn, and a flag for the neurons that need
+        #    more (refinement near threshold, or a spike of the coarse step)
         for i in range(n):
-            # synaptic current and STDP traces decay; membrane update under I = I_ext + I_syn
             isyn = i_syn[i] * syn_decay
             i_syn[i] = isyn
             x_pre[i] *= decay_plus
             y_post[i] *= decay_minus
-            vi, ui, k_spk = advance(v[i], u[i], a[i], b[i], c[i], d[i], i_ext[i] + isyn, h, n_fine, v_refine, dv_refine)
-            v[i], u[i] = vi, ui
-            if k_spk:
-                counts[i] += k_spk
-                spike_idx[n_spk] = i
-                n_spk += 1
+            cur = ext[i] + isyn
+            vi, ui = v[i], u[i]
+            dv = 0.04 * vi * vi + 5.0 * vi + 140.0 - ui + cur
+            refine = (vi > v_refine) | (abs(dv * h) > dv_refine)
+            vn = vi + h * dv
+            un = ui + h * (a[i] * (b[i] * vi - ui))
+            flag[i] = np.uint8(1) if refine else (np.uint8(2) if vn >= V_PEAK else np.uint8(0))
+            v[i] = vi if refine else vn
+            u[i] = ui if refine else un
+        # 2. the flagged few: refined integration (izhikevich.advance) or the coarse spike's reset
+        n_spk = 0
+        for word in range(n_words):
+            if flag_words[word] == 0:
+                continue
+            for i in range(8 * word, min(8 * word + 8, n)):
+                f = flag[i]
+                if f == 0:
+                    continue
+                if f == 1:
+                    vi, ui, k_spk = advance(
+                        v[i], u[i], a[i], b[i], c[i], d[i], ext[i] + i_syn[i], h, n_fine, v_refine, dv_refine
+                    )
+                    v[i], u[i] = vi, ui
+                else:
+                    v[i] = c[i]
+                    u[i] += d[i]
+                    k_spk = 1
+                if k_spk:
+                    counts[i] += k_spk
+                    spike_idx[n_spk] = i
+                    n_spk += 1
         dcur *= d_factor
         inv_d = 1.0 / dcur
         # presynaptic side: propagate (acts from the next sub-step on) and LTD
@@ -77,29 +137,23 @@ def network_step(
                 rec_t[rec_n] = k
                 rec_i[rec_n] = i
                 rec_n += 1
-            for q in range(s_ptr[i], s_ptr[i + 1]):
-                i_syn[s_col[q]] += s_cur[q]
-            for q in range(p_ptr[i], p_ptr[i + 1]):
-                j = p_col[q]
-                pr = p_proj[q]
-                if plastic:
-                    w = p_csr[q, 0] + eta * p_csr[q, 1] * (reward_sum - p_csr[q, 2])
-                    w = min(w_hi[pr], max(w_lo[pr], w))
-                    p_csr[q, 0] = w
-                    p_csr[q, 2] = reward_sum
-                    p_csr[q, 1] -= a_minus * y_post[j] * inv_d  # post before pre: LTD
-                i_syn[j] += gain[pr] * p_csr[q, 0]
+            _static_row(s_ptr[i], s_ptr[i + 1], s_col, s_cur, i_syn)
+            if not plastic:
+                for q in range(p_ptr[i], p_ptr[i + 1]):
+                    i_syn[p_col[q]] += gain[p_proj[q]] * p_csr[q, 0]
+                continue
+            pending = eta * (reward_sum - c_row[i])  # η·(C(t) − c): the reward since the row's last visit
+            c_row[i] = reward_sum
+            _presynaptic_row(
+                p_ptr[i], p_ptr[i + 1], p_col, p_proj, p_csr, w_lo, w_hi, gain, y_post, i_syn, pending, a_minus * inv_d
+            )
         if plastic:
             # postsynaptic side: LTP on the incoming plastic synapses of each spiking neuron
             for s in range(n_spk):
                 j = spike_idx[s]
-                for m in range(in_ptr[j], in_ptr[j + 1]):
-                    xi = x_pre[in_pre[m]]
-                    if xi < TRACE_FLOOR:
-                        continue
-                    p_csc[m, 0] += eta * p_csc[m, 1] * (reward_sum - p_csc[m, 2])
-                    p_csc[m, 2] = reward_sum
-                    p_csc[m, 1] += a_plus * xi * inv_d  # pre before post: LTP
+                pending = eta * (reward_sum - c_col[j])
+                c_col[j] = reward_sum
+                _postsynaptic_column(in_ptr[j], in_ptr[j + 1], in_pre, p_csc, x_pre, pending, a_plus * inv_d)
             # the traces jump after both pairings (a simultaneous pair contributes nothing)
             for s in range(n_spk):
                 i = spike_idx[s]
@@ -109,27 +163,32 @@ def network_step(
 
 
 @numba.njit(cache=True)
-def close_epoch(p_csr, p_proj, p_csc, in_to_csr, w_lo, w_hi, eta, reward_sum, d_now):
+def close_epoch(p_ptr, p_csr, p_proj, c_row, in_ptr, p_csc, c_col, in_to_csr, w_lo, w_hi, eta, reward_sum, d_now):
     """Applies all pending reward, merges Δw^LTP into w, clips, and rescales ẽ to a new epoch."""
-    for q in range(p_csr.shape[0]):
-        p_csr[q, 0] += eta * p_csr[q, 1] * (reward_sum - p_csr[q, 2])
-        p_csr[q, 1] *= d_now
-        p_csr[q, 2] = 0.0
-    for m in range(p_csc.shape[0]):
-        q = in_to_csr[m]
-        p_csr[q, 0] += p_csc[m, 0] + eta * p_csc[m, 1] * (reward_sum - p_csc[m, 2])
-        p_csc[m, 0] = 0.0
-        p_csc[m, 1] *= d_now
-        p_csc[m, 2] = 0.0
+    for i in range(c_row.shape[0]):
+        pending = eta * (reward_sum - c_row[i])
+        for q in range(p_ptr[i], p_ptr[i + 1]):
+            p_csr[q, 0] += p_csr[q, 1] * pending
+            p_csr[q, 1] *= d_now
+        c_row[i] = 0.0
+    for j in range(c_col.shape[0]):
+        pending = eta * (reward_sum - c_col[j])
+        for m in range(in_ptr[j], in_ptr[j + 1]):
+            q = in_to_csr[m]
+            p_csr[q, 0] += p_csc[m, 0] + p_csc[m, 1] * pending
+            p_csc[m, 0] = 0.0
+            p_csc[m, 1] *= d_now
+        c_col[j] = 0.0
     for q in range(p_csr.shape[0]):
         pr = p_proj[q]
         p_csr[q, 0] = min(w_hi[pr], max(w_lo[pr], p_csr[q, 0]))
 
 
-def current_weights(p_csr, p_proj, p_csc, in_to_csr, w_lo, w_hi, eta, reward_sum) -> np.ndarray:
+def current_weights(p_csr, p_proj, row_of, c_row, p_csc, col_of, c_col, in_to_csr, w_lo, w_hi, eta,
+                    reward_sum) -> np.ndarray:  # fmt: skip
     """Plastic weights (CSR order) with all pending reward and Δw^LTP applied, clipped (a copy)."""
-    w = p_csr[:, 0] + eta * p_csr[:, 1].astype(np.float64) * (reward_sum - p_csr[:, 2])
-    ltp = p_csc[:, 0] + eta * p_csc[:, 1].astype(np.float64) * (reward_sum - p_csc[:, 2])
+    w = p_csr[:, 0] + eta * p_csr[:, 1].astype(np.float64) * (reward_sum - c_row[row_of])
+    ltp = p_csc[:, 0] + eta * p_csc[:, 1].astype(np.float64) * (reward_sum - c_col[col_of])
     np.add.at(w, in_to_csr, ltp)
     return np.clip(w, w_lo[p_proj], w_hi[p_proj]).astype(np.float32)
 

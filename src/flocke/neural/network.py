@@ -31,8 +31,7 @@ import numpy as np
 
 from flocke.config import RSTDPConfig, SNNConfig
 from flocke.neural import kernels
-
-NOISE_BLOCK = 32  # control steps of background noise drawn at once
+from flocke.neural.noise import fill_standard_normal, normal_table, seeded_state
 
 
 @dataclass(frozen=True)
@@ -198,7 +197,7 @@ def draw_wiring(
 class SpikingNetwork:
     """Izhikevich network with sparse synapses and event-driven R-STDP (see `kernels`)."""
 
-    _STATE_ARRAYS = ("v", "u", "i_syn", "x_pre", "y_post")
+    _STATE_ARRAYS = ("v", "u", "i_syn", "x_pre", "y_post", "c_row", "c_col", "noise_state")
 
     def __init__(
         self, cfg: SNNConfig, plasticity: RSTDPConfig, wiring: Wiring, rng: np.random.Generator, dt_ms: float = 5.0
@@ -225,7 +224,7 @@ class SpikingNetwork:
         self.b = np.where(exc, cfg.rs_b, cfg.fs_b)
         self.c = np.where(exc, cfg.rs_c, cfg.fs_c)
         self.d = np.where(exc, cfg.rs_d, cfg.fs_d)
-        self.noise_std = np.where(exc, cfg.noise_exc, cfg.noise_inh)
+        self.noise_std = np.where(exc, cfg.noise_exc, cfg.noise_inh).astype(np.float32)
         self.projection_names = list(wiring.projection_names)
         self.gain, self.w_lo, self.w_hi = wiring.gain, wiring.w_lo, wiring.w_hi
         plastic = wiring.plastic[wiring.proj]
@@ -233,19 +232,20 @@ class SpikingNetwork:
         self._static = self._csr(pre[~plastic], post[~plastic], w[~plastic], proj[~plastic])
         self._static["current"] = (self.gain[self._static["proj"]] * self._static["w"]).astype(np.float32)
         self._plastic = self._csr(pre[plastic], post[plastic], w[plastic], proj[plastic])
-        # per plastic synapse, by presynaptic row: (w, ẽ^LTD, c^LTD); ẽ is scaled by 1/D(t), c is C(t)
-        # at the synapse's last visit …
+        # per plastic synapse, by presynaptic row: (w, ẽ^LTD), ẽ scaled by 1/D(t) …
         P = self._plastic
-        self.p_csr = np.zeros((P["w"].size, 3), dtype=np.float32)
+        self.p_csr = np.zeros((P["w"].size, 2), dtype=np.float32)
         self.p_csr[:, 0] = P.pop("w")
-        # … and by postsynaptic column: (Δw^LTP, ẽ^LTP, c^LTP)
+        # … and by postsynaptic column: (Δw^LTP, ẽ^LTP)
         order = np.argsort(P["col"], kind="stable")
         self._in_to_csr = order.astype(np.int64)
         self._in_pre = P["row_of"][order].astype(np.int32)
-        self._in_proj = P["proj"][order]
+        self._in_col = P["col"][order].astype(np.int32)
         self._in_ptr = np.zeros(self.n + 1, dtype=np.int64)
         np.cumsum(np.bincount(P["col"], minlength=self.n), out=self._in_ptr[1:])
-        self.p_csc = np.zeros((P["col"].size, 3), dtype=np.float32)
+        self.p_csc = np.zeros((P["col"].size, 2), dtype=np.float32)
+        self._normal_table = normal_table()
+        self.noise_state = seeded_state(rng)  # the background noise's generator (PCG32), from the run's seed
         self.reset_state()
 
     @classmethod
@@ -284,6 +284,8 @@ class SpikingNetwork:
         self.i_syn = np.zeros(self.n)
         self.x_pre = np.zeros(self.n)  # presynaptic STDP trace (τ+)
         self.y_post = np.zeros(self.n)  # postsynaptic STDP trace (τ−)
+        self.c_row = np.zeros(self.n)  # C(t) at each presynaptic row's last visit
+        self.c_col = np.zeros(self.n)  # C(t) at each postsynaptic column's last visit
         self.counts = np.zeros(self.n, dtype=np.int64)
         self._spike_idx = np.zeros(self.n, dtype=np.int64)
         self.reward_sum = 0.0  # C(t)
@@ -294,8 +296,7 @@ class SpikingNetwork:
         self._rec_n = 0
         self._rec_step0 = 0
         self._rec_steps = 0
-        self._noise_block = np.zeros((NOISE_BLOCK, self.n), dtype=np.float32)
-        self._noise_pos = NOISE_BLOCK
+        self._noise_buf = np.zeros(self.n, dtype=np.float32)
 
     # --------------------------------------------------------------------- stepping
     def step(self, drive: np.ndarray) -> np.ndarray:
@@ -304,7 +305,7 @@ class SpikingNetwork:
         Returns this step's spike count per neuron (the array is reused).
         """
         cfg, pl = self.cfg, self.plasticity
-        i_ext = drive + self.noise_std * self._noise()
+        noise = self._noise()
         self.counts[:] = 0
         P, S = self._plastic, self._static
         recording = self._rec_steps > 0 and self.steps - self._rec_step0 < self._rec_steps
@@ -312,10 +313,11 @@ class SpikingNetwork:
         n_before = self._rec_n
         self._rec_n = kernels.network_step(
             cfg.substeps, self.h, cfg.refine_steps, cfg.v_refine, cfg.dv_refine,
-            self.v, self.u, self.a, self.b, self.c, self.d, i_ext, self.i_syn, math.exp(-self.h / cfg.tau_syn),
+            self.v, self.u, self.a, self.b, self.c, self.d, drive, noise, self.noise_std, self.i_syn,
+            math.exp(-self.h / cfg.tau_syn),
             S["ptr"], S["col"], S["current"],
-            P["ptr"], P["col"], P["proj"], self.p_csr, self._in_ptr, self._in_pre, self._in_proj, self.p_csc,
-            self.gain, self.w_lo, self.w_hi,
+            P["ptr"], P["col"], P["proj"], self.p_csr, self.c_row, self._in_ptr, self._in_pre, self.p_csc,
+            self.c_col, self.gain, self.w_lo, self.w_hi,
             self.x_pre, self.y_post, math.exp(-self.h / pl.tau_plus), math.exp(-self.h / pl.tau_minus),
             pl.enabled, pl.a_plus, pl.a_minus, pl.eta, self.reward_sum, self.d_now, math.exp(-self.h / pl.tau_e),
             self.counts, self._spike_idx, self._rec_t, self._rec_i, self._rec_n, rec_cap,
@@ -327,13 +329,9 @@ class SpikingNetwork:
         return self.counts
 
     def _noise(self) -> np.ndarray:
-        """Standard-normal background noise for this step (drawn in blocks of steps)."""
-        if self._noise_pos >= self._noise_block.shape[0]:
-            self.rng.standard_normal(out=self._noise_block, dtype=np.float32)
-            self._noise_pos = 0
-        row = self._noise_block[self._noise_pos]
-        self._noise_pos += 1
-        return row
+        """Standard-normal background noise for this step (`noise.fill_standard_normal`)."""
+        fill_standard_normal(self.noise_state, self._normal_table, self._noise_buf)
+        return self._noise_buf
 
     def apply_reward(self, reward: float) -> None:
         """Eq. 2: Δw = η·R(t)·e for every plastic synapse, applied lazily through C(t)."""
@@ -346,17 +344,10 @@ class SpikingNetwork:
 
     def bring_up_to_date(self) -> None:
         """Closes the epoch: all pending reward and the epoch's Δw^LTP go into the weights."""
-        kernels.close_epoch(
-            self.p_csr,
-            self._plastic["proj"],
-            self.p_csc,
-            self._in_to_csr,
-            self.w_lo,
-            self.w_hi,
-            self.plasticity.eta,
-            self.reward_sum,
-            self.d_now,
-        )
+        P = self._plastic
+        kernels.close_epoch(P["ptr"], self.p_csr, P["proj"], self.c_row, self._in_ptr, self.p_csc, self.c_col,
+                            self._in_to_csr, self.w_lo, self.w_hi, self.plasticity.eta, self.reward_sum,
+                            self.d_now)  # fmt: skip
         self.reward_sum = 0.0
         self.d_now = 1.0
 
@@ -367,16 +358,10 @@ class SpikingNetwork:
 
     def plastic_weights(self) -> np.ndarray:
         """Current plastic weights with all pending changes applied (a copy, CSR order)."""
-        return kernels.current_weights(
-            self.p_csr,
-            self._plastic["proj"],
-            self.p_csc,
-            self._in_to_csr,
-            self.w_lo,
-            self.w_hi,
-            self.plasticity.eta,
-            self.reward_sum,
-        )
+        P = self._plastic
+        return kernels.current_weights(self.p_csr, P["proj"], P["row_of"], self.c_row, self.p_csc, self._in_col,
+                                       self.c_col, self._in_to_csr, self.w_lo, self.w_hi, self.plasticity.eta,
+                                       self.reward_sum)  # fmt: skip
 
     def static_weights(self) -> np.ndarray:
         """Static weights (a copy)."""
@@ -447,8 +432,6 @@ class SpikingNetwork:
             "d_now": self.d_now,
             "steps": self.steps,
             "rng": self.rng.bit_generator.state,
-            "noise_block": self._noise_block.copy(),
-            "noise_pos": self._noise_pos,
         }
 
     def load_state_dict(self, s: dict) -> None:
@@ -460,5 +443,3 @@ class SpikingNetwork:
         self._static["current"][:] = (self.gain[self._static["proj"]] * self._static["w"]).astype(np.float32)
         self.reward_sum, self.d_now, self.steps = float(s["reward_sum"]), float(s["d_now"]), int(s["steps"])
         self.rng.bit_generator.state = s["rng"]
-        self._noise_block[:] = s["noise_block"]
-        self._noise_pos = int(s["noise_pos"])
