@@ -10,7 +10,6 @@ from flocke.neural.actor_critic import Actor, Critic
 from flocke.neural.encoding import SensoryEncoder, assemble_drive
 from flocke.neural.network import SpikingNetwork
 
-
 _NONE = np.zeros(0)
 
 

@@ -8,8 +8,6 @@ import math
 import numba
 import numpy as np
 
-from flocke.body.env import OBS
-
 # Channels of the proprioceptive/vestibular state, each scaled to about [−1, 1].
 PROPRIO_CHANNELS = (
     [f"q{i}" for i in range(12)]  # joint angles, normalised units
