@@ -109,11 +109,6 @@ class SensoryEncoder:
         _population_code(x, self.centres, self.inv_two_sigma2, self.peak, out)
 
 
-def push_pull(command: np.ndarray, gain: float, pool: int, out: np.ndarray) -> None:
-    """Current into per-joint push (+) and pull (−) pools: gain·max(0, ±command), pool-contiguous."""
-    _push_pull(command, gain, pool, out)
-
-
 @numba.njit(cache=True)
 def _push_pull(command, gain, pool, out):
     for j in range(command.shape[0]):
@@ -166,12 +161,7 @@ def assemble_drive(drive, x, centres, inv_two_sigma2, peak, sensory, m_cpg, effe
     last command (both push-pull; pass empty arrays when there is no cerebellum).
     """
     drive[:] = 0.0
-    k = centres.shape[0]
-    for c in range(x.shape[0]):
-        xc = min(1.0, max(-1.0, x[c]))
-        for j in range(k):
-            dx = xc - centres[j]
-            drive[sensory + c * k + j] = peak * math.exp(-dx * dx * inv_two_sigma2)
+    _population_code(x, centres, inv_two_sigma2, peak, drive[sensory:])
     if efference_gain != 0.0:
         _push_pull(m_cpg, efference_gain, actor_pool, drive[actor:])
     n_joints = m_cpg.shape[0]
