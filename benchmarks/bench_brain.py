@@ -3,7 +3,9 @@
 Prints JSON: for each configuration the steps/s of the full tick (env + brain + metrics +
 FLOG log), measured in process CPU time after a warm-up, its peak RSS (each configuration
 runs in a fresh single-threaded subprocess), the network size; plus bare `mj_step` of the
-same compiled model replaying the torques of a configuration-A run, and the ratios.
+same compiled model replaying the torques of a configuration-A run, and the ratios. "B
+core" is configuration B without the behavior layer and the sensory world (the issue's
+"B1 without the sensory world").
 
     python benchmarks/bench_brain.py [--body go2] [--terrain flat] [--steps 5000] [--repeats 3]
 """
@@ -27,9 +29,9 @@ WORKER = textwrap.dedent(
     from flocke.config import resolve
     from flocke.train import Run, make_env
 
-    mode, config, body, terrain, steps, warmup = sys.argv[1:7]
+    mode, config, body, terrain, steps, warmup, extra = sys.argv[1:8]
     steps, warmup = int(steps), int(warmup)
-    cfg = resolve(config, None, **{"body.name": body, "terrain.name": terrain, "steps": 10**9})
+    cfg = resolve(config, None, **{"body.name": body, "terrain.name": terrain, "steps": 10**9, **json.loads(extra)})
     out = {}
     if mode == "tick":
         with tempfile.TemporaryDirectory() as tmp:
@@ -65,12 +67,26 @@ WORKER = textwrap.dedent(
 SINGLE_THREAD = {k: "1" for k in ("NUMBA_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS")}
 
 
-def measure(mode: str, config: str, args) -> dict:
+CORE_ONLY = {"brain.behavior.enabled": False, "env.sensory.enabled": False}
+
+
+def measure(mode: str, config: str, args, overrides: dict | None = None) -> dict:
     """Best of ``repeats`` fresh subprocesses for one measurement."""
     best = None
     for _ in range(args.repeats):
         r = subprocess.run(
-            [sys.executable, "-c", WORKER, mode, config, args.body, args.terrain, str(args.steps), str(args.warmup)],
+            [
+                sys.executable,
+                "-c",
+                WORKER,
+                mode,
+                config,
+                args.body,
+                args.terrain,
+                str(args.steps),
+                str(args.warmup),
+                json.dumps(overrides or {}),
+            ],
             capture_output=True,
             text=True,
             env={**os.environ, **SINGLE_THREAD},
@@ -93,6 +109,7 @@ def main() -> None:
     bare = measure("bare", "A", args)
     a1 = measure("tick", "A", args)
     b1 = measure("tick", "B", args)
+    b_core = measure("tick", "B", args, CORE_ONLY)
     print(
         json.dumps(
             {
@@ -107,12 +124,15 @@ def main() -> None:
                 "B_steps_per_s": round(b1["steps_per_s"], 1),
                 "A_cost_ratio_vs_physics": round(bare["steps_per_s"] / a1["steps_per_s"], 2),
                 "B_cost_ratio_vs_physics": round(bare["steps_per_s"] / b1["steps_per_s"], 2),
+                "B_core_steps_per_s": round(b_core["steps_per_s"], 1),
                 "B_cost_ratio_vs_A": round(a1["steps_per_s"] / b1["steps_per_s"], 2),
+                "B_slowdown_from_behavior_and_sensory_world": round(b_core["steps_per_s"] / b1["steps_per_s"] - 1, 3),
                 "B_realtime_factor": round(b1["steps_per_s"] / 200.0, 2),
                 "neurons": b1["neurons"],
                 "synapses": b1["synapses"],
                 "A_peak_rss_mb": round(a1["peak_rss_mb"], 1),
                 "B_peak_rss_mb": round(b1["peak_rss_mb"], 1),
+                "B_core_neurons": b_core["neurons"],
                 "machine": f"{platform.machine()}, {os.cpu_count()} cores",
                 "python": platform.python_version(),
             },

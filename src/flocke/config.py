@@ -399,7 +399,7 @@ class PPOConfig:
 class RunConfig:
     """One run: a body on a terrain driven by a brain configuration for a number of steps."""
 
-    config: str = "A"  # preset (A | B | C) or baseline (ppo)
+    config: str = "B"  # preset (A | B | C) or baseline (ppo)
     steps: int = 10_000  # simulation steps (5 ms each)
     seed: int = 0  # seeds every random draw of the run
     body: BodyConfig = field(default_factory=BodyConfig)

@@ -15,7 +15,9 @@ cerebellum receives as efference copy.
 
 The deep nuclei compare the command with the predicted joint positions and correct the
 predicted shortfall, Δm_CB = gain·(m − ŝ_q), clipped, and reduced by the vestibular gate
-while the body is falling (upright < 0.3). The forward model learns at the very start of
+while the body is falling (upright < 0.3). Before it has learnt anything the forward model
+predicts that the joints reach their command and the trunk keeps its tilt, so the first
+corrections are zero rather than a blind amplification of the command. The forward model learns at the very start of
 each tick, before anything else in the brain may skip work (paper §3.4, Issue #71).
 """
 
@@ -149,8 +151,13 @@ class Cerebellum:
         standing_pose, action_scale: to express joint angles in normalised units.
         """
         self.cfg = cfg
-        self.n_joints = standing_pose.shape[0]
-        self.fm = ForwardModel(self.n_joints + 4, self.n_joints, cfg.threshold, cfg.learning_rate)
+        self.n_joints = n = standing_pose.shape[0]
+        self.fm = ForwardModel(n + 4, n, cfg.threshold, cfg.learning_rate)
+        # prior before any climbing-fibre pulse: the joints reach what they are commanded and
+        # the trunk keeps its tilt (ŝ_q = m, ŝ_imu = s_imu), so the nuclei correct nothing until the
+        # forward model has learnt how the body actually responds
+        self.fm.W[:n, :n] = np.eye(n)
+        self.fm.W[n:, 2 * n :] = np.eye(4)
         self._stand = np.asarray(standing_pose, dtype=float)
         self._inv_scale = 1.0 / np.asarray(action_scale, dtype=float)
         self.state = np.zeros(self.n_joints + 4)
