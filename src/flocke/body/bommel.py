@@ -209,7 +209,7 @@ def bommel_morphology(genome_seed: int | None = None, genome: Genome | None = No
         joint_low=np.asarray(low),
         joint_high=np.asarray(high),
         v_max=C.V_MAX_PER_LEG_LENGTH * leg_length,
-        auto_reset_steps=0,
+        auto_reset_steps=500,  # like the Go2: this Bommel cannot right itself either
         mass=mass,
         description={"genome": asdict(genome), "genome_seed": genome_seed, "mass_kg": round(mass, 4)},
     )

@@ -140,7 +140,10 @@ class QuadrupedEnv(gym.Env):
         self.morphology = make_morphology(body, genome_seed)
         self._terrain_seed = terrain_seed
         self._terrain_name, self._difficulty = terrain, difficulty
-        self.world: World = compose(self.morphology, make_terrain(terrain, difficulty, terrain_seed or 0))
+        # with the relief tied to the reset seed, it is generated at the first reset, not here too
+        self.world: World = compose(self.morphology, make_terrain(terrain, difficulty, terrain_seed or 0),
+                                    with_relief=terrain_seed is not None)
+        self._relief_pending = terrain_seed is None and self.world.terrain.has_relief
         self.model, self.data = self.world.model, mujoco.MjData(self.world.model)
         m = self.morphology
         self.auto_reset_steps = m.auto_reset_steps if auto_reset_steps is None else int(auto_reset_steps)
@@ -176,8 +179,8 @@ class QuadrupedEnv(gym.Env):
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         """Starts a life: standing pose at the origin (joint noise from the seeded generator)."""
         super().reset(seed=seed)
-        if self._terrain_seed is None and seed is not None and self.world.terrain.has_relief:
-            self._set_terrain_seed(seed)
+        if self._terrain_seed is None and self.world.terrain.has_relief and (seed is not None or self._relief_pending):
+            self._set_terrain_seed(seed if seed is not None else self.world.terrain.seed)
         d = self.data
         mujoco.mj_resetData(self.model, d)
         noise = self.np_random.uniform(-self.init_noise, self.init_noise, N_JOINTS)
@@ -201,6 +204,7 @@ class QuadrupedEnv(gym.Env):
         grid = relief(terrain)
         set_relief(self.model, grid)
         self.world.terrain, self.world.relief = terrain, grid
+        self._relief_pending = False
         if self._renderer is not None:
             self._renderer.close()
             self._renderer = None
@@ -347,7 +351,7 @@ class QuadrupedEnv(gym.Env):
 
     def set_state(self, state: dict) -> None:
         """Restores a state from `get_state` (same body, terrain name and difficulty)."""
-        if state["terrain_seed"] != self.world.terrain.seed and self.world.terrain.has_relief:
+        if self.world.terrain.has_relief and (state["terrain_seed"] != self.world.terrain.seed or self._relief_pending):
             self._set_terrain_seed(int(state["terrain_seed"]))
         spec = mujoco.mjtState.mjSTATE_INTEGRATION
         mujoco.mj_setState(self.model, self.data, np.asarray(state["mj_state"]), spec)

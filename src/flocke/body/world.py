@@ -8,7 +8,7 @@ import mujoco
 import numpy as np
 
 from flocke.body.morphology import LEG_NAMES, Morphology
-from flocke.body.terrain import Terrain, add_ground, relief, set_relief
+from flocke.body.terrain import Terrain, add_ground, grid_size, relief, set_relief
 
 TIMESTEP = 0.005  # s, 200 Hz (paper §4.1)
 SPAWN_CLEARANCE = 0.02  # m between the feet and the ground at spawn
@@ -93,10 +93,17 @@ def build_spec(morphology: Morphology, terrain: Terrain) -> mujoco.MjSpec:
     return spec
 
 
-def compose(morphology: Morphology, terrain: Terrain) -> World:
-    """Builds the scene for ``morphology`` on ``terrain`` and compiles it."""
+def compose(morphology: Morphology, terrain: Terrain, with_relief: bool = True) -> World:
+    """Builds the scene for ``morphology`` on ``terrain`` and compiles it.
+
+    Args:
+        morphology: the body.
+        terrain: the ground.
+        with_relief: False leaves a heightfield flat, for a caller that writes its relief
+            later (`terrain.set_relief`) and need not pay for generating it twice.
+    """
     model = build_spec(morphology, terrain).compile()
-    grid = relief(terrain)
+    grid = relief(terrain) if with_relief else np.zeros((grid_size(), grid_size()), dtype=np.float32)
     set_relief(model, grid)
     joints = morphology.joint_names
     jid = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, j) for j in joints]
