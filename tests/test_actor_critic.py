@@ -24,14 +24,26 @@ def test_actor_decodes_push_minus_pull_per_joint():
     np.testing.assert_allclose(m, 0.0, atol=1e-6)
 
 
-def test_critic_learns_the_value_of_a_steady_reward():
-    c = CriticConfig(gamma=0.9, learning_rate=0.2)
+def test_discounted_critic_learns_the_value_of_a_steady_reward():
+    c = CriticConfig(gamma=0.9, average_reward_rate=0.0, learning_rate=0.2)
     critic = Critic(c, n_neurons=10, dt_ms=5.0)
     counts = np.zeros(10, dtype=np.int64)
     counts[:5] = 1
     deltas = [critic.update(counts, 1.0) for _ in range(5000)]
     assert critic.value == pytest.approx(1.0 / (1.0 - 0.9), rel=0.02)
     assert abs(np.mean(deltas[-100:])) < 0.01 < abs(np.mean(deltas[:100]))
+
+
+def test_average_reward_critic_centres_its_error_quickly_and_signals_a_change():
+    critic = Critic(CriticConfig(), n_neurons=10, dt_ms=5.0)  # γ = 1, R̄ tracked
+    counts = np.zeros(10, dtype=np.int64)
+    counts[:5] = 1
+    deltas = [critic.update(counts, 0.5) for _ in range(4000)]  # 20 s of a steady reward
+    assert critic.average_reward == pytest.approx(0.5, abs=0.01)
+    assert abs(np.mean(deltas[-200:])) < 0.005
+    assert np.mean(deltas[:200]) > 0.05  # the surprise at the start …
+    better = [critic.update(counts, 0.7) for _ in range(50)]
+    assert np.mean(better) > 0.05  # … and when the reward improves
 
 
 def test_critic_rpe_is_positive_for_a_surprising_reward_and_clipped():

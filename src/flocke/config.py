@@ -227,7 +227,8 @@ class ActorConfig:
 class CriticConfig:
     """Critic readout and its reward-prediction error (the modulatory signal R(t) in B)."""
 
-    gamma: float = 0.995  # discount per control step (a horizon of ~1 s)
+    gamma: float = 1.0  # discount per control step; 1 = average-reward TD (a life has no episodes)
+    average_reward_rate: float = 0.002  # step size of the running average reward R̄ (~2.5 s)
     learning_rate: float = 0.05  # normalised LMS rate of the value readout
     rate_tau: float = 50.0  # ms, rate estimate of the critic neurons
     td_clip: float = 1.0  # R(t) = clip(δ, ±td_clip)

@@ -1,11 +1,18 @@
 """Actor (motor pools → m_actor) and critic (value readout → reward-prediction error).
 
-The modulatory signal of R-STDP in configuration B is the critic's TD error (docs/neural-core.md):
+The modulatory signal of R-STDP in configuration B is the critic's TD error (docs/neural-core.md).
+A run is one continuing life without episodes, so the critic learns the differential
+(average-reward) value (Sutton & Barto §10.3):
 
     V(t) = w_V · r_critic(t) + b_V                       (r: filtered critic rates, Hz/100)
-    δ(t) = R_ext(t) + γ·V(t) − V(t−1)                    (R_ext = 0.8·v_fwd/v_max + 0.2·upright)
+    δ(t) = R_ext(t) − R̄ + γ·V(t) − V(t−1)               (R_ext = 0.8·v_fwd/v_max + 0.2·upright; γ = 1)
+    R̄ += β·(R_ext(t) − R̄)                                (the running average reward)
     w_V += α·δ·r(t−1)/(‖r(t−1)‖² + 1),  b_V += α·δ       (normalised LMS, TD(0))
     R(t) = clip(δ(t), ±td_clip)
+
+δ is then a reward-prediction error that is zero on average from the first seconds on;
+with a discounted critic that starts at V = 0 it would stay positive for as long as V
+takes to climb to R̄/(1 − γ), and R-STDP would mostly read that bias.
 """
 
 from __future__ import annotations
@@ -25,6 +32,7 @@ def _push_minus_pull(rates, scale, out):
 
 @numba.njit(cache=True)
 def _td_step(r, prev_r, w, b, value, reward, gamma, lr, started):
+    """δ = reward + γ·V(t) − V(t−1) with V = w·r + b (``reward`` has R̄ subtracted by the caller)."""
     """One TD(0) step of the linear readout; returns (δ, b, V(t)) and updates w, prev_r in place."""
     v = b
     for k in range(r.shape[0]):
@@ -90,6 +98,7 @@ class Critic:
         self.b = 0.0
         self.value = 0.0
         self.delta = 0.0
+        self.average_reward = 0.0  # R̄
         self._prev_r = np.zeros(n_neurons)
         self._r = np.zeros(n_neurons)
         self._started = False
@@ -98,8 +107,10 @@ class Critic:
         """Reads V(t), computes δ for the transition that earned ``reward``, learns; returns R(t)."""
         c = self.cfg
         np.multiply(self.rates.update(critic_counts), 0.01, out=self._r)
+        centred = reward - self.average_reward
+        self.average_reward += c.average_reward_rate * centred
         self.delta, self.b, self.value = _td_step(
-            self._r, self._prev_r, self.w, self.b, self.value, float(reward), c.gamma, c.learning_rate, self._started
+            self._r, self._prev_r, self.w, self.b, self.value, float(centred), c.gamma, c.learning_rate, self._started
         )
         self._started = True
         return max(-c.td_clip, min(c.td_clip, self.delta))
@@ -112,6 +123,7 @@ class Critic:
             "b": self.b,
             "value": self.value,
             "delta": self.delta,
+            "average_reward": self.average_reward,
             "prev_r": self._prev_r.copy(),
             "started": self._started,
         }
@@ -120,4 +132,5 @@ class Critic:
         """Restores `state_dict` output."""
         self.rates.rates[:], self.w[:], self._prev_r[:] = s["rates"], s["w"], s["prev_r"]
         self.b, self.value, self.delta = float(s["b"]), float(s["value"]), float(s["delta"])
+        self.average_reward = float(s["average_reward"])
         self._started = bool(s["started"])
