@@ -26,10 +26,11 @@ def _no_progress(monkeypatch):
 
 @pytest.fixture(scope="session")
 def short_run(tmp_path_factory) -> Path:
-    """A real 2,000-step Go2 run written by `flocke run` (200 physics snapshots, 2 training frames)."""
+    """A real 2,000-step Go2 configuration-A run written by `flocke run` (200 physics snapshots, 2 training
+    frames, no spike windows: A's network is silent)."""
     from vizdata import real_run
 
-    return real_run(tmp_path_factory.mktemp("viz") / "run")
+    return real_run(tmp_path_factory.mktemp("viz") / "run", 2000, "--config", "A")
 
 
 @pytest.fixture(scope="session")

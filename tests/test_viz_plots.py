@@ -37,6 +37,15 @@ def test_a_real_run_gets_its_figures_and_a_note_for_the_missing_raster(short_run
     assert "no spike windows" in capsys.readouterr().out
 
 
+def test_a_real_configuration_b_run_gets_its_network_figures(tmp_path):
+    from vizdata import real_run
+
+    run = real_run(tmp_path / "b", 1200, "--config", "B")
+    out = tmp_path / "p"
+    assert main(["plot", str(run), "--out", str(out), "--dpi", "40"]) == 0
+    assert {"locomotion", "gate", "forward_model", "behavior", "spikes"} <= set(pngs(out))
+
+
 def test_default_out_dir_and_spike_window_choice(tmp_path, capsys):
     run = write_synthetic_run(tmp_path / "r", steps=2000, spikes=2)
     assert main(["plot", str(run), "--dpi", "40", "--spike-window", "0"]) == 0
