@@ -141,8 +141,9 @@ class QuadrupedEnv(gym.Env):
         self._terrain_seed = terrain_seed
         self._terrain_name, self._difficulty = terrain, difficulty
         # with the relief tied to the reset seed, it is generated at the first reset, not here too
-        self.world: World = compose(self.morphology, make_terrain(terrain, difficulty, terrain_seed or 0),
-                                    with_relief=terrain_seed is not None)
+        self.world: World = compose(
+            self.morphology, make_terrain(terrain, difficulty, terrain_seed or 0), with_relief=terrain_seed is not None
+        )
         self._relief_pending = terrain_seed is None and self.world.terrain.has_relief
         self.model, self.data = self.world.model, mujoco.MjData(self.world.model)
         m = self.morphology

@@ -93,7 +93,7 @@ def _read_json(path: Path) -> dict | None:
 
 
 def clean(v: Any) -> Any:
-    """JSON-safe copy: numpy to Python values, non-finite floats to None, binary blobs to a placeholder."""
+    """JSON-safe copy: numpy to Python values, non-finite floats to None, binary blobs to a size note."""
     if isinstance(v, dict):
         return {str(k): clean(x) for k, x in v.items()}
     if isinstance(v, list | tuple):
