@@ -69,7 +69,6 @@ def test_tiny_sweep_on_the_local_pool_then_a_rerun_skips_it(tmp_path):
         assert all(r.attempts == 1 for r in store.runs())
 
 
-@pytest.mark.slow
 def test_ray_gives_the_same_summaries_as_the_local_pool(tmp_path):
     ray = pytest.importorskip("ray")
     from flocke.experiments.backends import RayBackend
