@@ -7,7 +7,6 @@ import csv
 import pytest
 
 from flocke.cli import main
-from flocke.config import PRESETS
 
 
 def _usage_error(capsys, argv) -> str:
@@ -53,14 +52,6 @@ def test_ablate_refuses_a_foreign_directory_and_bad_sweep_files(tmp_path, capsys
     assert "brain.nope" in _usage_error(capsys, ["ablate", "--sweep-file", str(f), "--out", str(tmp_path / "o")])
     assert "does not exist" in _usage_error(capsys, ["ablate", "--sweep-file", str(tmp_path / "no.toml")])
     assert not (tmp_path / "o").exists()
-
-
-def test_a_missing_paper_configuration_is_named(tmp_path, capsys):
-    absent = [c for c in ("B", "C") if c not in PRESETS]
-    if not absent:
-        pytest.skip("B and C both exist")
-    err = _usage_error(capsys, ["ablate", "--configs", f"A,{absent[0]}", "--out", str(tmp_path / "o")])
-    assert absent[0] in err and "not available" in err
 
 
 def test_ablate_then_report(tmp_path, capsys):

@@ -382,7 +382,7 @@ def test_a_dream_changes_only_plastic_weights_and_restores_the_waking_state(c_ru
     w0, s0 = net.plastic_weights(), net.static_weights()
     fm0, cpg0 = brain.cerebellum.fm.W.copy(), brain.cpg.phase.copy()
     waking = {k: getattr(net, k).copy() for k in (*net._STATE_ARRAYS, "counts", "noise_std")}
-    clock = (net.steps, net.d_now, net.reward_sum, net._noise_pos, net.rng.bit_generator.state, net.rng)
+    clock = (net.steps, net.d_now, net.reward_sum, net.rng.bit_generator.state)
     assert dream.dream() == min(20, dream.memory.replayable().size) > 10
     np.testing.assert_array_equal(net.static_weights(), s0)  # cerebellar and every other static synapse
     np.testing.assert_array_equal(brain.cerebellum.fm.W, fm0)
@@ -391,8 +391,7 @@ def test_a_dream_changes_only_plastic_weights_and_restores_the_waking_state(c_ru
     assert changed.sum() > 1000
     for k, v in waking.items():
         np.testing.assert_array_equal(getattr(net, k), v, err_msg=k)
-    assert (net.steps, net.d_now, net.reward_sum, net._noise_pos) == clock[:4]
-    assert net.rng is clock[5] and net.rng.bit_generator.state == clock[4] and net.plasticity.enabled
+    assert (net.steps, net.d_now, net.reward_sum, net.rng.bit_generator.state) == clock and net.plasticity.enabled
 
 
 def test_hebbian_learning_touches_only_plastic_synapses(c_run):

@@ -176,8 +176,8 @@ class SNNConfig:
     fs_d: float = 2.0
     substeps: int = 10  # coarse integration sub-steps per 5 ms control step (0.5 ms)
     refine_steps: int = 5  # micro-steps per sub-step near threshold (0.1 ms)
-    v_refine: float = -50.0  # mV; refine above this membrane potential …
-    dv_refine: float = 1.0  # … or when a sub-step would move v by more than this (mV)
+    v_refine: float = -45.0  # mV; refine above this membrane potential …
+    dv_refine: float = 4.0  # … or when a sub-step would move v by more than this (mV)
     tau_syn: float = 5.0  # ms, decay of synaptic currents
     noise_exc: float = 1.5  # std of the background current of excitatory neurons
     noise_inh: float = 1.0  # std of the background current of inhibitory neurons
@@ -231,7 +231,8 @@ class ActorConfig:
 class CriticConfig:
     """Critic readout and its reward-prediction error (the modulatory signal R(t) in B)."""
 
-    gamma: float = 0.995  # discount per control step (a horizon of ~1 s)
+    gamma: float = 1.0  # discount per control step; 1 = average-reward TD (a life has no episodes)
+    average_reward_rate: float = 0.002  # step size of the running average reward R̄ (~2.5 s)
     learning_rate: float = 0.05  # normalised LMS rate of the value readout
     rate_tau: float = 50.0  # ms, rate estimate of the critic neurons
     td_clip: float = 1.0  # R(t) = clip(δ, ±td_clip)
@@ -669,7 +670,7 @@ class PPOConfig:
 class RunConfig:
     """One run: a body on a terrain driven by a brain configuration for a number of steps."""
 
-    config: str = "A"  # preset (A | B | C) or baseline (ppo)
+    config: str = "B"  # preset (A | B | C) or baseline (ppo)
     steps: int = 10_000  # simulation steps (5 ms each)
     seed: int = 0  # seeds every random draw of the run
     body: BodyConfig = field(default_factory=BodyConfig)

@@ -15,10 +15,11 @@ from contextlib import contextmanager
 import numpy as np
 
 from flocke.neural.network import SpikingNetwork
+from flocke.neural.noise import seeded_state
 
 
 class NeuronSnapshot:
-    """The waking dynamic state of a network: neurons, traces, step clock, noise stream, recording."""
+    """The waking dynamic state of a network: neurons, traces, reward clocks, noise state, recording."""
 
     def __init__(self, net: SpikingNetwork):
         """Args:
@@ -26,9 +27,6 @@ class NeuronSnapshot:
         """
         self._arrays = {k: getattr(net, k).copy() for k in (*net._STATE_ARRAYS, "counts")}
         self._scalars = (net.steps, net.d_now, net.reward_sum)
-        self._rng = net.rng
-        self._noise_block = net._noise_block.copy()
-        self._noise_pos = net._noise_pos
         self._rec_steps = net._rec_steps
 
     def restore(self, net: SpikingNetwork) -> None:
@@ -36,9 +34,6 @@ class NeuronSnapshot:
         for k, a in self._arrays.items():
             getattr(net, k)[:] = a
         net.steps, net.d_now, net.reward_sum = self._scalars
-        net.rng = self._rng
-        net._noise_block[:] = self._noise_block
-        net._noise_pos = self._noise_pos
         net._rec_steps = self._rec_steps
 
     def restore_neurons(self, net: SpikingNetwork) -> None:
@@ -61,8 +56,7 @@ def offline(net: SpikingNetwork, rng: np.random.Generator):
     snap = NeuronSnapshot(net)
     plasticity = net.plasticity
     net.plasticity = dataclasses.replace(plasticity, enabled=False)
-    net.rng = rng
-    net._noise_pos = net._noise_block.shape[0]  # the next step draws a fresh block from rng
+    restart_noise(net, rng)
     net._rec_steps = 0
     try:
         yield snap
@@ -72,9 +66,8 @@ def offline(net: SpikingNetwork, rng: np.random.Generator):
 
 
 def restart_noise(net: SpikingNetwork, rng: np.random.Generator) -> None:
-    """Makes the next step draw a fresh noise block from ``rng`` (inside `offline`)."""
-    net.rng = rng
-    net._noise_pos = net._noise_block.shape[0]
+    """Reseeds the network's background-noise generator (PCG32) from ``rng`` (inside `offline`)."""
+    net.noise_state[:] = seeded_state(rng)
 
 
 @dataclasses.dataclass

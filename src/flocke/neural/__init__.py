@@ -7,8 +7,10 @@ import numpy as np
 from flocke.body.morphology import Morphology
 from flocke.config import BrainConfig
 from flocke.neural.actor_critic import Actor, Critic
-from flocke.neural.encoding import SensoryEncoder, push_pull
+from flocke.neural.encoding import SensoryEncoder, assemble_drive
 from flocke.neural.network import SpikingNetwork
+
+_NONE = np.zeros(0)
 
 
 class NeuralCore:
@@ -86,7 +88,8 @@ class NeuralCore:
         """
         if not self.driven:
             return self.m_actor
-        drive = self.assemble_drive(self.encoder.channels(obs, phase, extra), m_cpg, predicted_joints, command)
+        self.assemble_drive(self.encoder.channels(obs, phase, extra), m_cpg, predicted_joints, command)
+        drive = self._drive
         if broadcast is not None:
             drive[self._hid0 : self._hid0 + broadcast.shape[0]] += broadcast
         counts = self.net.step(drive)
@@ -117,18 +120,13 @@ class NeuralCore:
             command: the previous descending command (drive of the nuclei) or None.
             out: array to fill (default: the core's own drive buffer).
         """
-        s = self.cfg.snn
+        s, enc = self.cfg.snn, self.encoder
         drive = self._drive if out is None else out
-        drive[:] = 0.0
-        self.encoder.currents(channels, drive[self._sens])
-        if self.cfg.actor.efference_gain:
-            push_pull(m_cpg, self.cfg.actor.efference_gain, s.actor_pool, drive[self._act])
-        drive[self._pkc] = s.purkinje_tonic
-        drive[self._dcn] = s.dcn_tonic
-        if predicted_joints is not None:
-            push_pull(predicted_joints, s.cerebellar_drive, s.purkinje_pool, drive[self._pkc])
-        if command is not None:
-            push_pull(command, s.cerebellar_drive, s.dcn_pool, drive[self._dcn])
+        assemble_drive(drive, channels, enc.centres, enc.inv_two_sigma2, enc.peak,
+                       self._sens.start, m_cpg, self.cfg.actor.efference_gain, self._act.start, s.actor_pool,
+                       self._pkc.start, s.purkinje_pool, s.purkinje_tonic,
+                       _NONE if predicted_joints is None else predicted_joints, self._dcn.start, s.dcn_pool,
+                       s.dcn_tonic, _NONE if command is None else command, s.cerebellar_drive)  # fmt: skip
         return drive
 
     @property
