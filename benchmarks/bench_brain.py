@@ -67,7 +67,7 @@ WORKER = textwrap.dedent(
 SINGLE_THREAD = {k: "1" for k in ("NUMBA_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS")}
 
 
-CORE_ONLY = {"brain.behavior.enabled": False, "env.sensory.enabled": False}
+CORE_ONLY = {"brain.behavior.enabled": False, "env.sensory.enabled": False, "brain.cognition.drives.enabled": False}
 
 
 def measure(mode: str, config: str, args, overrides: dict | None = None) -> dict:
