@@ -947,14 +947,19 @@ def _validate_cognition(brain: BrainConfig) -> None:
         if step in on and required not in on:
             raise ConfigError(f"brain.cognition.{step} needs brain.cognition.{required}.enabled")
     if "drives" in on and not brain.behavior.enabled:
-        raise ConfigError("brain.cognition.drives needs brain.behavior.enabled (it steps the behavior layer)")
+        raise ConfigError(
+            "brain.cognition.drives needs brain.behavior.enabled (it steps the behavior layer); "
+            "to run without the behavior layer set brain.cognition.drives.enabled = false as well"
+        )
     network_steps = on & {"workspace", "rstdp", "synaptogenesis", "hebbian", "dream"}
     if network_steps and not brain.snn.driven:
         raise ConfigError(f"brain.cognition.{sorted(network_steps)[0]} needs a driven network (brain.snn.driven)")
     r = c.combined_reward
     for k in ("lambda_curiosity", "lambda_empowerment", "lambda_drive", "lambda_valence"):
         if not 0.0 <= getattr(r, k) <= 0.3:
-            raise ConfigError(f"brain.cognition.combined_reward.{k} must be in [0, 0.3] (paper §3.9.5)")
+            raise ConfigError(
+                f"brain.cognition.combined_reward.{k} must be in [0, 0.3] (paper §3.9.5), got {getattr(r, k)!r}"
+            )
     positive = {
         "memory.capacity": c.memory.capacity,
         "memory.episode_ticks": c.memory.episode_ticks,
