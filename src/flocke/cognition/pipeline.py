@@ -18,6 +18,7 @@ runs no timer at all.
 from __future__ import annotations
 
 import time
+from abc import ABC, abstractmethod
 from collections.abc import Callable
 
 from flocke.cognition.state import CognitiveState
@@ -42,7 +43,7 @@ STEP_NAMES = (
 SUBSTRATE_AFTER = 7  # the network steps after step 7 (the broadcast is its input) and before step 8
 
 
-class Step:
+class Step(ABC):
     """One unit of the loop: reads and writes the per-tick state.
 
     Subclasses set ``number`` (1–15, paper §3.7) and ``name`` (`STEP_NAMES`) and implement
@@ -52,20 +53,21 @@ class Step:
     number = 0
     name = ""
 
+    @abstractmethod
     def run(self, state: CognitiveState) -> None:
         """Advances the step by one tick.
 
         Args:
             state: this tick's state (read and written in place).
         """
-        raise NotImplementedError
 
     def state_dict(self) -> dict:
         """Everything the step carries from tick to tick (for checkpoints)."""
         return {}
 
     def load_state_dict(self, s: dict) -> None:
-        """Restores `state_dict` output."""
+        """Restores `state_dict` output (a stateless step has nothing to restore)."""
+        return None
 
 
 class StepProfiler:
