@@ -54,9 +54,9 @@ class _Timed:
             self.env_s += clock() - t
             return r
 
-        def timed_brain(o, i):
+        def timed_brain(o, i, reward):
             t = clock()
-            r = brain_step(o, i)
+            r = brain_step(o, i, reward)
             self.brain_s += clock() - t
             return r
 
@@ -76,12 +76,12 @@ class _Timed:
 
 def code_alone_us(run: Run, steps: int, repeats: int) -> dict:
     """µs per tick of the brains, the sensory world and the metrics replayed on recorded inputs."""
-    obs, info = run.obs, run.info
+    obs, info, reward = run.obs, run.info, 0.0
     trace = []
     for _ in range(steps):
-        trace.append((obs.copy(), dict(info)))
-        obs, _, _, _, info = run.env.step(run.brain.step(obs, info))
-    plain_info = [{k: v for k, v in i.items() if k in _PLAIN_KEYS} for _, i in trace]
+        trace.append((obs.copy(), dict(info), reward))
+        obs, reward, _, _, info = run.env.step(run.brain.step(obs, info, reward))
+    plain_info = [{k: v for k, v in i.items() if k in _PLAIN_KEYS} for _, i, _ in trace]
     cfg, env = run.cfg, run.env
     world = env.sensory
     state = world.state_dict()
@@ -92,17 +92,17 @@ def code_alone_us(run: Run, steps: int, repeats: int) -> dict:
         for name, brain_cfg in (("brain_A", plain_brain), ("brain_behavior", cfg.brain)):
             brain = Brain(brain_cfg, env.morphology, env.dt, cfg.seed)
             t0 = time.process_time()
-            for o, i in trace:
-                brain.step(o, i)
+            for o, i, r in trace:
+                brain.step(o, i, r)
             best[name] = min(best[name], time.process_time() - t0)
         world.load_state_dict(state, trace[0][1]["x"], trace[0][1]["y"], trace[0][1]["heading"])
         t0 = time.process_time()
-        for _, i in trace:
+        for _, i, _ in trace:
             world.step(i["x"], i["y"], i["heading"])
             world.write_observation(out, 35)
             world.add_info(extra)
         best["sensory_world"] = min(best["sensory_world"], time.process_time() - t0)
-        for name, infos in (("metrics_A", plain_info), ("metrics_sensory", [i for _, i in trace])):
+        for name, infos in (("metrics_A", plain_info), ("metrics_sensory", [i for _, i, _ in trace])):
             m = RunMetrics()
             t0 = time.process_time()
             for i in infos:

@@ -24,12 +24,11 @@ WORKER = textwrap.dedent(
     """
     import json, resource, sys, tempfile, time
     from pathlib import Path
-    import mujoco, numpy as np
     from flocke import flog
     from flocke.config import resolve
-    from flocke.train import Run, make_env
+    from flocke.train import Run
 
-    mode, config, body, terrain, steps, warmup, extra = sys.argv[1:8]
+    mode, config, body, terrain, steps, warmup, extra, bench_dir = sys.argv[1:9]
     steps, warmup = int(steps), int(warmup)
     cfg = resolve(config, None, **{"body.name": body, "terrain.name": terrain, "steps": 10**9, **json.loads(extra)})
     out = {}
@@ -44,21 +43,10 @@ WORKER = textwrap.dedent(
             log.close()
             net = run.brain.network_summary()
             out["neurons"], out["synapses"] = net["neurons"], net["synapses"]
-    else:  # bare physics replaying configuration A's torques
-        run = Run(cfg, None)
-        obs, info, reward = run.obs, run.info, 0.0
-        torques = np.empty((steps, run.env.model.nu))
-        for k in range(steps):
-            obs, reward, _, _, info = run.env.step(run.brain.step(obs, info, reward))
-            torques[k] = run.env.data.ctrl
-        env = make_env(cfg)
-        env.reset(seed=0)
-        m, d = env.model, env.data
-        t0 = time.process_time()
-        for k in range(steps):
-            d.ctrl[:] = torques[k]
-            mujoco.mj_step(m, d)
-        out["steps_per_s"] = steps / (time.process_time() - t0)
+    else:  # bare physics replaying configuration A's torques (bench_env.bare_replay)
+        sys.path.insert(0, bench_dir)
+        from bench_env import bare_replay
+        out["steps_per_s"] = bare_replay(cfg, steps)
     out["peak_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     print(json.dumps(out))
     """
@@ -86,6 +74,7 @@ def measure(mode: str, config: str, args, overrides: dict | None = None) -> dict
                 str(args.steps),
                 str(args.warmup),
                 json.dumps(overrides or {}),
+                os.path.dirname(os.path.abspath(__file__)),
             ],
             capture_output=True,
             text=True,

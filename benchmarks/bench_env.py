@@ -54,9 +54,10 @@ def bare_replay(cfg, steps: int) -> float:
     env = make_env(cfg)
     run = Run(cfg, None)
     obs, info = run.env.reset(seed=0)
+    reward = 0.0
     torques = np.empty((steps, run.env.model.nu))
     for k in range(steps):
-        obs, _, _, _, info = run.env.step(run.brain.step(obs, info))
+        obs, reward, _, _, info = run.env.step(run.brain.step(obs, info, reward))
         torques[k] = run.env.data.ctrl
     env.reset(seed=0)
     m, d = env.model, env.data

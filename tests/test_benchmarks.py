@@ -1,0 +1,46 @@
+"""The benchmark scripts still run against the package's API (tiny sizes; nothing is timed here)."""
+
+import importlib.util
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from flocke.config import resolve
+from flocke.train import Run
+
+BENCH = Path(__file__).resolve().parent.parent / "benchmarks"
+
+
+def _module(name: str):
+    spec = importlib.util.spec_from_file_location(name, BENCH / f"{name}.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def _cfg(config: str, **extra):
+    return resolve(config, None, **{"body.name": "go2", "terrain.name": "flat", "steps": 10**9, **extra})
+
+
+def test_bench_env_measures_every_rate():
+    env = _module("bench_env")
+    cfg = _cfg("A")
+    for measure in (env.bare_physics, env.bare_replay, env.env_only, env.full_tick):
+        assert measure(cfg, 50) > 0
+
+
+def test_bench_behavior_replays_a_behavior_run():
+    bench = _module("bench_behavior")
+    run = Run(_cfg("A", **bench.BEHAVIOR), None)
+    us = bench.code_alone_us(run, 50, 1)
+    assert set(us) >= {"brain_A", "brain_behavior", "sensory_world", "added"}
+
+
+@pytest.mark.parametrize("mode, config", [("bare", "A"), ("tick", "A")])
+def test_bench_brain_worker_prints_a_rate(mode, config):
+    bench = _module("bench_brain")
+    argv = [mode, config, "go2", "flat", "50", "10", "{}", str(BENCH)]
+    out = subprocess.run([sys.executable, "-c", bench.WORKER, *argv], capture_output=True, text=True, check=True)
+    assert '"steps_per_s"' in out.stdout.strip().splitlines()[-1]
