@@ -160,20 +160,24 @@ def _paper3(c: Condition) -> paper_figures.Table3Row | None:
     return paper_figures.table3(c.body, c.config, c.terrain) if not c.ablation else None
 
 
+def _identity(c: Condition) -> dict:
+    """The columns that name a condition in the CSV tables."""
+    return {
+        "condition": c.label,
+        "body": c.body,
+        "config": c.config,
+        "terrain": c.terrain,
+        "ablation": c.ablation,
+        "steps": c.steps,
+        "n": len(c.runs),
+    }
+
+
 def table3_records(conds: list[Condition]) -> list[dict]:
     """Table 3 as numbers: one dict per condition (means, stds, n, and the paper's figures)."""
     out = []
     for c in conds:
-        rec: dict = {
-            "condition": c.label,
-            "body": c.body,
-            "config": c.config,
-            "terrain": c.terrain,
-            "ablation": c.ablation,
-            "steps": c.steps,
-            "n": len(c.runs),
-            "seeds": " ".join(map(str, c.seeds)),
-        }
+        rec: dict = {**_identity(c), "seeds": " ".join(map(str, c.seeds))}
         for metric in [m for m, _, _ in TABLE3_METRICS] + list(CSV_EXTRA_METRICS):
             st = c.stat(metric)
             rec[f"{metric}_mean"], rec[f"{metric}_std"] = st.mean, st.std
@@ -272,13 +276,7 @@ def table4_records(conds: list[Condition]) -> list[dict]:
             p = paper.get(b) if paper else None
             out.append(
                 {
-                    "condition": c.label,
-                    "body": c.body,
-                    "config": c.config,
-                    "terrain": c.terrain,
-                    "ablation": c.ablation,
-                    "steps": c.steps,
-                    "n": len(c.runs),
+                    **_identity(c),
                     "behavior": b,
                     "mean_pct": st.mean,
                     "std_pct": st.std,
