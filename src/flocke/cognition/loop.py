@@ -195,12 +195,17 @@ class CognitiveLoop:
         out = self.telemetry.take_window(st)
         if self.probe is not None:
             out["pci"] = self.probe.latest
-        p = self.pipeline
+        out.update(self._store_sizes())
+        if self.pipeline.get("dream") is not None:
+            out["dream_replays"] = st.dream_replays
+        return out
+
+    def _store_sizes(self) -> dict:
+        """Concept nodes, knowledge-graph edges, stored episodes and Hebbian updates, where their steps run."""
+        p, out = self.pipeline, {}
         if (syn := p.get("synaptogenesis")) is not None:
             out["concept_nodes"] = syn.nodes
             out["knowledge_edges"] = syn.n_edges
-        if p.get("dream") is not None:
-            out["dream_replays"] = st.dream_replays
         if (mem := p.get("memory")) is not None:
             out["memory_episodes"] = mem.count
         if (heb := p.get("hebbian")) is not None:
@@ -213,18 +218,13 @@ class CognitiveLoop:
         out["pci"] = round(self.probe.mean, 5) if self.probe is not None and self.probe.mean is not None else None
         out["pci_measurements"] = self.probe.count if self.probe is not None else 0
         out.update(self.telemetry.summary())
+        out.update(self._store_sizes())
         p = self.pipeline
         if (syn := p.get("synaptogenesis")) is not None:
-            out["concept_nodes"] = syn.nodes
             out["concepts_formed"] = syn.formed
-            out["knowledge_edges"] = syn.n_edges
         if (dr := p.get("dream")) is not None:
             out["dream_replays"] = dr.replays
             out["dreams"] = dr.dreams
-        if (mem := p.get("memory")) is not None:
-            out["memory_episodes"] = mem.count
-        if (heb := p.get("hebbian")) is not None:
-            out["hebbian_updates"] = heb.updates
         return out
 
     # ---------------------------------------------------------------- checkpoints
