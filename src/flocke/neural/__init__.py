@@ -88,8 +88,7 @@ class NeuralCore:
         """
         if not self.driven:
             return self.m_actor
-        self.assemble_drive(self.encoder.channels(obs, phase, extra), m_cpg, predicted_joints, command)
-        drive = self._drive
+        drive = self.assemble_drive(self.encoder.channels(obs, phase, extra), m_cpg, predicted_joints, command)
         if broadcast is not None:
             drive[self._hid0 : self._hid0 + broadcast.shape[0]] += broadcast
         counts = self.net.step(drive)
