@@ -30,10 +30,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from flocke.attribution import Attribution
 from flocke.behavior import BehaviorLayer
 from flocke.behavior.steering import SNN_INPUT
 from flocke.body.env import OBS
-from flocke.body.morphology import Morphology
+from flocke.body.morphology import JOINT_ROLES, Morphology
 from flocke.body.sensory import SensoryObservation
 from flocke.cognition.loop import CognitiveLoop, wanted
 from flocke.cognition.state import CognitiveState
@@ -47,6 +48,15 @@ from flocke.spinal.reflexes import SpinalReflexes
 from flocke.spinal.vestibular import Vestibular
 
 RNG_STREAMS = ("cpg", "snn", "behavior", "cognition", "babbling")
+GAIT_ROLES = ("thigh", "calf")  # the joints the CPG drives (hip abduction only turns and steers)
+BLIND_PERCEPTS = {  # what the blind control's brain receives instead of the sensory world's percepts
+    "smell": 0.0,
+    "smell_direction": 0.0,
+    "scent_found": False,
+    "sound": False,
+    "sound_intensity": 0.0,
+    "sound_direction": 0.0,
+}
 
 
 class Brain:
@@ -101,6 +111,38 @@ class Brain:
         self.cognition = (
             CognitiveLoop(cfg.cognition, self, morphology) if wanted(cfg.cognition, self.neural.driven) else None
         )
+        n_roles = len(JOINT_ROLES)
+        gait = [j for j in range(morphology.n_joints) if JOINT_ROLES[j % n_roles] in GAIT_ROLES]
+        self.attribution = Attribution(gait, morphology.n_joints)
+        self.relay_only = cfg.actor.residual == "relay"
+        self.frozen: set[str] = set()
+
+    def freeze(self, element: str) -> bool:
+        """Freezes a plastic element (`flocke.config.FREEZABLE`); returns False if this brain has none.
+
+        From now on its learnt state stays bit-identical while everything else keeps running.
+        """
+        if element in self.frozen:
+            return True
+        if element == "rstdp":
+            if not self.neural.driven:
+                return False
+            self.neural.net.freeze_weights()
+        elif element == "critic":
+            if not self.neural.driven:
+                return False
+            self.neural.critic.frozen = True
+        elif element == "cerebellum":
+            if self.cerebellum is None:
+                return False
+            self.cerebellum.frozen = True
+        else:
+            step = self.cognition.pipeline.get(element) if self.cognition is not None else None
+            if step is None:
+                return False
+            step.frozen = True
+        self.frozen.add(element)
+        return True
 
     @property
     def steering_signal(self) -> float:
@@ -127,6 +169,8 @@ class Brain:
             info: the environment's extra senses (``v_forward``, ``joint_torque``, smell …).
             reward: R_ext of the transition that led to ``obs`` (0 at the start).
         """
+        if self.cfg.blind and "smell" in info:  # the blind control: the world is there, its percepts are not
+            obs, info = self._deafferent(obs, info)
         cb = self.cerebellum
         if cb is not None:
             cb.learn(obs)  # before anything else in the tick (paper §3.4, Issue #71)
@@ -144,6 +188,8 @@ class Brain:
         else:
             self.substrate(None)
         m_actor = self.neural.m_actor
+        if self.relay_only and self.has_actor:  # the residual cut: the actor's output is its relay of the CPG
+            m_actor = self.attribution.relay(self.m_cpg)
         noise = self._noise
         m = self.gate.blend(self.m_cpg, m_actor if self.has_actor else None)  # Eq. 4, a fresh array
         if noise is not None:
@@ -161,6 +207,8 @@ class Brain:
         if steer and not self.steer_before_cerebellum:  # post_cerebellar (v0.4.0, §6.2)
             m = m + bl.steering_dm
         self.m_out = m
+        if self.has_actor:
+            self.attribution.add(self.m_cpg, m_actor, m, self.gate.w)
         reflex = self.reflexes.step(m, q_n, info["joint_torque"], self.cpg.swing)
         righting = self.vestibular.righting(obs[OBS.angular_velocity])
         np.clip(m + reflex + righting, -1.0, 1.0, out=self.action)
@@ -171,6 +219,25 @@ class Brain:
         self._sum_w += self.gate.w
         self._n += 1
         return self.action
+
+    def thaw(self) -> None:
+        """Undoes every `freeze` (the elements learn again, as the configuration built them)."""
+        if self.neural.driven:
+            self.neural.net.learning = self.cfg.rstdp.enabled
+            self.neural.critic.frozen = False
+        if self.cerebellum is not None:
+            self.cerebellum.frozen = False
+        if self.cognition is not None:
+            for step in self.cognition.pipeline.steps:
+                step.frozen = False
+        self.frozen.clear()
+
+    def _deafferent(self, obs: np.ndarray, info: dict) -> tuple[np.ndarray, dict]:
+        """Copies of ``obs`` and ``info`` with the sensory world's block and percepts silenced."""
+        obs = obs.copy()
+        obs[OBS.sensory] = 0.0
+        info = {**info, **BLIND_PERCEPTS}
+        return obs, info
 
     def substrate(self, state: CognitiveState | None) -> None:
         """CPG, babbling noise and the network's 5 ms step (between cognitive steps 7 and 8).
@@ -235,6 +302,8 @@ class Brain:
             out.update({"pred_error": e, "correction_mag": corr, "cf_pulses": self.cerebellum.fm.pulses})
         if self.cognition is not None:
             out.update(self.cognition.window_stats())
+        if self.has_actor:
+            out.update(self.attribution.take_window())
         return out
 
     def cognition_summary(self) -> dict:
@@ -259,6 +328,7 @@ class Brain:
             "m_desc": self.m_desc.copy(),
             "behavior": self.behavior,
             "sums": [self._sum_w, self._n],
+            "attribution": self.attribution.state_dict(),
         }
         if self.behavior_layer is not None:
             out["behavior_layer"] = self.behavior_layer.state_dict()
@@ -281,6 +351,7 @@ class Brain:
         self.m_desc = np.asarray(s["m_desc"]).copy()
         self.behavior = s["behavior"]
         self._sum_w, self._n = float(s["sums"][0]), int(s["sums"][1])
+        self.attribution.load_state_dict(s["attribution"])
         if self.behavior_layer is not None:
             self.behavior_layer.load_state_dict(s["behavior_layer"])
         if self.cerebellum is not None:

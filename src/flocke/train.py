@@ -8,6 +8,7 @@ but writes the same run directory with the frame and summary definitions of this
 from __future__ import annotations
 
 import json
+import shutil
 import time
 from collections import Counter, deque
 from collections.abc import Callable
@@ -18,8 +19,10 @@ import numpy as np
 
 from flocke import __version__, checkpoint, flog
 from flocke.body.env import QuadrupedEnv
+from flocke.body.perturb import Perturbations
 from flocke.brain import Brain
-from flocke.config import BASELINES, RunConfig, from_dict, to_dict
+from flocke.config import BASELINES, FREEZABLE, RunConfig, from_dict, to_dict
+from flocke.learning_curve import LearningCurve, credit_evaluation
 from flocke.metrics import RunMetrics
 
 CONFIG_FILE = "config.json"
@@ -33,7 +36,7 @@ ProgressFn = Callable[[int, dict], None]
 
 def make_env(cfg: RunConfig) -> QuadrupedEnv:
     """The environment a run configuration describes."""
-    e = cfg.env
+    e, p = cfg.env, cfg.perturb.payload
     return QuadrupedEnv(
         body=cfg.body.name,
         terrain=cfg.terrain.name,
@@ -45,6 +48,7 @@ def make_env(cfg: RunConfig) -> QuadrupedEnv:
         pd_scale_fallen=e.pd_scale_fallen,
         init_noise=e.init_noise,
         sensory=e.sensory,
+        payload_offset=(p.offset_x, p.offset_y, p.offset_z) if p.onset is not None else None,
     )
 
 
@@ -184,6 +188,12 @@ class Run:
         self.reward = 0.0
         self._window_start = 0
         self._competence_tail: deque[float] = deque(maxlen=cfg.log.stats_every)
+        self.perturbations = Perturbations(cfg.perturb)
+        self.curve = LearningCurve(cfg.log.stats_every)
+        self._freeze_at = {e: cfg.freeze.step_of(e) for e in FREEZABLE if cfg.freeze.step_of(e) is not None}
+        self.events: list[dict] = []  # perturbations and freezes, as written to the log
+        self._due = set(self.perturbations.onsets.values()) | set(self._freeze_at.values())
+        self._pending: list[dict] = []  # due before a restored step under this configuration, not yet logged
 
     # ---------------------------------------------------------------- state
     def state_dict(self) -> dict:
@@ -200,6 +210,8 @@ class Run:
             "reward": self.reward,
             "competence_tail": list(self._competence_tail),
             "window_start": self._window_start,
+            "curve": self.curve.state_dict(),
+            "events": list(self.events),
         }
 
     def load_state_dict(self, s: dict) -> None:
@@ -213,6 +225,37 @@ class Run:
         self.obs, self.info, self.reward = s["obs"], dict(s["info"]), float(s["reward"])
         self._competence_tail.extend(s["competence_tail"])
         self._window_start = int(s["window_start"])
+        self.curve.load_state_dict(s["curve"])
+        self.events = list(s["events"])
+        self._pending = []
+        past = {(e["kind"], e["name"]) for e in self.events}
+        for name, onset in self.perturbations.onsets.items():
+            if onset < self.step:
+                detail = self.perturbations.apply(self.env, name)
+                if ("perturbation", name) not in past:
+                    self._pending.append({"kind": "perturbation", "name": name, **detail})
+        for element, k in self._freeze_at.items():
+            if k < self.step and self.brain.freeze(element) and ("freeze", element) not in past:
+                self._pending.append({"kind": "freeze", "name": element})
+
+    # -------------------------------------------------------------- events
+    def _event(self, log: flog.FlogWriter, kind: str, name: str, detail: dict) -> None:
+        event = {"step": self.step, "kind": kind, "name": name, **detail}
+        self.events.append(event)
+        log.write(flog.EVENT, self.step * self.env.dt, {"event": f"{kind}:{name}", **event})
+
+    def _apply_due(self, log: flog.FlogWriter) -> None:
+        """Applies the perturbations and freezes due at this step (and logs them)."""
+        for e in self._pending:
+            self._event(log, e["kind"], e["name"], {k: v for k, v in e.items() if k not in ("kind", "name")})
+        self._pending = []
+        if self.step not in self._due:
+            return
+        for name in self.perturbations.due(self.step):
+            self._event(log, "perturbation", name, self.perturbations.apply(self.env, name))
+        for element, k in self._freeze_at.items():
+            if k == self.step and self.brain.freeze(element):
+                self._event(log, "freeze", element, {})
 
     # ----------------------------------------------------------------- loop
     def advance(self, until: int, log: flog.FlogWriter, progress: ProgressFn | None = None) -> None:
@@ -224,6 +267,8 @@ class Run:
         neural = brain.neural
         obs, info, reward = self.obs, self.info, self.reward
         while self.step < until:
+            if self.step in self._due or self._pending:
+                self._apply_due(log)
             if spikes_every and self.step % spikes_every == 0:
                 neural.start_spike_window(spikes_len)
                 self._window_start = self.step
@@ -232,6 +277,7 @@ class Run:
             self.step += 1
             metrics.update(info)
             self.window.add(reward, info["v_forward"])
+            self.curve.add(info["v_forward"])
             behavior = brain.behavior
             metrics.observe_behavior(behavior)
             self.behavior_steps[behavior] += 1
@@ -252,6 +298,19 @@ class Run:
         frame.update(tele)
         return frame
 
+    def learning_summary(self) -> dict:
+        """Learning curve, recovery after the first perturbation, the actor's relay share, events."""
+        a = self.cfg.attribution
+        out = {
+            "learning_curve": {"window": self.cfg.log.stats_every, "v_forward": self.curve.curve()},
+            "perturbation_onset": self.perturbations.first_onset,
+            **self.curve.recovery(self.step, self.perturbations.first_onset, a.recovery_before, a.recovery_after),
+            "events": list(self.events),
+        }
+        if self.brain.has_actor:
+            out.update(self.brain.attribution.summary())
+        return out
+
     def summary(self, wall_s: float, steps_run: int) -> dict:
         """The run's summary (the run contract's fields and the metrics)."""
         cfg, brain = self.cfg, self.brain
@@ -266,6 +325,7 @@ class Run:
                 "behavior_time": {k: round(v / total, 4) for k, v in sorted(self.behavior_steps.items())},
             }
         )
+        out.update(self.learning_summary())
         out.update(brain.cognition_summary())
         out.update(brain.network_summary())
         if brain.cerebellum is not None:
@@ -309,6 +369,56 @@ def train(cfg: RunConfig, out: str | Path, progress: ProgressFn | None = None, r
     if cfg.log.checkpoint:
         checkpoint.save(out / CHECKPOINT_FILE, run.state_dict())
     summary = run.summary(wall, run.step - start_step)
+    credit = credit_evaluation(run, cfg.attribution.credit_steps)
+    if credit:
+        credit["actor_credit_competence"] = round(summary["actor_competence"] * credit.pop("actor_credit_share"), 5)
+        summary.update(credit)
+    write_summary(out, summary)
+    return summary
+
+
+class BranchError(ValueError):
+    """A run cannot be continued under the requested configuration (the message says why)."""
+
+
+def branch(source: str | Path, cfg: RunConfig, out: str | Path, progress: ProgressFn | None = None) -> dict:
+    """Continues run ``source`` from its checkpoint under configuration ``cfg`` into run directory ``out``.
+
+    The branch starts with the source's log and checkpoint, so branches of one source share its
+    past exactly; a branch whose configuration equals the straight run's continues it byte for
+    byte. ``cfg`` may change anything that keeps the state's structure (freeze switches,
+    perturbations, learning rates, the actor's residual …), not the body, network sizes or seed.
+
+    Args:
+        source: a finished run directory with a checkpoint.
+        cfg: the branch's resolved configuration; its ``steps`` is the branch's new total.
+        out: an existing, empty run directory.
+        progress: as for `train`.
+    Raises:
+        BranchError: no checkpoint, a PPO run, a step count not beyond the checkpoint, or a
+            configuration whose state does not fit the checkpoint (the source is never touched).
+    """
+    source, out = Path(source), Path(out)
+    ckpt = source / CHECKPOINT_FILE
+    if not ckpt.is_file() or not (source / LOG_FILE).is_file():
+        raise BranchError(f"{str(source)!r} holds no checkpoint and log to branch from")
+    if cfg.config in BASELINES:
+        raise BranchError("a PPO run cannot be branched (its optimiser state is not checkpointed)")
+    state = checkpoint.load(ckpt)
+    done = int(state["step"])
+    if cfg.steps <= done:
+        raise BranchError(f"steps {cfg.steps} must exceed the {done} steps of the source run")
+    if cfg.seed != load_run_config(source).seed:
+        raise BranchError("a branch keeps its source's seed (its generators continue from the checkpoint)")
+    try:
+        Run(cfg, out).load_state_dict(state)
+    except (ValueError, KeyError, IndexError, TypeError) as e:
+        raise BranchError(f"the configuration does not fit the source's checkpoint: {e}") from None
+    shutil.copyfile(ckpt, out / CHECKPOINT_FILE)
+    shutil.copyfile(source / LOG_FILE, out / LOG_FILE)
+    write_run_config(out, cfg)
+    summary = train(cfg, out, progress, resume=True)
+    summary["branched_from"] = {"run": str(source), "step": done}
     write_summary(out, summary)
     return summary
 

@@ -61,14 +61,14 @@ def heading(quat: np.ndarray) -> float:
 
 
 @numba.njit(cache=True)
-def _pd_torque(action, stand, scale, lo, hi, kp, kd, gain, qpos, qvel, qj, vj, tau_max, target, ctrl):
-    """target = clip(stand + clip(a)·scale); ctrl = clip(gain·(kp·(target − q) − kd·q̇), ±τ_max)."""
+def _pd_torque(action, stand, scale, lo, hi, kp, kd, gain, qpos, qvel, qj, vj, tau_max, tau_scale, target, ctrl):
+    """target = clip(stand + clip(a)·scale); ctrl = tau_scale·clip(gain·(kp·(target − q) − kd·q̇), ±τ_max)."""
     for i in range(action.shape[0]):
         a = min(1.0, max(-1.0, action[i]))
         t = min(hi[i], max(lo[i], stand[i] + a * scale[i]))
         target[i] = t
         tau = gain * (kp[i] * (t - qpos[qj[i]]) - kd[i] * qvel[vj[i]])
-        ctrl[i] = min(tau_max[i], max(-tau_max[i], tau))
+        ctrl[i] = tau_scale[i] * min(tau_max[i], max(-tau_max[i], tau))
 
 
 @numba.njit(cache=True)
@@ -116,6 +116,7 @@ class QuadrupedEnv(gym.Env):
         pd_scale_fallen: float = 1.5,
         init_noise: float = 0.02,
         sensory: SensoryConfig | bool | None = None,
+        payload_offset: tuple[float, float, float] | None = None,
         render_mode: str | None = None,
         width: int = 640,
         height: int = 480,
@@ -133,6 +134,8 @@ class QuadrupedEnv(gym.Env):
             init_noise: half-width (rad) of the uniform joint noise of the initial pose.
             sensory: the sensory world (scents, sounds): a `SensoryConfig`, True for its
                 defaults switched on, or None/False for none (the default, and PPO's).
+            payload_offset: weld a massless payload body to the trunk there (trunk frame, m), for
+                a payload perturbation (`flocke.body.perturb`); None = no payload body.
             render_mode: None or ``rgb_array``.
             width, height: size of rendered frames.
         """
@@ -142,7 +145,10 @@ class QuadrupedEnv(gym.Env):
         self._terrain_name, self._difficulty = terrain, difficulty
         # with the relief tied to the reset seed, it is generated at the first reset, not here too
         self.world: World = compose(
-            self.morphology, make_terrain(terrain, difficulty, terrain_seed or 0), with_relief=terrain_seed is not None
+            self.morphology,
+            make_terrain(terrain, difficulty, terrain_seed or 0),
+            with_relief=terrain_seed is not None,
+            payload_offset=payload_offset,
         )
         self._relief_pending = terrain_seed is None and self.world.terrain.has_relief
         self.model, self.data = self.world.model, mujoco.MjData(self.world.model)
@@ -166,6 +172,7 @@ class QuadrupedEnv(gym.Env):
         self._stand, self._scale = m.standing_pose.copy(), m.action_scale.copy()
         self._lo, self._hi = m.joint_low + 1e-3, m.joint_high - 1e-3
         self._kp, self._kd, self._tau_max = m.kp.copy(), m.kd.copy(), m.torque_limit.copy()
+        self.torque_scale = np.ones(N_JOINTS)  # per joint motor strength (an injury lowers it)
         self._touch = self.world.touch_adr
         self._obs = np.zeros(n_obs)
         self._target = np.zeros(N_JOINTS)
@@ -250,6 +257,7 @@ class QuadrupedEnv(gym.Env):
             self._qj,
             self._vj,
             self._tau_max,
+            self.torque_scale,
             self._target,
             d.ctrl,
         )

@@ -74,3 +74,25 @@ def add_motor(spec: mujoco.MjSpec, joint: str, limit: float) -> None:
     act.target = joint
     act.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE
     act.ctrlrange = [-limit, limit]
+
+
+def joints_named(spec: str) -> list[int]:
+    """Controller indices of the joints a comma-separated spec names: legs (``RR``) or joints (``RR_calf_joint``).
+
+    Raises ValueError naming an unknown entry or an empty spec.
+    """
+    names = [f"{leg}_{role}_joint" for leg in LEG_NAMES for role in JOINT_ROLES]
+    out: list[int] = []
+    parts = [p.strip() for p in spec.split(",") if p.strip()]
+    if not parts:
+        raise ValueError("names no leg or joint")
+    for part in parts:
+        if part in LEG_NAMES:
+            k = LEG_NAMES.index(part)
+            idx = range(k * len(JOINT_ROLES), (k + 1) * len(JOINT_ROLES))
+        elif part in names:
+            idx = [names.index(part)]
+        else:
+            raise ValueError(f"unknown leg or joint {part!r} (legs: {', '.join(LEG_NAMES)}; joints like FL_calf_joint)")
+        out.extend(i for i in idx if i not in out)
+    return sorted(out)

@@ -8,6 +8,7 @@ import mujoco
 import numpy as np
 
 from flocke.body.morphology import LEG_NAMES, Morphology
+from flocke.body.perturb import add_payload_body
 from flocke.body.terrain import Terrain, add_ground, grid_size, relief, set_relief
 
 TIMESTEP = 0.005  # s, 200 Hz (paper §4.1)
@@ -51,7 +52,9 @@ def _xyaxes_to_quat(x, y) -> list[float]:
     return q.tolist()
 
 
-def build_spec(morphology: Morphology, terrain: Terrain) -> mujoco.MjSpec:
+def build_spec(
+    morphology: Morphology, terrain: Terrain, payload_offset: tuple[float, float, float] | None = None
+) -> mujoco.MjSpec:
     """The uncompiled scene for ``morphology`` on ``terrain`` (what `compose` compiles).
 
     Tools that need a variant of the scene (e.g. the replay's render model) edit this spec
@@ -90,10 +93,17 @@ def build_spec(morphology: Morphology, terrain: Terrain) -> mujoco.MjSpec:
         s = spec.add_sensor()
         s.name, s.type = f"{leg}_touch", mujoco.mjtSensor.mjSENS_TOUCH
         s.objtype, s.objname = mujoco.mjtObj.mjOBJ_SITE, f"{leg}_foot"
+    if payload_offset is not None:
+        add_payload_body(spec, payload_offset)
     return spec
 
 
-def compose(morphology: Morphology, terrain: Terrain, with_relief: bool = True) -> World:
+def compose(
+    morphology: Morphology,
+    terrain: Terrain,
+    with_relief: bool = True,
+    payload_offset: tuple[float, float, float] | None = None,
+) -> World:
     """Builds the scene for ``morphology`` on ``terrain`` and compiles it.
 
     Args:
@@ -101,8 +111,9 @@ def compose(morphology: Morphology, terrain: Terrain, with_relief: bool = True) 
         terrain: the ground.
         with_relief: False leaves a heightfield flat, for a caller that writes its relief
             later (`terrain.set_relief`) and need not pay for generating it twice.
+        payload_offset: weld a massless payload body to the trunk there (`body.perturb`), or None.
     """
-    model = build_spec(morphology, terrain).compile()
+    model = build_spec(morphology, terrain, payload_offset).compile()
     grid = relief(terrain) if with_relief else np.zeros((grid_size(), grid_size()), dtype=np.float32)
     set_relief(model, grid)
     joints = morphology.joint_names

@@ -13,6 +13,9 @@ from rich.markup import escape
 COMMANDS = {
     "run": "run",
     "resume": "resume",
+    "branch": "branch",
+    "compare": "compare",
+    "learn": "learn",
     "log": "log",
     "plot": "plot",
     "replay": "replay",

@@ -38,6 +38,31 @@ def prepare_out_dir(path: Path, force: bool) -> Path:
     return path
 
 
+def parse_sets(items: list[str]) -> dict:
+    """``KEY=VALUE`` overrides as a dict of dotted keys; a value is read as TOML (``0.4``, ``true``, ``"RR"``)
+    and, failing that, kept as a string. Raises `ConfigError` for an item without ``=``."""
+    import tomllib
+
+    from flocke.config import ConfigError
+
+    out = {}
+    for item in items:
+        key, sep, raw = item.partition("=")
+        key = key.strip()
+        if not sep or not key:
+            raise ConfigError(f"--set {item!r}: expected KEY=VALUE")
+        try:
+            out[key] = tomllib.loads(f"v = {raw}")["v"]
+        except tomllib.TOMLDecodeError:
+            out[key] = raw
+    return out
+
+
+def remove_tree_we_made(path: Path) -> None:
+    """Removes a run directory this command created and filled, after it failed."""
+    shutil.rmtree(path, ignore_errors=True)
+
+
 def remove_if_empty(path: Path) -> None:
     """Removes a directory we created if nothing was written into it."""
     try:

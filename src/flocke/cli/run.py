@@ -26,6 +26,13 @@ def add_parser(sub, name: str) -> None:
     p.add_argument("--seed", type=int, help="seed of every random draw (default 0)")
     p.add_argument("--out", type=Path, help="run directory (default runs/<body>-<config><terrain>-s<seed>-<time>)")
     p.add_argument("--config-file", type=Path, help="TOML or JSON file of configuration overrides")
+    p.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="one override (repeatable), e.g. perturb.injury.onset=10000 or freeze.all=0",
+    )
     p.add_argument("--force", action="store_true", help="overwrite a non-empty output directory")
     p.set_defaults(handler=main)
 
@@ -39,9 +46,11 @@ def default_out(cfg) -> Path:
 def main(args: argparse.Namespace) -> int:
     """Validates the input, prepares the directory, trains, prints the summary."""
     from flocke.cli import UsageError
+    from flocke.cli._common import parse_sets
     from flocke.train import train
 
     try:
+        sets = parse_sets(args.set)
         cfg = resolve(
             args.config,
             args.config_file,
@@ -51,6 +60,7 @@ def main(args: argparse.Namespace) -> int:
                 "terrain.difficulty": args.difficulty,
                 "steps": args.steps,
                 "seed": args.seed,
+                **sets,
             },
         )
     except ConfigError as e:

@@ -112,6 +112,8 @@ class DreamMode(Step):
             return 0
         k = min(self.cfg.n_replay, slots.size)
         pick = slots[self.rng.choice(slots.size, size=k, replace=False)]
+        if not self.net.learning:  # R-STDP frozen: a replay would only restore the waking state
+            return 0
         with offline(self.net, self.rng):
             for slot in pick:
                 self._replay(self.memory.seqs[slot], self.memory.seq_reward[slot])

@@ -65,6 +65,8 @@ class HebbianLearning(Step):
         if active_pre.size == 0:
             return
         pick = active_pre[self.rng.integers(0, active_pre.size, self.cfg.samples)]
+        if self.frozen:
+            return
         r = self.rows
         gate = self.astrocytes.gate if self.astrocytes is not None else self._ones
         n = hebbian_rows(

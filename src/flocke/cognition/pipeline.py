@@ -52,6 +52,7 @@ class Step(ABC):
 
     number = 0
     name = ""
+    frozen = False  # a learning step's learnt state stays bit-identical while it still runs (freeze switches)
 
     @abstractmethod
     def run(self, state: CognitiveState) -> None:

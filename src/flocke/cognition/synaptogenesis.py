@@ -157,8 +157,12 @@ class Synaptogenesis(Step):
         counts = self.window.counts
         self.astrocytes.update(counts)
         y = self.signature(counts[self.neurons])
-        self.usage *= self.usage_decay
         i = self._nearest(self.centroids, self.used, y)
+        if self.frozen:  # recognition only: no centroid moves, no usage, no visit, no new concept
+            state.concept_novelty = 0.0 if i >= 0 else 1.0
+            state.concept_id = i
+            return
+        self.usage *= self.usage_decay
         if i >= 0:
             self.matches[i] += 1
             self._move(self.centroids, i, y, self.matches[i])

@@ -65,6 +65,8 @@ class WorldModel(Step):
         if c.ach_learning:
             f = state.ach / self.ach_base
             lr *= ACH_RANGE[0] if f < ACH_RANGE[0] else (ACH_RANGE[1] if f > ACH_RANGE[1] else f)
+        if self.frozen:  # predictions and errors as before, no SGD (w += 0·∇ leaves w bit for bit)
+            lr = 0.0
         learn = self.started
         pe = world_model_tick(
             self.W1, self.b1, self.W2, self.b2, state.s_prev, state.s, state.action, lr, c.grad_clip, learn, self._x,

@@ -82,6 +82,7 @@ class CPGConfig:
     stance_fraction_trot: float = 0.5  # duty factor of the trot
     amplitude_thigh: float = 0.5  # normalised action units (× action_scale rad)
     amplitude_knee: float = 0.7  # knee flexion during swing, normalised units
+    gain: float = 1.0  # factor on both amplitudes (the gain-matched control sets A's command gain to B's)
     coupling: float = 4.0  # 1/s, phase coupling strength between legs
     phase_noise: float = 0.3  # rad, half-width of the seeded initial phase perturbation
 
@@ -218,6 +219,7 @@ class ActorConfig:
     rate_tau: float = 20.0  # ms, rate estimate of each pool
     rate_scale: float = 40.0  # Hz of push − pull rate difference that maps to a full command
     efference_gain: float = 15.0  # current into the motor pools per unit of CPG command
+    residual: str = "full"  # full | relay: the actor's output replaced by its relay fit (its residual cut)
 
 
 @dataclass(frozen=True)
@@ -625,6 +627,90 @@ class BrainConfig:
     cerebellum: CerebellumConfig = field(default_factory=CerebellumConfig)
     behavior: BehaviorConfig = field(default_factory=BehaviorConfig)
     cognition: CognitionConfig = field(default_factory=CognitionConfig)
+    blind: bool = False  # smell and sound cut at the brain's input (the world stays; the blind control)
+
+
+# --------------------------------------------------------------------------- learning controls
+FREEZABLE = ("rstdp", "critic", "cerebellum", "hebbian", "synaptogenesis", "world_model")
+
+
+@dataclass(frozen=True)
+class FreezeConfig:
+    """Freeze switches: from step k on (None = never), an element's learnt state stays bit-identical.
+
+    ``all`` freezes every element from its step on; an element with its own step freezes at the
+    earlier of the two. Everything else (spiking, the critic's readout, the forward model's
+    predictions and corrections, the cognitive loop) keeps running. See docs/learning.md.
+    """
+
+    all: int | None = None  # every plastic element below
+    rstdp: int | None = None  # R-STDP (Eq. 2): plastic weights, also in dream replay
+    critic: int | None = None  # the critic's value readout and its average reward R̄
+    cerebellum: int | None = None  # the forward model W_PF (Eq. 3); the DCN correction then reads the frozen model
+    hebbian: int | None = None  # cognitive step 13's coincidence learning
+    synaptogenesis: int | None = None  # cognitive step 12's concept nodes and edges
+    world_model: int | None = None  # cognitive step 2's MLP
+
+    def step_of(self, element: str) -> int | None:
+        """The step from which ``element`` is frozen (None = never)."""
+        own = getattr(self, element)
+        steps = [k for k in (own, self.all) if k is not None]
+        return min(steps) if steps else None
+
+
+@dataclass(frozen=True)
+class InjuryConfig:
+    """A weakened leg or joint: its motor torque (gain and limit) × ``torque_scale`` from ``onset``."""
+
+    onset: int | None = None  # step it starts (None = never)
+    torque_scale: float = 0.4
+    joints: str = "RR"  # comma-separated legs (FL, FR, RL, RR) and/or joint names (RR_calf_joint)
+
+
+@dataclass(frozen=True)
+class PayloadConfig:
+    """A mass fixed to the trunk from ``onset`` (a welded body; position in the trunk frame)."""
+
+    onset: int | None = None
+    mass: float = 3.0  # kg
+    offset_x: float = 0.0  # m, forward
+    offset_y: float = 0.15  # m, left
+    offset_z: float = 0.0  # m, up
+
+
+@dataclass(frozen=True)
+class SlopeConfig:
+    """The ground tilts by ``degrees`` from ``onset``: uphill along world +x (gravity is rotated)."""
+
+    onset: int | None = None
+    degrees: float = 5.0  # + uphill when walking along +x
+
+
+@dataclass(frozen=True)
+class FrictionConfig:
+    """The ground's sliding friction becomes ``coefficient`` from ``onset`` (for every contact)."""
+
+    onset: int | None = None
+    coefficient: float = 0.3
+
+
+@dataclass(frozen=True)
+class PerturbConfig:
+    """Perturbations of body and world, each with its onset step (paper-external; docs/learning.md)."""
+
+    injury: InjuryConfig = field(default_factory=InjuryConfig)
+    payload: PayloadConfig = field(default_factory=PayloadConfig)
+    slope: SlopeConfig = field(default_factory=SlopeConfig)
+    friction: FrictionConfig = field(default_factory=FrictionConfig)
+
+
+@dataclass(frozen=True)
+class AttributionConfig:
+    """How much of the command the actor relays from the CPG, and what its residual earns."""
+
+    credit_steps: int = 2000  # steps of each end-of-run evaluation (actor as is vs. relay only); 0 = none
+    recovery_before: int = 5000  # steps before a perturbation's onset whose speed recovery divides by
+    recovery_after: int = 10000  # last steps of the run whose speed recovery divides
 
 
 @dataclass(frozen=True)
@@ -672,6 +758,9 @@ class RunConfig:
     brain: BrainConfig = field(default_factory=BrainConfig)
     log: LogConfig = field(default_factory=LogConfig)
     ppo: PPOConfig = field(default_factory=PPOConfig)
+    freeze: FreezeConfig = field(default_factory=FreezeConfig)
+    perturb: PerturbConfig = field(default_factory=PerturbConfig)
+    attribution: AttributionConfig = field(default_factory=AttributionConfig)
 
 
 # --------------------------------------------------------------------------- watching runs

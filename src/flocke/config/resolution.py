@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import math
 import tomllib
 import types
 import typing
@@ -19,6 +20,7 @@ from typing import Any
 from flocke.config.defaults import (
     COGNITION_B,
     COGNITION_C,
+    FREEZABLE,
     POPULATION_NAMES,
     BrainConfig,
     ConfigError,
@@ -161,6 +163,7 @@ def validate(cfg: RunConfig) -> RunConfig:
             f"unknown steering mode {cfg.brain.behavior.steering.mode!r} (known: {', '.join(STEERING_MODES)})"
         )
     _validate_cognition(cfg.brain)
+    _validate_learning(cfg)
     p = cfg.ppo
     for name in ("n_steps", "batch_size", "n_epochs", "net_width", "net_depth"):
         if getattr(p, name) <= 0:
@@ -173,6 +176,49 @@ def validate(cfg: RunConfig) -> RunConfig:
 
 
 STEERING_MODES = ("snn_input", "post_cerebellar")
+ACTOR_RESIDUALS = ("full", "relay")
+
+
+def _validate_learning(cfg: RunConfig) -> None:
+    """Freeze steps, perturbations, attribution windows and the controls' switches."""
+    from flocke.body.morphology import joints_named
+
+    for name in ("all", *FREEZABLE):
+        k = getattr(cfg.freeze, name)
+        if k is not None and k < 0:
+            raise ConfigError(f"freeze.{name} must be a step >= 0 (or unset), got {k}")
+    pt = cfg.perturb
+    for name in ("injury", "payload", "slope", "friction"):
+        k = getattr(pt, name).onset
+        if k is not None and k < 0:
+            raise ConfigError(f"perturb.{name}.onset must be a step >= 0 (or unset), got {k}")
+    if not 0.0 <= pt.injury.torque_scale <= 10.0 or not math.isfinite(pt.injury.torque_scale):
+        raise ConfigError(f"perturb.injury.torque_scale must be in [0, 10], got {pt.injury.torque_scale!r}")
+    try:
+        joints_named(pt.injury.joints)
+    except ValueError as e:
+        raise ConfigError(f"perturb.injury.joints: {e}") from None
+    if not 0.0 <= pt.payload.mass <= 100.0 or not math.isfinite(pt.payload.mass):
+        raise ConfigError(f"perturb.payload.mass must be in [0, 100] kg, got {pt.payload.mass!r}")
+    for axis in ("offset_x", "offset_y", "offset_z"):
+        v = getattr(pt.payload, axis)
+        if not -1.0 <= v <= 1.0 or not math.isfinite(v):
+            raise ConfigError(f"perturb.payload.{axis} must be in [-1, 1] m, got {v!r}")
+    if not -30.0 <= pt.slope.degrees <= 30.0 or not math.isfinite(pt.slope.degrees):
+        raise ConfigError(f"perturb.slope.degrees must be in [-30, 30], got {pt.slope.degrees!r}")
+    if not 0.0 < pt.friction.coefficient <= 5.0 or not math.isfinite(pt.friction.coefficient):
+        raise ConfigError(f"perturb.friction.coefficient must be in (0, 5], got {pt.friction.coefficient!r}")
+    a = cfg.attribution
+    for name in ("credit_steps", "recovery_before", "recovery_after"):
+        if getattr(a, name) < 0:
+            raise ConfigError(f"attribution.{name} must be >= 0, got {getattr(a, name)}")
+    if cfg.brain.actor.residual not in ACTOR_RESIDUALS:
+        raise ConfigError(
+            f"unknown brain.actor.residual {cfg.brain.actor.residual!r} (known: {', '.join(ACTOR_RESIDUALS)})"
+        )
+    g = cfg.brain.cpg.gain
+    if not 0.0 <= g <= 5.0 or not math.isfinite(g):
+        raise ConfigError(f"brain.cpg.gain must be in [0, 5], got {g!r}")
 
 
 def _validate_cognition(brain: BrainConfig) -> None:

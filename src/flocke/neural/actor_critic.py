@@ -102,16 +102,22 @@ class Critic:
         self._prev_r = np.zeros(n_neurons)
         self._r = np.zeros(n_neurons)
         self._started = False
+        self.frozen = False  # freeze switch: δ is still computed, the readout and R̄ stay fixed
 
     def update(self, critic_counts: np.ndarray, reward: float) -> float:
         """Reads V(t), computes δ for the transition that earned ``reward``, learns; returns R(t)."""
         c = self.cfg
         np.multiply(self.rates.update(critic_counts), 0.01, out=self._r)
         centred = reward - self.average_reward
-        self.average_reward += c.average_reward_rate * centred
-        self.delta, self.b, self.value = _td_step(
-            self._r, self._prev_r, self.w, self.b, self.value, float(centred), c.gamma, c.learning_rate, self._started
+        if not self.frozen:
+            self.average_reward += c.average_reward_rate * centred
+        lr = 0.0 if self.frozen else c.learning_rate
+        delta, b, value = _td_step(
+            self._r, self._prev_r, self.w, self.b, self.value, float(centred), c.gamma, lr, self._started
         )
+        self.delta, self.value = delta, value
+        if not self.frozen:
+            self.b = b
         self._started = True
         return max(-c.td_clip, min(c.td_clip, self.delta))
 

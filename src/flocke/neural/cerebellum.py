@@ -168,6 +168,7 @@ class Cerebellum:
         self._n = 0
         self.error_total = 0.0  # Σ e_FM over the run
         self.error_count = 0
+        self.frozen = False  # freeze switch: W_PF fixed, predictions and DCN corrections go on
 
     def sense(self, obs: np.ndarray) -> np.ndarray:
         """s(t): normalised joint angles and the 4 IMU channels."""
@@ -179,7 +180,7 @@ class Cerebellum:
         s = self.sense(obs)
         self.predicted_joints[:] = self.fm.prediction[: self.n_joints]
         had_prediction = self.fm._has_prediction
-        err = self.fm.learn(s, plastic=self.cfg.learn)
+        err = self.fm.learn(s, plastic=self.cfg.learn and not self.frozen)
         if had_prediction:
             self._sum_error += err
             self.error_total += err

@@ -246,6 +246,7 @@ class SpikingNetwork:
         self.p_csc = np.zeros((P["col"].size, 2), dtype=np.float32)
         self._normal_table = normal_table()
         self.noise_state = seeded_state(rng)  # the background noise's generator (PCG32), from the run's seed
+        self.learning = plasticity.enabled  # False once frozen (`freeze_weights`)
         self.reset_state()
 
     @classmethod
@@ -319,7 +320,7 @@ class SpikingNetwork:
             P["ptr"], P["col"], P["proj"], self.p_csr, self.c_row, self._in_ptr, self._in_pre, self.p_csc,
             self.c_col, self.gain, self.w_lo, self.w_hi,
             self.x_pre, self.y_post, math.exp(-self.h / pl.tau_plus), math.exp(-self.h / pl.tau_minus),
-            pl.enabled, pl.a_plus, pl.a_minus, pl.eta, self.reward_sum, self.d_now, math.exp(-self.h / pl.tau_e),
+            self.learning, pl.a_plus, pl.a_minus, pl.eta, self.reward_sum, self.d_now, math.exp(-self.h / pl.tau_e),
             self.counts, self._spike_idx, self._rec_t, self._rec_i, self._rec_n, rec_cap,
         )  # fmt: skip
         if recording:  # sub-step within this step → sub-step within the window
@@ -336,11 +337,17 @@ class SpikingNetwork:
     def apply_reward(self, reward: float) -> None:
         """Eq. 2: Δw = η·R(t)·e for every plastic synapse, applied lazily through C(t)."""
         pl = self.plasticity
-        if not pl.enabled:
+        if not self.learning:
             return
         self.reward_sum += reward * self.d_now
         if self.steps % pl.renorm_every == 0:
             self.bring_up_to_date()
+
+    def freeze_weights(self) -> None:
+        """Applies every pending change, then keeps all plastic weights fixed (spiking goes on)."""
+        if self.learning:
+            self.bring_up_to_date()
+        self.learning = False
 
     def bring_up_to_date(self) -> None:
         """Closes the epoch: all pending reward and the epoch's Δw^LTP go into the weights."""

@@ -106,7 +106,7 @@ class CPG:
 
     def step(self, dt: float) -> np.ndarray:
         """Advances the oscillators by ``dt`` seconds; returns m_CPG (12 normalised commands)."""
-        c, amp = self.cfg, self.amplitude_scale
+        c, amp = self.cfg, self.amplitude_scale * self.cfg.gain
         _cpg_step(
             self.phase,
             self._offset,

@@ -1,0 +1,66 @@
+"""`flocke branch`: continue one run's checkpoint under another configuration into a new run directory."""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+from pathlib import Path
+
+from flocke.cli._common import parse_sets, prepare_out_dir, print_summary, remove_tree_we_made, step_progress
+
+
+def add_parser(sub, name: str) -> None:
+    """Registers ``flocke branch``."""
+    p = sub.add_parser(
+        name,
+        help="continue a run's checkpoint under changed settings (plastic vs. frozen from one past)",
+        description="Continue run SOURCE from its checkpoint into a new run directory with configuration "
+        "overrides (freeze switches, perturbations, learning rates …). Branches of one source share its past "
+        "exactly; a branch without changes continues it byte for byte.",
+    )
+    p.add_argument("source", type=Path, help="a finished run directory with a checkpoint")
+    p.add_argument("--out", type=Path, required=True, help="the branch's run directory (new or empty)")
+    p.add_argument("--steps", type=int, required=True, help="the branch's new total number of steps")
+    p.add_argument("--config-file", type=Path, help="TOML or JSON file of configuration overrides")
+    p.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="one override (repeatable), e.g. freeze.all=10000",
+    )
+    p.add_argument("--force", action="store_true", help="overwrite a non-empty output directory")
+    p.set_defaults(handler=main)
+
+
+def main(args: argparse.Namespace) -> int:
+    """Validates source, overrides and output, then continues the run into the branch."""
+    from flocke.cli import UsageError
+    from flocke.config import ConfigError, load_config_file, override, validate
+    from flocke.train import CHECKPOINT_FILE, BranchError, branch, load_run_config
+
+    src = args.source
+    if not (src / CHECKPOINT_FILE).is_file():
+        raise UsageError(f"{str(src)!r} holds no checkpoint ({CHECKPOINT_FILE})")
+    if args.out.resolve() == src.resolve():
+        raise UsageError("--out must differ from the source run (a branch never changes its source)")
+    try:
+        cfg = load_run_config(src)
+        if args.config_file is not None:
+            cfg = override(cfg, load_config_file(args.config_file))
+        cfg = override(cfg, parse_sets(args.set))
+        cfg = validate(dataclasses.replace(cfg, steps=args.steps))
+    except (OSError, ValueError, ConfigError) as e:
+        raise UsageError(str(e)) from None
+    out = prepare_out_dir(args.out, args.force)
+    try:
+        with step_progress(cfg.steps, label=f"branch of {src.name}") as cb:
+            summary = branch(src, cfg, out, progress=cb)
+    except BranchError as e:
+        remove_tree_we_made(out)
+        raise UsageError(str(e)) from None
+    except BaseException:
+        remove_tree_we_made(out)
+        raise
+    print_summary(summary, out)
+    return 0

@@ -1,0 +1,76 @@
+"""`flocke compare`: paired differences of two conditions over their shared seeds."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from flocke.cli._common import console
+
+
+def _where(items: list[str]) -> dict[str, str]:
+    from flocke.cli import UsageError
+
+    out = {}
+    for item in items:
+        k, sep, v = item.partition("=")
+        if not sep or not k:
+            raise UsageError(f"--where {item!r}: expected KEY=VALUE")
+        out[k] = v
+    return out
+
+
+def add_parser(sub, name: str) -> None:
+    """Registers ``flocke compare``."""
+    p = sub.add_parser(
+        name,
+        help="paired Δ, s.e. and bootstrap CI of two conditions over shared seeds",
+        description="Compare condition B against condition A seed by seed: each is a directory of runs "
+        "(a sweep, an experiment, or any folder of run directories), optionally filtered by summary fields. "
+        "Prints Δ = B − A, its standard error and a bootstrap 95 %% CI for every metric.",
+    )
+    p.add_argument("a", type=Path, help="directory of condition A's runs")
+    p.add_argument("b", type=Path, help="directory of condition B's runs (may equal A with other filters)")
+    p.add_argument("--metric", action="append", default=[], help="summary field or speed@START-STOP (repeatable)")
+    p.add_argument("--where-a", action="append", default=[], metavar="KEY=VALUE", help="filter on A's summaries")
+    p.add_argument("--where-b", action="append", default=[], metavar="KEY=VALUE", help="filter on B's summaries")
+    p.add_argument("--boot", type=int, default=10_000, help="bootstrap resamples (default 10000)")
+    p.add_argument("--json", action="store_true", help="print JSON instead of a table")
+    p.set_defaults(handler=main)
+
+
+def main(args: argparse.Namespace) -> int:
+    """Loads both sides, pairs them by seed and prints the comparison."""
+    from rich.table import Table
+
+    from flocke.cli import UsageError
+    from flocke.experiments.paired import by_seed, load_summaries, paired
+
+    for d in (args.a, args.b):
+        if not d.is_dir():
+            raise UsageError(f"{str(d)!r} is not a directory")
+    if args.boot < 100:
+        raise UsageError(f"--boot {args.boot} is too small (at least 100)")
+    metrics = args.metric or ["distance_m"]
+    sa, sb = load_summaries(args.a), load_summaries(args.b)
+    wa, wb = _where(args.where_a), _where(args.where_b)
+    rows = []
+    for m in metrics:
+        try:
+            rows.append(paired(by_seed(sa, m, wa), by_seed(sb, m, wb), m, n_boot=args.boot).as_dict())
+        except ValueError as e:
+            raise UsageError(str(e)) from None
+    if args.json:
+        print(json.dumps(rows, indent=2))
+        return 0
+    t = Table(title=f"B − A  (A = {args.a}, B = {args.b})")
+    for col in ("metric", "n", "A", "B", "Δ", "s.e.", "95 % CI"):
+        t.add_column(col)
+    for r in rows:
+        t.add_row(
+            r["metric"], str(r["n"]), f"{r['mean_a']:.4g}", f"{r['mean_b']:.4g}", f"{r['delta']:+.4g}",
+            f"{r['se']:.3g}", f"[{r['ci_low']:+.4g}, {r['ci_high']:+.4g}]",
+        )  # fmt: skip
+    console.print(t)
+    return 0

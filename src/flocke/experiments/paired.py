@@ -1,0 +1,135 @@
+"""Paired comparisons over seeds: Δ per seed, its mean, standard error and a bootstrap 95 % CI.
+
+Two conditions are compared on the seeds they share: d_s = b_s − a_s for every shared seed
+s, Δ = mean(d), s.e. = sd(d)/√n (sd with n − 1), and the 95 % CI the 2.5th and 97.5th
+percentiles of the mean of d over ``n_boot`` resamples of the seeds with replacement (a
+generator seeded by ``seed``, so a figure is re-derived exactly).
+
+Metrics are summary fields by dotted path (``distance_m``, ``smell_strength.mean``) or a
+forward-speed window of the learning curve, ``speed@40000-50000`` (mean m/s over those steps).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import re
+from collections.abc import Iterable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+SPEED = re.compile(r"^speed@(\d+)-(\d+)$")
+N_BOOT = 10_000
+
+
+@dataclass(frozen=True)
+class Paired:
+    """A paired comparison b − a over shared seeds."""
+
+    metric: str
+    seeds: tuple[int, ...]
+    mean_a: float
+    mean_b: float
+    delta: float
+    se: float
+    ci_low: float
+    ci_high: float
+
+    @property
+    def n(self) -> int:
+        """Number of shared seeds."""
+        return len(self.seeds)
+
+    def as_dict(self) -> dict:
+        """Plain fields (rounded for tables and JSON)."""
+        r = lambda x: None if x is None or not math.isfinite(x) else round(x, 6)  # noqa: E731
+        return {
+            "metric": self.metric,
+            "n": self.n,
+            "seeds": list(self.seeds),
+            "mean_a": r(self.mean_a),
+            "mean_b": r(self.mean_b),
+            "delta": r(self.delta),
+            "se": r(self.se),
+            "ci_low": r(self.ci_low),
+            "ci_high": r(self.ci_high),
+        }
+
+
+def paired(a: dict[int, float], b: dict[int, float], metric: str = "", n_boot: int = N_BOOT, seed: int = 0) -> Paired:
+    """Paired Δ = b − a over the seeds both have; raises ValueError with fewer than two."""
+    seeds = tuple(sorted(set(a) & set(b)))
+    if len(seeds) < 2:
+        raise ValueError(f"{metric or 'metric'}: fewer than two shared seeds ({len(seeds)})")
+    xa = np.array([a[s] for s in seeds], dtype=float)
+    xb = np.array([b[s] for s in seeds], dtype=float)
+    d = xb - xa
+    n = d.size
+    se = float(d.std(ddof=1) / math.sqrt(n))
+    rng = np.random.default_rng(seed)
+    means = d[rng.integers(0, n, size=(n_boot, n))].mean(axis=1)
+    lo, hi = np.percentile(means, [2.5, 97.5])
+    return Paired(metric, seeds, float(xa.mean()), float(xb.mean()), float(d.mean()), se, float(lo), float(hi))
+
+
+def metric_value(summary: dict, metric: str) -> float | None:
+    """A summary's value of ``metric`` (a dotted path or ``speed@START-STOP``), None where absent."""
+    m = SPEED.match(metric)
+    if m:
+        start, stop = int(m.group(1)), int(m.group(2))
+        curve = summary.get("learning_curve") or {}
+        window, v = curve.get("window"), curve.get("v_forward") or []
+        if not window or stop <= start or stop > window * len(v):
+            return None
+        a, b = start // window, stop // window
+        return float(np.mean(v[a:b])) if b > a else None
+    x: Any = summary
+    for part in metric.split("."):
+        if not isinstance(x, dict) or part not in x:
+            return None
+        x = x[part]
+    return float(x) if isinstance(x, int | float) and not isinstance(x, bool) else None
+
+
+def load_summaries(directory: str | Path) -> list[dict]:
+    """Every run summary under ``directory`` (its own ``summary.json`` and those below it)."""
+    out = []
+    for p in sorted(Path(directory).rglob("summary.json")):
+        try:
+            s = json.loads(p.read_text())
+        except (OSError, ValueError):
+            continue
+        if isinstance(s, dict) and "seed" in s:
+            s.setdefault("_dir", str(p.parent))
+            out.append(s)
+    return out
+
+
+def matches(summary: dict, where: dict[str, str]) -> bool:
+    """True if every ``key=value`` filter holds (values compared as strings)."""
+    for k, v in where.items():
+        x: Any = summary
+        for part in k.split("."):
+            x = x.get(part) if isinstance(x, dict) else None
+        if str(x) != v:
+            return False
+    return True
+
+
+def by_seed(summaries: Iterable[dict], metric: str, where: dict[str, str] | None = None) -> dict[int, float]:
+    """{seed: value} of the runs passing ``where``; raises ValueError if a seed appears twice."""
+    out: dict[int, float] = {}
+    for s in summaries:
+        if where and not matches(s, where):
+            continue
+        v = metric_value(s, metric)
+        if v is None:
+            continue
+        seed = int(s["seed"])
+        if seed in out:
+            raise ValueError(f"seed {seed} appears in more than one run ({s.get('_dir')}); add --where filters")
+        out[seed] = v
+    return out

@@ -1,0 +1,132 @@
+"""Learning curves, recovery after a perturbation, and the actor's credit (paper-external instruments).
+
+* Learning curve: mean forward speed per block of ``BLOCK`` steps, reported per stats window.
+* Recovery: mean forward speed over the run's last ``recovery_after`` steps ÷ mean forward
+  speed over the ``recovery_before`` steps before the first perturbation's onset.
+* Actor credit: two evaluations from the run's final state, every plastic element frozen,
+  ``credit_steps`` steps each — the actor as it is, and the actor replaced by its relay of the
+  CPG (its residual cut, `flocke.attribution`). The speed the residual adds,
+  Δv = v_full − v_relay, credits the actor only for what it adds beyond relaying the CPG;
+  actor-credit competence = actor competence × clip(Δv / v_full, 0, 1) sits beside the
+  paper's literal competence (which credits v_forward × the actor's share of the command,
+  relay included). The run itself is restored exactly afterwards.
+"""
+
+from __future__ import annotations
+
+import copy
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from flocke.config import FREEZABLE
+
+if TYPE_CHECKING:
+    from flocke.train import Run
+
+BLOCK = 100  # steps per block of the stored speed curve
+
+
+class LearningCurve:
+    """Forward speed summed per block of `BLOCK` steps."""
+
+    def __init__(self, window: int):
+        """Args:
+        window: steps per reported point (the stats window).
+        """
+        self.window = window
+        self.blocks: list[float] = []
+        self._sum = 0.0
+        self._n = 0
+
+    def add(self, v_forward: float) -> None:
+        """Adds one step's forward velocity (m/s)."""
+        self._sum += v_forward
+        self._n += 1
+        if self._n == BLOCK:
+            self.blocks.append(self._sum)
+            self._sum, self._n = 0.0, 0
+
+    def mean_speed(self, start: int, stop: int) -> float | None:
+        """Mean forward speed over steps [start, stop) rounded to whole blocks (None if empty)."""
+        a, b = max(0, start // BLOCK), min(len(self.blocks), stop // BLOCK)
+        if b <= a:
+            return None
+        return float(np.sum(self.blocks[a:b]) / ((b - a) * BLOCK))
+
+    def curve(self) -> list[float]:
+        """Mean forward speed per complete stats window (m/s)."""
+        per = max(1, self.window // BLOCK)
+        n = len(self.blocks) // per
+        return [round(float(np.sum(self.blocks[i * per : (i + 1) * per]) / (per * BLOCK)), 5) for i in range(n)]
+
+    def recovery(self, steps: int, onset: int | None, before: int, after: int) -> dict:
+        """Speed before the perturbation, over the last ``after`` steps, and their ratio."""
+        if onset is None:
+            return {"speed_before": None, "speed_after": None, "recovery": None}
+        pre = self.mean_speed(onset - before, onset) if before else None
+        post = self.mean_speed(steps - after, steps) if after and steps - after >= onset else None
+        ratio = post / pre if pre is not None and post is not None and abs(pre) > 1e-9 else None
+        return {
+            "speed_before": None if pre is None else round(pre, 5),
+            "speed_after": None if post is None else round(post, 5),
+            "recovery": None if ratio is None else round(ratio, 5),
+        }
+
+    def state_dict(self) -> dict:
+        """Blocks so far and the open block (for checkpoints)."""
+        return {"blocks": list(self.blocks), "sum": self._sum, "n": self._n}
+
+    def load_state_dict(self, s: dict) -> None:
+        """Restores `state_dict` output."""
+        self.blocks = [float(x) for x in s["blocks"]]
+        self._sum, self._n = float(s["sum"]), int(s["n"])
+
+
+class _NoLog:
+    """A log writer that writes nothing (evaluations are not part of the run's record)."""
+
+    def write(self, ftype: int, timestamp: float, payload: dict) -> None:
+        """Discards a frame."""
+
+    def flush(self) -> None:
+        """Nothing to flush."""
+
+
+def _evaluate(run: Run, steps: int, relay: bool) -> float:
+    """Mean forward speed over ``steps`` steps from the run's current state, all learning frozen."""
+    brain = run.brain
+    for element in FREEZABLE:
+        brain.freeze(element)
+    brain.relay_only = relay or brain.relay_only
+    start = run.curve.state_dict()
+    run.curve = LearningCurve(run.cfg.log.stats_every)
+    run.advance(run.step + steps, _NoLog())  # type: ignore[arg-type]
+    v = float(np.sum(run.curve.blocks) + run.curve._sum) / steps
+    run.curve.load_state_dict(start)
+    return v
+
+
+def credit_evaluation(run: Run, steps: int) -> dict:
+    """The actor's credit from the run's final state (see the module docstring); the run is restored after."""
+    brain = run.brain
+    if steps <= 0 or not brain.has_actor:
+        return {}
+    saved = copy.deepcopy(run.state_dict())
+    relay_before, frozen_before = brain.relay_only, set(brain.frozen)
+    out = {}
+    for name, relay in (("full", False), ("relay", True)):
+        out[name] = _evaluate(run, steps, relay)
+        brain.thaw()
+        brain.relay_only = relay_before
+        run.load_state_dict(copy.deepcopy(saved))
+    for element in frozen_before:
+        brain.freeze(element)
+    dv = out["full"] - out["relay"]
+    share = min(1.0, max(0.0, dv / out["full"])) if out["full"] > 1e-9 else 0.0
+    return {
+        "credit_speed_full": round(out["full"], 5),
+        "credit_speed_relay": round(out["relay"], 5),
+        "actor_credit": round(dv, 5),
+        "actor_credit_share": round(share, 5),
+    }
