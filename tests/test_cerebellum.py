@@ -78,3 +78,26 @@ def test_prediction_error_is_nonzero_and_shrinks_in_a_real_go2_run():
     late = run.brain.window_stats()["pred_error"]
     assert late > 0
     assert late < early
+
+
+def test_phase_feedforward_learns_to_cancel_a_phase_locked_shortfall():
+    from flocke.neural.cerebellum import PhaseFeedforward
+
+    n, d = 12, 6
+    ff = PhaseFeedforward(n, np.arange(n) // 3, bins=20, rate=0.05, delay=d, limit=1.0)
+    sent = []
+    errors = []
+    omega = 2 * np.pi * 2.0 * 0.005  # 2 Hz at 5 ms ticks
+    for t in range(6000):
+        phase = np.full(4, (omega * t) % (2 * np.pi))
+        desired = 0.4 * np.sin(phase[np.arange(n) // 3])
+        if t > d:
+            q = 0.6 * sent[t - d]  # a weak joint: reaches 60 % of what it is sent, d ticks late
+            ff.learn(q, plastic=True)
+            errors.append(np.abs(ff._cmd[(ff._head - d - 1) % (d + 1)] - q).mean())
+        sent.append(desired + ff.correct(desired, phase))
+    first, last = np.mean(errors[:100]), np.mean(errors[-100:])
+    assert last < 0.15 * first
+    V = ff.V.copy()
+    ff.learn(np.zeros(n), plastic=False)  # frozen: the table does not move
+    assert np.array_equal(V, ff.V)

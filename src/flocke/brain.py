@@ -201,7 +201,7 @@ class Brain:
             m += bl.steering_dm
         self.m_pre = m
         if cb is not None:
-            m = m + cb.correct(m, self.vestibular.gate())  # Δm_CB
+            m = m + cb.correct(m, self.vestibular.gate(), self.cpg.phase)  # Δm_CB
             cb.efference_copy(m)
         self.m_desc = m
         if steer and not self.steer_before_cerebellum:  # post_cerebellar (v0.4.0, §6.2)

@@ -75,7 +75,16 @@ class Perturbations:
         return names
 
     def apply(self, env, name: str) -> dict:
-        """Changes ``env``'s model for perturbation ``name``; returns the event's description."""
+        """Changes ``env``'s model for perturbation ``name``; returns the event's description.
+
+        The environment's next step integrates forces computed at the end of its last one, so
+        they are computed again here: the change acts from the very next step.
+        """
+        detail = self._change(env, name)
+        mujoco.mj_step1(env.model, env.data)
+        return detail
+
+    def _change(self, env, name: str) -> dict:
         model, c = env.model, getattr(self.cfg, name)
         if name == "injury":
             idx = joints_named(c.joints)

@@ -19,7 +19,10 @@ def add_parser(sub, name: str) -> None:
         "log.flog, summary.json and a checkpoint into a run directory.",
     )
     p.add_argument("--body", help="go2 | bommel (default go2)")
-    p.add_argument("--config", help="A | B | C (paper §4.2) or ppo (the PPO baseline, §4.3); default B")
+    p.add_argument(
+        "--config",
+        help="A | B | C (paper §4.2), Bff (flocke's learning preset, docs/learning.md) or ppo (the PPO baseline, §4.3); default B",
+    )
     p.add_argument("--terrain", help="flat | hilly")
     p.add_argument("--difficulty", type=float, help="terrain difficulty (default: flat 0.0, hilly 0.3)")
     p.add_argument("--steps", type=int, help="simulation steps of 5 ms (default 10000)")

@@ -245,6 +245,13 @@ class CerebellumConfig:
     imu_scale: float = 1.0  # scale of roll and pitch (rad) in the state vector
     rate_scale: float = 0.1  # scale of roll and pitch rates (rad/s) in the state vector
     learn: bool = True  # the forward model learns (False: frozen at zero)
+    # phase-indexed adaptive feedforward in the nuclei (flocke's, not the paper's; docs/learning.md):
+    # per joint a learnt correction over the leg's CPG phase, trained on the tracking error
+    feedforward: bool = False
+    ff_bins: int = 20  # phase bins per gait cycle (linear interpolation between neighbours)
+    ff_rate: float = 0.02  # learning rate per tick on the normalised tracking error
+    ff_delay: int = 6  # ticks (30 ms) between a command and the joint position it is compared with
+    ff_limit: float = 0.3  # normalised units, largest learnt correction per joint
 
 
 # --------------------------------------------------------------------------- behavior layer
@@ -843,6 +850,12 @@ PRESETS: dict[str, dict[str, Any]] = {
         "brain.cognition.couplings.confidence_exploration": True,
     },
 }
+
+# The learning preset (flocke's, not the paper's; docs/learning.md): B whose deep nuclei correct the
+# command by the phase-indexed feedforward learnt from the tracking error, instead of by the forward
+# model's predicted shortfall (which, its inputs being collinear, acts as an uncontrolled gain and
+# made learning after an injury worse than freezing). The forward model still learns (Eq. 3).
+PRESETS["Bff"] = {**PRESETS["B"], "brain.cerebellum.feedforward": True, "brain.cerebellum.dcn_gain": 0.0}
 
 # Baselines: controllers other than the brain, run by `flocke.train.train` on the same
 # environment and measured by the same metrics (the PPO baseline, paper §4.3).

@@ -56,6 +56,7 @@ class Design:
     steps: int = 50_000
     branch_at: int = 10_000
     eval_window: int = 10_000  # the targets' window: the last steps of the run
+    credit_steps: int = 4000  # each of the plastic branch's two end-of-run evaluations (as is, relay only)
     config: str = "B"  # the brain's preset (B = the paper's constants, or a learning preset)
     overrides: dict = field(default_factory=dict)  # applied to every brain run (not to A)
 
@@ -149,7 +150,8 @@ def job_config(design: Design, job: Job, root: Path) -> RunConfig:
         return brain_config(design, job.row, job.seed, design.branch_at, {"attribution.credit_steps": 0})
     pert = _perturb(design, job.perturbation)
     if job.kind == "branch":
-        extra = {**pert, **({"freeze.all": design.branch_at} if job.arm == "frozen" else {})}
+        frozen = {"freeze.all": design.branch_at, "attribution.credit_steps": 0}
+        extra = {**pert, **(frozen if job.arm == "frozen" else {"attribution.credit_steps": design.credit_steps})}
         return brain_config(design, job.row, job.seed, design.steps, extra)
     plastic = root / Job("branch", job.row, job.seed, job.perturbation, "plastic").path
     gain = window_mean(plastic, "command_gain", design.steps - design.eval_window, design.steps)

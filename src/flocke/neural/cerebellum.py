@@ -142,6 +142,77 @@ class ForwardModel:
         self._has_prediction = bool(s["has_prediction"])
 
 
+class PhaseFeedforward:
+    """Adaptive feedforward indexed by the CPG phase (flocke's addition; docs/learning.md).
+
+    Per joint j of leg ℓ, a correction over ℓ's phase φ in ``bins`` bins with linear
+    interpolation, c_j(φ) = Σ_k V_jk·b_k(φ), is added to the descending command. Climbing-fibre
+    learning on the tracking error (feedback-error learning): the joint's normalised position
+    now is compared with the desired command of ``delay`` ticks ago (before any cerebellar
+    correction), e_j = m_pre,j(t − d) − q_j(t), and V_jk += rate·e_j·b_k(φ(t − d)), clipped
+    to ±limit. A phase-locked shortfall, such as a weakened leg's sag in stance, is learnt and
+    cancelled ahead of time; a frozen V keeps the body it was learnt on.
+    """
+
+    def __init__(self, n_joints: int, legs: np.ndarray, bins: int, rate: float, delay: int, limit: float):
+        """Args:
+        n_joints: joints.
+        legs: the leg (CPG oscillator) of each joint.
+        bins: phase bins per cycle.
+        rate: learning rate.
+        delay: ticks between the command and the error.
+        limit: largest correction per joint.
+        """
+        self.V = np.zeros((n_joints, bins))
+        self.legs, self.bins, self.rate, self.delay, self.limit = legs, bins, rate, delay, limit
+        self._cmd = np.zeros((delay + 1, n_joints))  # desired commands of the last delay + 1 ticks
+        self._phase = np.zeros((delay + 1, legs.max() + 1))
+        self._filled = 0
+        self._head = 0
+        self.correction = np.zeros(n_joints)
+        self._rows = np.arange(n_joints)
+
+    def _basis(self, phase: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        x = (phase[self.legs] / (2.0 * math.pi)) * self.bins
+        k0 = np.floor(x).astype(np.int64) % self.bins
+        f = x - np.floor(x)
+        return k0, (k0 + 1) % self.bins, f
+
+    def learn(self, q: np.ndarray, plastic: bool) -> None:
+        """Compares the joints' positions now with the command of ``delay`` ticks ago and learns."""
+        if not plastic or self._filled <= self.delay:
+            return
+        old = (self._head - self.delay - 1) % (self.delay + 1)
+        e = self._cmd[old] - q
+        k0, k1, f = self._basis(self._phase[old])
+        r = self._rows
+        self.V[r, k0] += self.rate * e * (1.0 - f)
+        self.V[r, k1] += self.rate * e * f
+        np.clip(self.V, -self.limit, self.limit, out=self.V)
+
+    def correct(self, desired: np.ndarray, phase: np.ndarray) -> np.ndarray:
+        """The learnt correction at this phase; records the desired command and the phase."""
+        k0, k1, f = self._basis(phase)
+        r = self._rows
+        np.multiply(self.V[r, k0], 1.0 - f, out=self.correction)
+        self.correction += self.V[r, k1] * f
+        self._cmd[self._head] = desired
+        self._phase[self._head] = phase
+        self._head = (self._head + 1) % (self.delay + 1)
+        self._filled += 1
+        return self.correction
+
+    def state_dict(self) -> dict:
+        """Table and histories (for checkpoints)."""
+        return {"V": self.V.copy(), "cmd": self._cmd.copy(), "phase": self._phase.copy(),
+                "filled": self._filled, "head": self._head}  # fmt: skip
+
+    def load_state_dict(self, s: dict) -> None:
+        """Restores `state_dict` output."""
+        self.V[:], self._cmd[:], self._phase[:] = s["V"], s["cmd"], s["phase"]
+        self._filled, self._head = int(s["filled"]), int(s["head"])
+
+
 class Cerebellum:
     """Forward model + deep-nuclei correction with vestibular gating."""
 
@@ -168,6 +239,10 @@ class Cerebellum:
         self._n = 0
         self.error_total = 0.0  # Σ e_FM over the run
         self.error_count = 0
+        legs = np.arange(n) // max(1, n // 4)
+        self.ff = (
+            PhaseFeedforward(n, legs, cfg.ff_bins, cfg.ff_rate, cfg.ff_delay, cfg.ff_limit) if cfg.feedforward else None
+        )
         self.frozen = False  # freeze switch: W_PF fixed, predictions and DCN corrections go on
 
     def sense(self, obs: np.ndarray) -> np.ndarray:
@@ -181,17 +256,24 @@ class Cerebellum:
         self.predicted_joints[:] = self.fm.prediction[: self.n_joints]
         had_prediction = self.fm._has_prediction
         err = self.fm.learn(s, plastic=self.cfg.learn and not self.frozen)
+        if self.ff is not None:
+            self.ff.learn(s[: self.n_joints], plastic=not self.frozen)
         if had_prediction:
             self._sum_error += err
             self.error_total += err
             self.error_count += 1
         return err
 
-    def correct(self, command: np.ndarray, gate: float) -> np.ndarray:
-        """Δm_CB = gate·clip(gain·(m − ŝ_q)) for the command about to be sent."""
+    def correct(self, command: np.ndarray, gate: float, phase: np.ndarray | None = None) -> np.ndarray:
+        """Δm_CB = gate·clip(gain·(m − ŝ_q)) for the command about to be sent (+ gate·feedforward(phase))."""
         c = self.cfg
         predicted = self.fm.predict(command, self.state)
-        self._sum_correction += _dcn(command, predicted, c.dcn_gain, c.correction_limit, gate, self.correction)
+        total = _dcn(command, predicted, c.dcn_gain, c.correction_limit, gate, self.correction)
+        if self.ff is not None and phase is not None:
+            ff = self.ff.correct(command, phase)
+            self.correction += gate * ff
+            total = float(np.abs(self.correction).mean())
+        self._sum_correction += total
         self._n += 1
         return self.correction
 
@@ -214,6 +296,7 @@ class Cerebellum:
             "correction": self.correction.copy(),
             "predicted_joints": self.predicted_joints.copy(),
             "sums": [self._sum_error, self._sum_correction, self._n, self.error_total, self.error_count],
+            "ff": self.ff.state_dict() if self.ff is not None else None,
         }
 
     def load_state_dict(self, s: dict) -> None:
@@ -223,3 +306,5 @@ class Cerebellum:
         e, c, n, total, count = s["sums"]
         self._sum_error, self._sum_correction, self._n = float(e), float(c), int(n)
         self.error_total, self.error_count = float(total), int(count)
+        if self.ff is not None:
+            self.ff.load_state_dict(s["ff"])
