@@ -21,7 +21,8 @@ def add_parser(sub, name: str) -> None:
     p.add_argument("--body", help="go2 | bommel (default go2)")
     p.add_argument(
         "--config",
-        help="A | B | C (paper §4.2), Bff (flocke's learning preset, docs/learning.md) or ppo (the PPO baseline, §4.3); default B",
+        help="A | B | C (paper §4.2), Bff (flocke's learning preset, docs/learning.md) "
+        "or ppo (the PPO baseline, §4.3); default B",
     )
     p.add_argument("--terrain", help="flat | hilly")
     p.add_argument("--difficulty", type=float, help="terrain difficulty (default: flat 0.0, hilly 0.3)")
