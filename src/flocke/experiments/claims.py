@@ -56,6 +56,20 @@ def _pick(conds: list[Condition]) -> tuple[dict[tuple[str, str], Condition], int
     return {(c.config, c.terrain): c for c in base if c.steps == chosen}, chosen
 
 
+def _paired(a: Condition, b: Condition, metric: str = "distance_m") -> str:
+    """'; paired Δ (b − a) over shared seeds with s.e. and bootstrap 95 % CI', or '' with < 2 shared seeds."""
+    from flocke.experiments.paired import by_seed, paired
+
+    try:
+        p = paired(by_seed([r.summary for r in a.runs], metric), by_seed([r.summary for r in b.runs], metric))
+    except ValueError:
+        return ""
+    return (
+        f"; paired Δ {b.label} − {a.label} {p.delta:+.2f} m (s.e. {p.se:.2f}, "
+        f"95 % CI [{p.ci_low:+.2f}, {p.ci_high:+.2f}], n={p.n})"
+    )
+
+
 def _d(c: Condition) -> str:
     st = c.stat("distance_m")
     return f"{c.label} {st.cell(2)} m (n={st.n})"
@@ -73,7 +87,8 @@ def evaluate(conds: list[Condition]) -> tuple[list[Claim], int | None]:
     paper = "B1 45.15 ± 0.67 m vs A1 40.73 ± 6.14 m"
     if a1 and b1:
         ma, mb = a1.stat("distance_m").mean, b1.stat("distance_m").mean
-        claims.append(Claim("B1 ≥ A1 (distance)", rule, HOLDS if mb >= ma else FAILS, f"{_d(b1)} vs {_d(a1)}", paper))
+        ev = f"{_d(b1)} vs {_d(a1)}{_paired(a1, b1)}"
+        claims.append(Claim("B1 ≥ A1 (distance)", rule, HOLDS if mb >= ma else FAILS, ev, paper))
     else:
         claims.append(Claim("B1 ≥ A1 (distance)", rule, NOT_MEASURED, _missing(("B1", b1), ("A1", a1)), paper))
 
@@ -121,7 +136,7 @@ def evaluate(conds: list[Condition]) -> tuple[list[Claim], int | None]:
     paper = "C1 22.35 vs B1 45.15 m; C2 20.21 vs B2 23.55 m"
     if pairs:
         ok = [c.stat("distance_m").mean < b.stat("distance_m").mean for c, b in pairs]
-        ev = "; ".join(f"{_d(c)} vs {_d(b)}" for c, b in pairs)
+        ev = "; ".join(f"{_d(c)} vs {_d(b)}{_paired(b, c)}" for c, b in pairs)
         claims.append(Claim("C below B (distance)", rule, HOLDS if all(ok) else FAILS, ev, paper))
     else:
         claims.append(Claim("C below B (distance)", rule, NOT_MEASURED, "needs C and B on the same terrain", paper))

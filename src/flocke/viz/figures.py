@@ -15,6 +15,8 @@ import numpy as np
 from flocke.viz.series import RunSeries, moving_average, segments
 
 GATE_KEYS = ("cpg_weight", "actor_competence")
+ATTRIBUTION_KEYS = ("relay_r2", "residual_command_share", "command_gain")  # flocke.attribution, per window
+PERTURBATIONS = ("injury", "payload", "slope", "friction")
 FORWARD_MODEL_KEYS = ("pred_error", "correction_mag")
 LOCOMOTION_KEYS = frozenset({"distance", "max_distance", "vel_mps"})
 WINDOW_KEYS = frozenset({"vel_mps", "reward"})  # training-frame means over the window ending at the frame
@@ -70,6 +72,7 @@ class Panel:
     ylabel: str
     lines: list[Line]
     marks: bool = False
+    onsets: list[tuple[int, str]] = field(default_factory=list)  # (step, label): perturbation onsets
 
 
 @dataclass
@@ -163,6 +166,33 @@ def _behavior(s: RunSeries) -> Figure | None:
     return Figure("behavior", "Behavior timeline", timelines=tls) if tls else None
 
 
+def perturbation_onsets(s: RunSeries) -> list[tuple[int, str]]:
+    """(onset step, kind) of the perturbations in the log header's settings."""
+    perturb = (s.meta.get("settings") or {}).get("perturb") or {}
+    out = []
+    for kind in PERTURBATIONS:
+        onset = (perturb.get(kind) or {}).get("onset")
+        if isinstance(onset, int):
+            out.append((onset, kind))
+    return sorted(out)
+
+
+def _learning(s: RunSeries) -> Figure | None:
+    if not _present(s, "vel_mps"):
+        return None
+    onsets = perturbation_onsets(s)
+    panels = [Panel("learning_curve", "Forward speed per window (learning curve)", "m/s",
+                    [_training_line(s, "vel_mps")], marks=True, onsets=onsets)]  # fmt: skip
+    relay = [_training_line(s, k) for k in ATTRIBUTION_KEYS[:2] if _present(s, k)]
+    if relay:
+        panels.append(Panel("relay", "Actor: relay R² on the CPG, residual share of the command", "", relay,
+                            onsets=onsets))  # fmt: skip
+    if _present(s, "command_gain"):
+        panels.append(Panel("command_gain", "Command gain on the CPG", "", [_training_line(s, "command_gain")],
+                            onsets=onsets))  # fmt: skip
+    return Figure("learning", "Learning curve and attribution", panels)
+
+
 def _numeric_panels(s: RunSeries, keys: list[str]) -> list[Panel]:
     return [Panel(k, LABELS.get(k, k), "", [_training_line(s, k)]) for k in keys]
 
@@ -174,12 +204,13 @@ def figures(s: RunSeries, smooth_s: float = 1.0) -> list[Figure]:
         s: the run's signals (`flocke.viz.series.from_log`).
         smooth_s: s, moving-average window over the snapshot velocity.
     """
-    used = set(GATE_KEYS) | set(FORWARD_MODEL_KEYS) | LOCOMOTION_KEYS
+    used = set(GATE_KEYS) | set(FORWARD_MODEL_KEYS) | LOCOMOTION_KEYS | set(ATTRIBUTION_KEYS)
     present = [k for k in s.numeric if _present(s, k) and k not in used]
     mods = [k for k in present if is_modulator(k)]
     other = [k for k in present if not is_modulator(k)]
     out = [
         _locomotion(s, smooth_s),
+        _learning(s),
         _gate(s),
         _forward_model(s),
         _behavior(s),

@@ -60,6 +60,8 @@ def _panel(ax, p: Panel, s: RunSeries, first: bool) -> None:
             ax.plot(line.x, line.y, lw=1.3, label=line.label)
     if p.marks:
         _marks(ax, s, first)
+    for step, kind in p.onsets:
+        ax.axvline(step, color="tab:purple", lw=1.2, alpha=0.8, label=f"{kind} onset")
     ax.set_title(p.title, fontsize=10, loc="left")
     if p.ylabel:
         ax.set_ylabel(p.ylabel)
