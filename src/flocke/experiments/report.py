@@ -301,6 +301,7 @@ def write_report(directory: str | Path, out: str | Path | None = None) -> Path:
     md += ["## Table 4: behaviour time", ""]
     md += [tables.table4_caption(conds), "", t4md] if t4md else ["No condition reports behaviours.", ""]
     md += ["CSV: [`tables/table4.csv`](tables/table4.csv)", ""] if t4md else []
+    md += _controls(conds)
     md += ["## The paper's claims, on our data", "", claims.claims_markdown(conds)]
     md += ["The rules are fixed in `flocke/experiments/claims.py`; they were not tuned to the paper's numbers.", ""]
     md += ["## Figures", ""]
@@ -315,6 +316,67 @@ def write_report(directory: str | Path, out: str | Path | None = None) -> Path:
     path = out / REPORT_FILE
     path.write_text("\n".join(md) + "\n")
     return path
+
+
+CONTROL_METRICS = {  # ablation name → the metrics its comparison with the un-ablated condition reports
+    "blind": ("scents_found", "cognitive_efficiency", "distance_m"),
+    "frozen": ("distance_m", "mean_v_forward", "falls"),
+}
+ATTRIBUTION_FIELDS = ("relay_r2", "residual_command_share", "actor_competence", "actor_credit_competence")
+
+
+def _controls(conds: list[Condition]) -> list[str]:
+    """Each control condition beside its un-ablated condition at the same seeds (paired), and the attribution."""
+    from flocke.experiments.paired import by_seed, paired
+
+    base = {(c.body, c.config, c.terrain, c.steps): c for c in conds if not c.ablation}
+    rows = []
+    for c in conds:
+        ref = base.get((c.body, c.config, c.terrain, c.steps))
+        if c.ablation not in CONTROL_METRICS or ref is None:
+            continue
+        for m in CONTROL_METRICS[c.ablation]:
+            try:
+                p = paired(by_seed([r.summary for r in ref.runs], m), by_seed([r.summary for r in c.runs], m), m)
+            except ValueError:
+                continue
+            rows.append(
+                f"| {c.label} vs {ref.label} | {m} | {p.mean_b:.3f} | {p.mean_a:.3f} | {p.delta:+.3f} | {p.se:.3f} | "
+                f"[{p.ci_low:+.3f}, {p.ci_high:+.3f}] | {p.n} |"
+            )
+    att = []
+    for c in conds:
+        vals = {k: c.stat(k) for k in ATTRIBUTION_FIELDS}
+        if vals["relay_r2"].n:
+            att.append(f"| {c.label} | " + " | ".join(vals[k].cell(3) for k in ATTRIBUTION_FIELDS) + " |")
+    md: list[str] = []
+    if rows:
+        md += [
+            "## Controls",
+            "",
+            "Each control beside its un-ablated condition at the same seeds: paired Δ = control − condition, its "
+            "standard error and bootstrap 95 % CI (`flocke.experiments.paired`). `blind`: the sensory world present, "
+            "smell and sound cut at the brain's input; `frozen`: every plastic element frozen from step 0 "
+            "(docs/learning.md).",
+            "",
+            "| comparison | metric | control | condition | Δ | s.e. | 95 % CI | n |",
+            "|---|---|---:|---:|---:|---:|---|---:|",
+            *rows,
+            "",
+        ]
+    if att:
+        md += [
+            "## Attribution",
+            "",
+            "The actor's relay of the CPG (R²), its residual's share of the command, the paper's actor competence "
+            "and the actor-credit competence (docs/learning.md), mean ± std over seeds.",
+            "",
+            "| condition | relay R² | residual share | actor competence | actor-credit competence |",
+            "|---|---|---|---|---|",
+            *att,
+            "",
+        ]
+    return md
 
 
 def _figures(plt, conds: list[Condition], frames: dict, out: Path) -> list[str]:
