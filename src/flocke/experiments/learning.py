@@ -58,7 +58,7 @@ class Design:
     eval_window: int = 10_000  # the targets' window: the last steps of the run
     credit_steps: int = 4000  # each of the plastic branch's two end-of-run evaluations (as is, relay only)
     config: str = "B"  # the brain's preset (B = the paper's constants, or a learning preset)
-    overrides: dict = field(default_factory=dict)  # applied to every brain run (not to A)
+    overrides: dict = field(default_factory=dict)  # applied to every brain run (to A only its log.* settings)
 
     def validate(self) -> None:
         """Raises `ConfigError` naming a bad setting."""
@@ -161,7 +161,8 @@ def job_config(design: Design, job: Job, root: Path) -> RunConfig:
     w_max = cfg.brain.gate.w_max
     from flocke.config import validate
 
-    return validate(override(cfg, {**pert, "brain.cpg.gain": round(gain / w_max, 6)}))
+    logs = {k: v for k, v in design.overrides.items() if k.startswith("log.")}  # the same log windows as the brain
+    return validate(override(cfg, {**pert, **logs, "brain.cpg.gain": round(gain / w_max, 6)}))
 
 
 def run_job(design: Design, job: Job, root: str) -> str:

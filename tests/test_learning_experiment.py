@@ -1,0 +1,58 @@
+"""The learning experiment end to end at a tiny size: jobs, branches, the gain-matched A, the report."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from flocke import flog
+from flocke.config import ConfigError
+from flocke.experiments.learning import Design, Job, jobs, run
+from flocke.experiments.learning_report import evaluate, write_report
+
+
+def test_design_is_validated():
+    with pytest.raises(ConfigError, match="unknown perturbation"):
+        Design(seeds=(1,), perturbations=("quake",)).validate()
+    with pytest.raises(ConfigError, match="branch step"):
+        Design(seeds=(1,), steps=100, branch_at=100).validate()
+
+
+def test_jobs_form_a_graph_with_pretraining_first():
+    js = jobs(Design(seeds=(1, 2), perturbations=("none", "injury")))
+    assert len(js) == 2 + 2 * 2 * 2 + 2 * 2
+    for j in js:
+        for n in j.needs():
+            assert js.index(n) < js.index(j)
+    assert Job("branch", "core", 1, "injury", "frozen").path == "core/injury/frozen/s1"
+
+
+def test_a_tiny_experiment_runs_resumes_and_reports(tmp_path):
+    d = Design(seeds=(1, 2), perturbations=("none", "injury"), steps=600, branch_at=300, eval_window=200,
+               credit_steps=100, overrides={"log.stats_every": 100})  # fmt: skip
+    root = tmp_path / "exp"
+    run(d, root, workers=2)
+    plastic = json.loads((root / "core/injury/plastic/s1/summary.json").read_text())
+    frozen = json.loads((root / "core/injury/frozen/s1/summary.json").read_text())
+    a = json.loads((root / "core/injury/gain-matched-A/s1/summary.json").read_text())
+    assert plastic["branched_from"]["step"] == 300 and frozen["branched_from"]["step"] == 300
+    assert [e["name"] for e in plastic["events"]] == ["injury"]
+    assert {e["name"] for e in frozen["events"]} >= {"injury", "rstdp", "critic", "cerebellum"}
+    assert "credit_speed_relay" in plastic and "credit_speed_relay" not in frozen
+    cfg = json.loads((root / "core/injury/gain-matched-A/s1/config.json").read_text())
+    assert cfg["config"] == "A" and cfg["brain"]["cpg"]["gain"] != 1.0 and a["events"][0]["name"] == "injury"
+    # the shared past: both branches start from the same log
+    pre = list(flog.iter_frames(root / "pretrain/core/s1/log.flog"))
+    for arm in ("plastic", "frozen"):
+        assert list(flog.iter_frames(root / f"core/injury/{arm}/s1/log.flog"))[: len(pre)] == pre
+    assert run(d, root, workers=1) < 5.0  # everything is done: nothing reruns
+    with pytest.raises(ConfigError, match="another design"):
+        run(Design(seeds=(1,), steps=600, branch_at=300, eval_window=200), root)
+    res = evaluate(root)
+    row = res["rows"]["core"]
+    assert row["injury"]["n"] == {"plastic": 2, "frozen": 2, "gain-matched-A": 2}
+    assert "plastic_minus_frozen" in row["injury"] and "target_beats_frozen" in row["injury"]
+    assert "target_not_worse" in row["none"]
+    report = write_report(root)
+    assert "plastic − frozen" in report.read_text() and (root / "results.json").is_file()
