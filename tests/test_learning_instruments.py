@@ -296,3 +296,12 @@ def test_compare_cli_prints_paired_json(tmp_path, capsys):
     assert main(["compare", str(tmp_path / "a"), str(tmp_path / "b"), "--json", "--boot", "500"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out[0]["n"] == 3 and math.isclose(out[0]["delta"], 4 / 3, rel_tol=1e-5)
+
+
+def test_a_payload_branch_continues_a_run_that_had_no_payload_body(tmp_path):
+    pre, out = tmp_path / "pre", tmp_path / "payload"
+    pre.mkdir()
+    out.mkdir()
+    train(_cfg("A", 200), pre)
+    s = branch(pre, _cfg("A", 400, **{"perturb.payload.onset": 200}), out)
+    assert s["events"][0]["name"] == "payload" and s["events"][0]["step"] == 200

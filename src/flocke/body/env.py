@@ -87,6 +87,27 @@ def _observe(qpos, qvel, xmat, qj, vj, ground, out):
         out[32 + j] = xmat[j] * qvel[0] + xmat[3 + j] * qvel[1] + xmat[6 + j] * qvel[2]
 
 
+def _set_integration_state(model: mujoco.MjModel, data: mujoco.MjData, state: np.ndarray) -> None:
+    """mj_setState of a full integration state, also one saved by the same world without its payload body.
+
+    A payload body (`flocke.body.perturb`) adds no degree of freedom, only its row of applied
+    external forces, which flocke never uses: a state of the world without it (a branch that
+    adds a payload to a run that had none) is restored with that block left zero.
+    """
+    S = mujoco.mjtState
+    full, xfrc = int(S.mjSTATE_INTEGRATION), int(S.mjSTATE_XFRC_APPLIED)
+    if state.size == mujoco.mj_stateSize(model, full):
+        mujoco.mj_setState(model, data, state, full)
+        return
+    no_xfrc = full & ~xfrc
+    head = mujoco.mj_stateSize(model, no_xfrc & (xfrc - 1))  # the components before XFRC (state order = bit order)
+    n_xfrc = state.size - mujoco.mj_stateSize(model, no_xfrc)
+    if n_xfrc < 0 or n_xfrc % 6 or np.any(state[head : head + n_xfrc]):
+        raise ValueError(f"simulator state of size {state.size} does not fit this world")
+    mujoco.mj_setState(model, data, np.concatenate([state[:head], state[head + n_xfrc :]]), no_xfrc)
+    data.xfrc_applied[:] = 0.0
+
+
 class QuadrupedEnv(gym.Env):
     """A registered body on a terrain with PD position control (Gymnasium API).
 
@@ -362,8 +383,7 @@ class QuadrupedEnv(gym.Env):
         """Restores a state from `get_state` (same body, terrain name and difficulty)."""
         if self.world.terrain.has_relief and (state["terrain_seed"] != self.world.terrain.seed or self._relief_pending):
             self._set_terrain_seed(int(state["terrain_seed"]))
-        spec = mujoco.mjtState.mjSTATE_INTEGRATION
-        mujoco.mj_setState(self.model, self.data, np.asarray(state["mj_state"]), spec)
+        _set_integration_state(self.model, self.data, np.asarray(state["mj_state"]))
         mujoco.mj_step1(self.model, self.data)
         self._contact = np.asarray(state["contact"], dtype=float).copy()
         self._fallen_steps, self.resets = int(state["fallen_steps"]), int(state["resets"])
