@@ -29,7 +29,7 @@ def test_behavior_layer_and_sensory_world_switch_on_by_overrides_and_are_validat
     assert cfg.brain.behavior.steering.gain == 0.05 and cfg.env.sensory.found_radius == 3.0
     a = resolve("A")
     assert not a.brain.behavior.enabled and not a.env.sensory.enabled
-    with pytest.raises(ConfigError, match="steering mode"):
+    with pytest.raises(ConfigError, match=r"steering\.mode: 'sideways' is not one of snn_input \| post_cerebellar"):
         resolve("A", **{"brain.behavior.steering.mode": "sideways"})
     with pytest.raises(ConfigError, match="hysteresis"):
         resolve("A", **{"brain.behavior.planner.sniff_exit": 0.5})

@@ -32,10 +32,10 @@ def test_file_then_flags_precedence(tmp_path):
     [
         ({"no_such_option": 3}, "unknown configuration key 'no_such_option'"),
         ({"brain.cpg.nope": 1}, "unknown configuration key 'brain.cpg.nope'"),
-        ({"steps": "many"}, "steps: expected an integer"),
-        ({"steps": 1.5}, "steps: expected an integer"),
-        ({"brain.reflexes.tone": 1}, "expected true/false"),
-        ({"brain": 3}, "expected a table"),
+        ({"steps": "many"}, "steps: 'many' is not an integer"),
+        ({"steps": 1.5}, "steps: 1.5 is not an integer"),
+        ({"brain.reflexes.tone": 1}, "brain.reflexes.tone: 1 is not true or false"),
+        ({"brain": 3}, "brain: 3 is not a table of settings"),
     ],
 )
 def test_bad_overrides_name_the_key(changes, match):
@@ -46,9 +46,9 @@ def test_bad_overrides_name_the_key(changes, match):
 @pytest.mark.parametrize(
     "flags, match",
     [
-        ({"steps": 0}, "steps must be a positive integer"),
-        ({"body.name": "cat"}, "unknown body 'cat'"),
-        ({"terrain.name": "lava"}, "unknown terrain 'lava'"),
+        ({"steps": 0}, r"steps: 0 is not an integer in \[1, "),
+        ({"body.name": "cat"}, "body.name: 'cat' is not one of bommel \\| go2"),
+        ({"terrain.name": "lava"}, "terrain.name: 'lava' is not one of flat \\| hilly"),
         ({"terrain.difficulty": 3.0}, "difficulty"),
     ],
 )

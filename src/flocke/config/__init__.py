@@ -1,5 +1,6 @@
-"""Every configurable number of a run, with its default, in one place (`defaults`), and how a
-run's configuration is resolved and checked (`resolution`). Import from here:
+"""Every configurable number of a run, with its default, in one place (`defaults`), each declared
+with its allowed values and doc (`schema`), and how a run's configuration is resolved and checked
+(`resolution`). Import from here:
 ``from flocke.config import resolve, RunConfig``.
 """
 
@@ -58,19 +59,24 @@ from flocke.config.defaults import (
     config_names,
 )
 from flocke.config.resolution import (
+    NETWORK_MEMORY_LIMIT,
     STEERING_MODES,
+    NetworkEstimate,
     from_dict,
     load_config_file,
+    network_estimate,
     override,
     resolve,
     to_dict,
     validate,
 )
+from flocke.config.schema import Setting, Spec, setting, settings
 
 __all__ = [
     "BASELINES",
     "COGNITION_B",
     "COGNITION_C",
+    "NETWORK_MEMORY_LIMIT",
     "POPULATION_NAMES",
     "PRESETS",
     "STEERING_MODES",
@@ -101,6 +107,7 @@ __all__ = [
     "LogConfig",
     "MemoryConfig",
     "MetacognitionConfig",
+    "NetworkEstimate",
     "NeuromodulationConfig",
     "PCIConfig",
     "PPOConfig",
@@ -113,6 +120,8 @@ __all__ = [
     "SNNConfig",
     "SenseConfig",
     "SensoryConfig",
+    "Setting",
+    "Spec",
     "SteeringConfig",
     "SynaptogenesisConfig",
     "TerrainConfig",
@@ -123,8 +132,11 @@ __all__ = [
     "config_names",
     "from_dict",
     "load_config_file",
+    "network_estimate",
     "override",
     "resolve",
+    "setting",
+    "settings",
     "to_dict",
     "validate",
 ]

@@ -1,20 +1,41 @@
 """Every configurable number of a run, with its default, in one place: typed, frozen
 dataclasses, one per layer, and the presets.
 
-Configurations A, B and C (paper §4.2) are data: `PRESETS` maps each letter to overrides
-of these defaults; `BASELINES` names the non-biological controllers (``ppo``, paper §4.3),
-which run on the same environment with the same metrics. How a run's configuration is
-resolved from them is `flocke.config.resolution`.
+Each setting is declared once, with its default, its allowed values and a one-line doc:
+``name: float = setting(default, ge=…, le=…, doc="unit, meaning")`` (`flocke.config.schema`;
+how to add one: docs/configuration.md). Configurations A, B and C (paper §4.2) are data:
+`PRESETS` maps each letter to overrides of these defaults; `BASELINES` names the
+non-biological controllers (``ppo``, paper §4.3), which run on the same environment with the
+same metrics. How a run's configuration is resolved from them is `flocke.config.resolution`.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Any
 
+from flocke.config.schema import ConfigError, setting
 
-class ConfigError(ValueError):
-    """A configuration value, key or file is invalid (the message names it)."""
+SEED_MAX = 2**63 - 1  # seeds and step counts are stored as signed 64-bit integers (SQLite, FLOG)
+STEERING_MODES = ("snn_input", "post_cerebellar")
+X264_PRESETS = ("ultrafast", "superfast", "veryfast", "faster", "fast", "medium", "slow", "slower", "veryslow")
+
+
+def _body_names() -> list[str]:
+    from flocke.body.registry import body_names
+
+    return body_names()
+
+
+def _terrain_names() -> list[str]:
+    from flocke.body.terrain import terrain_names
+
+    return terrain_names()
+
+
+def _config_names() -> list[str]:
+    return config_names()
 
 
 # --------------------------------------------------------------------------- body & world
@@ -22,17 +43,21 @@ class ConfigError(ValueError):
 class BodyConfig:
     """Which body to simulate."""
 
-    name: str = "go2"  # registered body: go2 | bommel
-    genome_seed: int | None = None  # procedural bodies: genome draw (None = default genome)
+    name: str = setting("go2", choices=_body_names, doc="registered body")
+    genome_seed: int | None = setting(
+        None, ge=0, le=SEED_MAX, doc="procedural bodies: genome draw (None = default genome)"
+    )
 
 
 @dataclass(frozen=True)
 class TerrainConfig:
     """Which ground to walk on."""
 
-    name: str = "flat"  # flat | hilly
-    difficulty: float | None = None  # None = terrain default (flat 0.0, hilly 0.3)
-    seed: int | None = None  # relief seed (None = the run's seed)
+    name: str = setting("flat", choices=_terrain_names, doc="registered terrain")
+    difficulty: float | None = setting(
+        None, ge=0.0, le=1.0, doc="relief, 0 = flat (None = terrain default: flat 0.0, hilly 0.3)"
+    )
+    seed: int | None = setting(None, ge=0, le=SEED_MAX, doc="relief seed (None = the run's seed)")
 
 
 @dataclass(frozen=True)
@@ -42,31 +67,39 @@ class SensoryConfig:
     See docs/behavior.md for the plume model.
     """
 
-    enabled: bool = False  # off by default and for PPO; configurations B and C switch it on
-    spawn_min: float = 2.0  # m, nearest spawn of a scent source ahead of the creature (§3.6)
-    spawn_max: float = 4.0  # m, farthest spawn (§3.6)
-    spawn_bearing: float = 0.6  # rad, half-width of the spawn bearing around the heading (lateral spread)
-    respawn_distance: float = 5.0  # m; a source farther than this is replaced by a new one ahead (§5.3)
-    found_radius: float = 3.0  # m; a source counts as found within this distance (§4.4)
-    found_approach: float = 0.5  # m the creature must also have closed since the source spawned
-    plume_length: float = 6.0  # m, e-folding distance of the in-plume probability along the plume
-    plume_width: float = 0.25  # m, plume half-width (1 σ) at the source
-    plume_spread: float = 0.3  # m of plume half-width gained per m downwind (turbulent diffusion)
-    plume_switch_tau: float = 0.25  # s, correlation time of the in/out-of-plume process
-    sound_interval_min: float = 4.0  # s, shortest interval between acoustic events
-    sound_interval_max: float = 8.0  # s, longest interval between acoustic events
-    sound_informative: float = 0.5  # share of sounds from the scent's direction (§3.6); the rest are random
-    sound_tau: float = 0.25  # s, decay of a sound's received intensity after its onset
+    enabled: bool = setting(False, doc="off by default and for PPO; configurations B and C switch it on")
+    spawn_min: float = setting(2.0, gt=0.0, doc="m, nearest spawn of a scent source ahead of the creature (§3.6)")
+    spawn_max: float = setting(4.0, gt=0.0, doc="m, farthest spawn (§3.6)")
+    spawn_bearing: float = setting(
+        0.6, ge=0.0, le=math.pi, doc="rad, half-width of the spawn bearing around the heading (lateral spread)"
+    )
+    respawn_distance: float = setting(
+        5.0, gt=0.0, doc="m; a source farther than this is replaced by a new one ahead (§5.3)"
+    )
+    found_radius: float = setting(3.0, gt=0.0, doc="m; a source counts as found within this distance (§4.4)")
+    found_approach: float = setting(0.5, ge=0.0, doc="m the creature must also have closed since the source spawned")
+    plume_length: float = setting(6.0, gt=0.0, doc="m, e-folding distance of the in-plume probability along the plume")
+    plume_width: float = setting(0.25, gt=0.0, doc="m, plume half-width (1 σ) at the source")
+    plume_spread: float = setting(0.3, ge=0.0, doc="m of plume half-width gained per m downwind (turbulent diffusion)")
+    plume_switch_tau: float = setting(0.25, gt=0.0, doc="s, correlation time of the in/out-of-plume process")
+    sound_interval_min: float = setting(4.0, gt=0.0, doc="s, shortest interval between acoustic events")
+    sound_interval_max: float = setting(8.0, gt=0.0, doc="s, longest interval between acoustic events")
+    sound_informative: float = setting(
+        0.5, ge=0.0, le=1.0, doc="share of sounds from the scent's direction (§3.6); the rest are random"
+    )
+    sound_tau: float = setting(0.25, gt=0.0, doc="s, decay of a sound's received intensity after its onset")
 
 
 @dataclass(frozen=True)
 class EnvConfig:
     """Physics-side settings of the environment."""
 
-    auto_reset_steps: int | None = None  # steps lying fallen before auto-reset (None = body default; Go2 500)
-    pd_scale_standing: float = 0.4  # PD gain scale while upright (paper §3.9.4)
-    pd_scale_fallen: float = 1.5  # PD gain scale while fallen (paper §3.9.4)
-    init_noise: float = 0.02  # rad, half-width of the initial joint-angle noise
+    auto_reset_steps: int | None = setting(
+        None, ge=0, le=SEED_MAX, doc="steps lying fallen before auto-reset (None = body default; Go2 500)"
+    )
+    pd_scale_standing: float = setting(0.4, gt=0.0, le=10.0, doc="PD gain scale while upright (paper §3.9.4)")
+    pd_scale_fallen: float = setting(1.5, gt=0.0, le=10.0, doc="PD gain scale while fallen (paper §3.9.4)")
+    init_noise: float = setting(0.02, ge=0.0, le=math.pi, doc="rad, half-width of the initial joint-angle noise")
     sensory: SensoryConfig = field(default_factory=SensoryConfig)
 
 
@@ -75,120 +108,141 @@ class EnvConfig:
 class CPGConfig:
     """Phase-coupled oscillators producing walk and trot (paper §3.2)."""
 
-    gait: str = "walk"  # initial gait: walk | trot
-    frequency_walk: float = 2.0  # Hz
-    frequency_trot: float = 2.4  # Hz
-    stance_fraction_walk: float = 0.6  # duty factor of the walk
-    stance_fraction_trot: float = 0.5  # duty factor of the trot
-    amplitude_thigh: float = 0.5  # normalised action units (× action_scale rad)
-    amplitude_knee: float = 0.7  # knee flexion during swing, normalised units
-    coupling: float = 4.0  # 1/s, phase coupling strength between legs
-    phase_noise: float = 0.3  # rad, half-width of the seeded initial phase perturbation
+    gait: str = setting("walk", choices=("walk", "trot"), doc="initial gait")
+    frequency_walk: float = setting(2.0, gt=0.0, le=100.0, doc="Hz (at most the 200 Hz control loop's Nyquist)")
+    frequency_trot: float = setting(2.4, gt=0.0, le=100.0, doc="Hz")
+    stance_fraction_walk: float = setting(0.6, gt=0.0, lt=1.0, doc="duty factor of the walk")
+    stance_fraction_trot: float = setting(0.5, gt=0.0, lt=1.0, doc="duty factor of the trot")
+    amplitude_thigh: float = setting(0.5, ge=0.0, le=2.0, doc="normalised action units (× action_scale rad)")
+    amplitude_knee: float = setting(0.7, ge=0.0, le=2.0, doc="knee flexion during swing, normalised units")
+    coupling: float = setting(4.0, ge=0.0, doc="1/s, phase coupling strength between legs")
+    phase_noise: float = setting(
+        0.3, ge=0.0, le=math.pi, doc="rad, half-width of the seeded initial phase perturbation"
+    )
 
 
 @dataclass(frozen=True)
 class ReflexConfig:
     """Spinal reflexes, all additive to the descending command (paper §3.1)."""
 
-    tone: bool = True  # muscle tone against gravity
-    tone_gain: float = 1.0  # fraction of the sustained sag the tone cancels
-    tone_tau: float = 0.5  # s, time constant of the sustained-sag estimate
-    tone_limit: float = 0.25  # normalised units, maximum tone offset
-    stretch: bool = True  # stretch reflex
-    stretch_gain: float = 0.6  # normalised units per normalised unit of displacement beyond the dead band
-    stretch_deadband: float = 0.08  # normalised units of displacement that do not trigger it
-    golgi: bool = True  # Golgi tendon organ force limiting
-    golgi_threshold: float = 0.85  # fraction of the torque limit where force limiting starts
-    crossed_extension: bool = True  # crossed extension on stumbling
-    crossed_gain: float = 0.15  # normalised units of contralateral extension
-    crossed_tau: float = 0.06  # s, decay of the crossed-extension drive
-    stumble_error: float = 0.25  # normalised thigh tracking error (in swing) that signals a stumble
+    tone: bool = setting(True, doc="muscle tone against gravity")
+    tone_gain: float = setting(1.0, ge=0.0, le=2.0, doc="fraction of the sustained sag the tone cancels")
+    tone_tau: float = setting(0.5, gt=0.0, doc="s, time constant of the sustained-sag estimate")
+    tone_limit: float = setting(0.25, ge=0.0, le=2.0, doc="normalised units, maximum tone offset")
+    stretch: bool = setting(True, doc="stretch reflex")
+    stretch_gain: float = setting(
+        0.6, ge=0.0, doc="normalised units per normalised unit of displacement beyond the dead band"
+    )
+    stretch_deadband: float = setting(
+        0.08, ge=0.0, le=2.0, doc="normalised units of displacement that do not trigger it"
+    )
+    golgi: bool = setting(True, doc="Golgi tendon organ force limiting")
+    golgi_threshold: float = setting(
+        0.85, gt=0.0, le=1.0, doc="fraction of the torque limit where force limiting starts"
+    )
+    crossed_extension: bool = setting(True, doc="crossed extension on stumbling")
+    crossed_gain: float = setting(0.15, ge=0.0, le=2.0, doc="normalised units of contralateral extension")
+    crossed_tau: float = setting(0.06, gt=0.0, doc="s, decay of the crossed-extension drive")
+    stumble_error: float = setting(
+        0.25, ge=0.0, le=2.0, doc="normalised thigh tracking error (in swing) that signals a stumble"
+    )
 
 
 @dataclass(frozen=True)
 class VestibularConfig:
     """Vestibular upright estimate, righting reflex and cerebellar gating (paper §3.5)."""
 
-    enabled: bool = True  # vestibulospinal righting reflex on/off (the upright estimate always exists)
-    roll_gain: float = 0.6  # normalised leg extension per rad of roll
-    pitch_gain: float = 0.5  # normalised leg extension per rad of pitch
-    rate_gain: float = 0.05  # damping per rad/s of roll / pitch rate
-    limit: float = 0.3  # normalised units, maximum correction per joint
-    gate_upright: float = 0.3  # below this uprightness cerebellar corrections are reduced
-    gate_factor: float = 0.1  # factor applied to cerebellar corrections while gated
+    enabled: bool = setting(True, doc="vestibulospinal righting reflex on/off (the upright estimate always exists)")
+    roll_gain: float = setting(0.6, ge=0.0, doc="normalised leg extension per rad of roll")
+    pitch_gain: float = setting(0.5, ge=0.0, doc="normalised leg extension per rad of pitch")
+    rate_gain: float = setting(0.05, ge=0.0, doc="damping per rad/s of roll / pitch rate")
+    limit: float = setting(0.3, ge=0.0, le=2.0, doc="normalised units, maximum correction per joint")
+    gate_upright: float = setting(0.3, ge=0.0, le=1.0, doc="below this uprightness cerebellar corrections are reduced")
+    gate_factor: float = setting(0.1, ge=0.0, le=1.0, doc="factor applied to cerebellar corrections while gated")
 
 
 @dataclass(frozen=True)
 class GateConfig:
     """Competence gate between CPG and actor (paper Eq. 4)."""
 
-    w_max: float = 0.9
-    w_min: float = 0.4
-    k: float = 50.0  # steepness (1/(m/s))
-    v_thresh: float = 0.03  # m/s
-    v_tau: float = 2.0  # s, averaging time of the actor velocity v_actor
+    w_max: float = setting(0.9, ge=0.0, le=1.0, doc="largest CPG weight w_CPG (an incompetent actor)")
+    w_min: float = setting(0.4, ge=0.0, le=1.0, doc="smallest CPG weight w_CPG (a competent actor)")
+    k: float = setting(50.0, gt=0.0, doc="1/(m/s), steepness of the sigmoid in v_actor")
+    v_thresh: float = setting(0.03, ge=0.0, doc="m/s, actor velocity at the sigmoid's midpoint")
+    v_tau: float = setting(2.0, gt=0.0, doc="s, averaging time of the actor velocity v_actor")
 
 
 @dataclass(frozen=True)
 class BabblingConfig:
     """Motor babbling during development (paper §3.3)."""
 
-    enabled: bool = False  # on in B and C
-    steps: int = 7000  # babbling lasts this many steps from the start
-    amplitude: float = 0.7  # CPG amplitude scale while babbling (70 % of full range)
-    noise: float = 0.25  # additive noise, as a fraction of the CPG amplitude
-    noise_tau: float = 0.05  # s, correlation time of the (Ornstein–Uhlenbeck) noise
+    enabled: bool = setting(False, doc="on in B and C")
+    steps: int = setting(7000, ge=0, le=SEED_MAX, doc="babbling lasts this many steps from the start")
+    amplitude: float = setting(0.7, ge=0.0, le=1.0, doc="CPG amplitude scale while babbling (70 % of full range)")
+    noise: float = setting(0.25, ge=0.0, doc="additive noise, as a fraction of the CPG amplitude")
+    noise_tau: float = setting(0.05, gt=0.0, doc="s, correlation time of the (Ornstein–Uhlenbeck) noise")
 
 
 # --------------------------------------------------------------------------- neural layer
 @dataclass(frozen=True)
 class SNNConfig:
-    """The Izhikevich spiking network (paper §3.9.1, §3.9.6); see docs/neural-core.md."""
+    """The Izhikevich spiking network (paper §3.9.1, §3.9.6); see docs/neural-core.md.
 
-    driven: bool = True  # False: present but silent (configuration A: no input, no reward)
-    neurons_per_channel: int = 10  # population code: sensory neurons per sensor channel
-    hidden_ratio: float = 2.5  # hidden excitatory neurons per sensory + actor neuron
-    actor_pool: int = 20  # actor neurons per joint and direction (push/pull pools)
-    critic_neurons: int = 200  # critic population (80 % E)
-    purkinje_pool: int = 8  # Purkinje cells per joint and direction
-    dcn_pool: int = 8  # deep cerebellar nuclei cells per joint and direction
-    inhibitory_fraction: float = 0.2  # 80/20 E/I
-    connectivity: float = 0.5  # connection probability per connected population pair
-    w_exc_init: float = 0.2  # excitatory weights start in U(0, w_exc_init)
-    w_inh_init: float = -0.1  # inhibitory weights start in U(w_inh_init, 0)
-    w_exc_max: float = 0.4  # excitatory weights stay in [0, w_exc_max]
-    w_inh_min: float = -0.2  # inhibitory weights stay in [w_inh_min, 0]
-    # Izhikevich parameters (paper §3.9.1): RS for excitatory, FS for inhibitory neurons
-    rs_a: float = 0.02
-    rs_b: float = 0.2
-    rs_c: float = -65.0
-    rs_d: float = 8.0
-    fs_a: float = 0.1
-    fs_b: float = 0.2
-    fs_c: float = -65.0
-    fs_d: float = 2.0
-    substeps: int = 10  # coarse integration sub-steps per 5 ms control step (0.5 ms)
-    refine_steps: int = 5  # micro-steps per sub-step near threshold (0.1 ms)
-    v_refine: float = -45.0  # mV; refine above this membrane potential …
-    dv_refine: float = 4.0  # … or when a sub-step would move v by more than this (mV)
-    tau_syn: float = 5.0  # ms, decay of synaptic currents
-    noise_exc: float = 1.5  # std of the background current of excitatory neurons
-    noise_inh: float = 1.0  # std of the background current of inhibitory neurons
-    input_current: float = 14.0  # peak current of a sensory neuron at its preferred value
-    tuning_width: float = 0.6  # tuning-curve width in units of the preferred-value spacing
+    The population sizes are bounded together by the memory the network needs
+    (`flocke.config.resolution.network_estimate`), checked before anything is allocated.
+    """
+
+    driven: bool = setting(True, doc="False: present but silent (configuration A: no input, no reward)")
+    neurons_per_channel: int = setting(
+        10, ge=2, doc="population code: sensory neurons per sensor channel (tuning curves need 2)"
+    )
+    hidden_ratio: float = setting(2.5, gt=0.0, doc="hidden excitatory neurons per sensory + actor neuron")
+    actor_pool: int = setting(20, ge=1, doc="actor neurons per joint and direction (push/pull pools)")
+    critic_neurons: int = setting(200, ge=2, doc="critic population (80 % E)")
+    purkinje_pool: int = setting(8, ge=1, doc="Purkinje cells per joint and direction")
+    dcn_pool: int = setting(8, ge=1, doc="deep cerebellar nuclei cells per joint and direction")
+    inhibitory_fraction: float = setting(0.2, gt=0.0, lt=1.0, doc="share of inhibitory neurons (80/20 E/I)")
+    connectivity: float = setting(
+        0.5, gt=0.0, le=1.0, doc="connection probability per connected population pair (§3.9.6)"
+    )
+    w_exc_init: float = setting(0.2, ge=0.0, doc="excitatory weights start in U(0, w_exc_init)")
+    w_inh_init: float = setting(-0.1, le=0.0, doc="inhibitory weights start in U(w_inh_init, 0)")
+    w_exc_max: float = setting(0.4, ge=0.0, doc="excitatory weights stay in [0, w_exc_max]")
+    w_inh_min: float = setting(-0.2, le=0.0, doc="inhibitory weights stay in [w_inh_min, 0]")
+    # Izhikevich parameters (paper §3.9.1): RS for excitatory, FS for inhibitory neurons; a resting
+    # state exists only for b < 5 − √22.4 ≈ 0.267
+    rs_a: float = setting(0.02, gt=0.0, le=1.0, doc="1/ms, recovery rate a of excitatory (regular-spiking) neurons")
+    rs_b: float = setting(0.2, ge=-1.0, lt=0.267, doc="recovery sensitivity b of excitatory neurons")
+    rs_c: float = setting(-65.0, ge=-100.0, lt=30.0, doc="mV, after-spike reset c of excitatory neurons")
+    rs_d: float = setting(8.0, ge=0.0, doc="after-spike recovery increment d of excitatory neurons")
+    fs_a: float = setting(0.1, gt=0.0, le=1.0, doc="1/ms, recovery rate a of inhibitory (fast-spiking) neurons")
+    fs_b: float = setting(0.2, ge=-1.0, lt=0.267, doc="recovery sensitivity b of inhibitory neurons")
+    fs_c: float = setting(-65.0, ge=-100.0, lt=30.0, doc="mV, after-spike reset c of inhibitory neurons")
+    fs_d: float = setting(2.0, ge=0.0, doc="after-spike recovery increment d of inhibitory neurons")
+    substeps: int = setting(10, ge=1, le=1000, doc="coarse integration sub-steps per 5 ms control step (0.5 ms)")
+    refine_steps: int = setting(5, ge=1, le=1000, doc="micro-steps per sub-step near threshold (0.1 ms)")
+    v_refine: float = setting(-45.0, ge=-100.0, le=30.0, doc="mV; refine above this membrane potential …")
+    dv_refine: float = setting(4.0, gt=0.0, doc="… or when a sub-step would move v by more than this (mV)")
+    tau_syn: float = setting(5.0, gt=0.0, doc="ms, decay of synaptic currents")
+    noise_exc: float = setting(1.5, ge=0.0, doc="std of the background current of excitatory neurons")
+    noise_inh: float = setting(1.0, ge=0.0, doc="std of the background current of inhibitory neurons")
+    input_current: float = setting(14.0, ge=0.0, doc="peak current of a sensory neuron at its preferred value")
+    tuning_width: float = setting(0.6, gt=0.0, doc="tuning-curve width in units of the preferred-value spacing")
     # current per unit weight of each projection per 100 inputs (divided by the mean fan-in;
     # weights are in the paper's units)
-    gain_feedforward: float = 8.0  # sensory → hidden E
-    gain_feedforward_inh: float = 3.0  # sensory → hidden I
-    gain_hidden_inh: float = 4.5  # hidden E → hidden I
-    gain_inhibition: float = 6.0  # every inhibitory projection
-    gain_actor: float = 5.0  # hidden → actor and critic
-    gain_cerebellar: float = 0.5  # DCN → actor
-    purkinje_tonic: float = 4.0  # background current of Purkinje cells
-    dcn_tonic: float = 5.0  # background current of the nuclei (they fire spontaneously)
-    cerebellar_drive: float = 10.0  # current per unit of prediction (Purkinje) or command (nuclei)
-    spike_window_every: int = 10000  # steps between recorded spike windows in the log (0 = never)
-    spike_window_steps: int = 200  # control steps per recorded spike window
+    gain_feedforward: float = setting(8.0, ge=0.0, doc="sensory → hidden E")
+    gain_feedforward_inh: float = setting(3.0, ge=0.0, doc="sensory → hidden I")
+    gain_hidden_inh: float = setting(4.5, ge=0.0, doc="hidden E → hidden I")
+    gain_inhibition: float = setting(6.0, ge=0.0, doc="every inhibitory projection")
+    gain_actor: float = setting(5.0, ge=0.0, doc="hidden → actor and critic")
+    gain_cerebellar: float = setting(0.5, ge=0.0, doc="DCN → actor")
+    purkinje_tonic: float = setting(4.0, doc="background current of Purkinje cells")
+    dcn_tonic: float = setting(5.0, doc="background current of the nuclei (they fire spontaneously)")
+    cerebellar_drive: float = setting(10.0, ge=0.0, doc="current per unit of prediction (Purkinje) or command (nuclei)")
+    spike_window_every: int = setting(
+        10000, ge=0, le=SEED_MAX, doc="steps between recorded spike windows in the log (0 = never)"
+    )
+    spike_window_steps: int = setting(200, ge=1, le=100_000, doc="control steps per recorded spike window")
 
 
 # the network's populations, in layout order (`flocke.neural.network.layout`; a test keeps them equal)
@@ -199,50 +253,58 @@ POPULATION_NAMES = ("sensory", "hidden_e", "hidden_i", "actor_e", "actor_i", "cr
 class RSTDPConfig:
     """Reward-modulated STDP (paper Eq. 2); cerebellar synapses are excluded."""
 
-    enabled: bool = True
-    tau_e: float = 1000.0  # ms, eligibility trace time constant
-    a_plus: float = 0.01
-    a_minus: float = 0.012
-    tau_plus: float = 20.0  # ms
-    tau_minus: float = 20.0  # ms
-    eta: float = 0.001
-    plastic_inhibitory: bool = False  # inhibitory synapses are static unless this is set
-    renorm_every: int = 1000  # control steps per epoch: weights fully updated, D(t) rescaled
+    enabled: bool = setting(True, doc="R-STDP learns (False: every weight stays at its initial value)")
+    tau_e: float = setting(1000.0, gt=0.0, doc="ms, eligibility trace time constant")
+    a_plus: float = setting(0.01, ge=0.0, doc="A+, potentiation per pre-before-post pairing")
+    a_minus: float = setting(0.012, ge=0.0, doc="A−, depression per post-before-pre pairing")
+    tau_plus: float = setting(20.0, gt=0.0, doc="ms, τ+ of the presynaptic trace")
+    tau_minus: float = setting(20.0, gt=0.0, doc="ms, τ− of the postsynaptic trace")
+    eta: float = setting(0.001, ge=0.0, le=1.0, doc="η, learning rate of Δw = η · R(t) · e(t)")
+    plastic_inhibitory: bool = setting(False, doc="inhibitory synapses are static unless this is set")
+    renorm_every: int = setting(
+        1000, ge=1, le=SEED_MAX, doc="control steps per epoch: weights fully updated, D(t) rescaled"
+    )
 
 
 @dataclass(frozen=True)
 class ActorConfig:
     """Decoding the actor's motor pools into 12 joint commands; the CPG efference copy."""
 
-    enabled: bool = True  # False: no actor in the motor path (the gate stays at w_max)
-    rate_tau: float = 20.0  # ms, rate estimate of each pool
-    rate_scale: float = 40.0  # Hz of push − pull rate difference that maps to a full command
-    efference_gain: float = 15.0  # current into the motor pools per unit of CPG command
+    enabled: bool = setting(True, doc="False: no actor in the motor path (the gate stays at w_max)")
+    rate_tau: float = setting(20.0, gt=0.0, doc="ms, rate estimate of each pool")
+    rate_scale: float = setting(40.0, gt=0.0, doc="Hz of push − pull rate difference that maps to a full command")
+    efference_gain: float = setting(15.0, ge=0.0, doc="current into the motor pools per unit of CPG command")
 
 
 @dataclass(frozen=True)
 class CriticConfig:
     """Critic readout and its reward-prediction error (the modulatory signal R(t) in B)."""
 
-    gamma: float = 1.0  # discount per control step; 1 = average-reward TD (a life has no episodes)
-    average_reward_rate: float = 0.002  # step size of the running average reward R̄ (~2.5 s)
-    learning_rate: float = 0.05  # normalised LMS rate of the value readout
-    rate_tau: float = 50.0  # ms, rate estimate of the critic neurons
-    td_clip: float = 1.0  # R(t) = clip(δ, ±td_clip)
+    gamma: float = setting(
+        1.0, ge=0.0, le=1.0, doc="discount per control step; 1 = average-reward TD (a life has no episodes)"
+    )
+    average_reward_rate: float = setting(
+        0.002, ge=0.0, le=1.0, doc="step size of the running average reward R̄ (~2.5 s)"
+    )
+    learning_rate: float = setting(
+        0.05, ge=0.0, lt=2.0, doc="normalised LMS rate of the value readout (stable below 2)"
+    )
+    rate_tau: float = setting(50.0, gt=0.0, doc="ms, rate estimate of the critic neurons")
+    td_clip: float = setting(1.0, gt=0.0, doc="R(t) = clip(δ, ±td_clip)")
 
 
 @dataclass(frozen=True)
 class CerebellumConfig:
     """Cerebellar forward model and DCN corrections (paper Eq. 3, §3.4, §3.5)."""
 
-    enabled: bool = False  # on in B and C
-    threshold: float = 0.01  # θ_CF: climbing-fibre pulse when e_FM exceeds it
-    learning_rate: float = 0.005  # α_CB
-    dcn_gain: float = 0.3  # Δm_CB = gain · (command − predicted joint position)
-    correction_limit: float = 0.15  # normalised units, largest correction per joint
-    imu_scale: float = 1.0  # scale of roll and pitch (rad) in the state vector
-    rate_scale: float = 0.1  # scale of roll and pitch rates (rad/s) in the state vector
-    learn: bool = True  # the forward model learns (False: frozen at zero)
+    enabled: bool = setting(False, doc="on in B and C")
+    threshold: float = setting(0.01, ge=0.0, doc="θ_CF: climbing-fibre pulse when e_FM exceeds it")
+    learning_rate: float = setting(0.005, ge=0.0, le=1.0, doc="α_CB, learning rate of the forward model")
+    dcn_gain: float = setting(0.3, ge=0.0, doc="Δm_CB = gain · (command − predicted joint position)")
+    correction_limit: float = setting(0.15, ge=0.0, le=2.0, doc="normalised units, largest correction per joint")
+    imu_scale: float = setting(1.0, gt=0.0, doc="scale of roll and pitch (rad) in the state vector")
+    rate_scale: float = setting(0.1, gt=0.0, doc="scale of roll and pitch rates (rad/s) in the state vector")
+    learn: bool = setting(True, doc="the forward model learns (False: frozen at zero)")
 
 
 # --------------------------------------------------------------------------- behavior layer
@@ -250,93 +312,136 @@ class CerebellumConfig:
 class DrivesConfig:
     """Motivational drives survival, exploration, comfort, social (paper §3.7 step 6). Levels in [0, 1]."""
 
-    survival_upright_safe: float = 0.9  # uprightness at and above which there is no threat
-    survival_upright_danger: float = 0.5  # uprightness at and below which the threat is full
-    survival_rise_tau: float = 0.1  # s, survival follows a rising threat this fast
-    survival_decay_tau: float = 4.0  # s, and relaxes this slowly once the threat is gone
-    boredom_tau: float = 40.0  # s without a scent found for the boredom part of exploration to reach 63 %
-    exploration_smell_gain: float = 1.0  # exploration per unit of remembered smell strength
-    exploration_tau: float = 3.0  # s, exploration follows its target
-    found_relief: float = 0.7  # exploration drop when a scent is found
-    fatigue_time: float = 90.0  # s of locomotion at reference effort that raise comfort from 0 to 1
-    effort_reference: float = 0.25  # mean |torque| / torque limit of the CPG walk (measured, Go2)
-    recover_tau_rest: float = 6.0  # s, comfort recovery while resting
-    recover_tau_stand: float = 30.0  # s, comfort recovery while standing (alert, look_around, mark)
-    social_tau: float = 45.0  # s for the social drive to reach 63 % without social contact
-    sound_social_relief: float = 0.5  # fraction of the social drive a heard sound relieves
-    mark_social_relief: float = 0.9  # fraction of the social drive a completed mark relieves
-    satisfaction_tau: float = 1.0  # s, decay of the drive-satisfaction signal D_sat
+    survival_upright_safe: float = setting(0.9, ge=0.0, le=1.0, doc="uprightness at and above which there is no threat")
+    survival_upright_danger: float = setting(
+        0.5, ge=0.0, le=1.0, doc="uprightness at and below which the threat is full"
+    )
+    survival_rise_tau: float = setting(0.1, gt=0.0, doc="s, survival follows a rising threat this fast")
+    survival_decay_tau: float = setting(4.0, gt=0.0, doc="s, and relaxes this slowly once the threat is gone")
+    boredom_tau: float = setting(
+        40.0, gt=0.0, doc="s without a scent found for the boredom part of exploration to reach 63 %"
+    )
+    exploration_smell_gain: float = setting(1.0, ge=0.0, doc="exploration per unit of remembered smell strength")
+    exploration_tau: float = setting(3.0, gt=0.0, doc="s, exploration follows its target")
+    found_relief: float = setting(0.7, ge=0.0, le=1.0, doc="exploration drop when a scent is found")
+    fatigue_time: float = setting(
+        90.0, gt=0.0, doc="s of locomotion at reference effort that raise comfort from 0 to 1"
+    )
+    effort_reference: float = setting(
+        0.25, gt=0.0, le=1.0, doc="mean |torque| / torque limit of the CPG walk (measured, Go2)"
+    )
+    recover_tau_rest: float = setting(6.0, gt=0.0, doc="s, comfort recovery while resting")
+    recover_tau_stand: float = setting(
+        30.0, gt=0.0, doc="s, comfort recovery while standing (alert, look_around, mark)"
+    )
+    social_tau: float = setting(45.0, gt=0.0, doc="s for the social drive to reach 63 % without social contact")
+    sound_social_relief: float = setting(0.5, ge=0.0, le=1.0, doc="fraction of the social drive a heard sound relieves")
+    mark_social_relief: float = setting(
+        0.9, ge=0.0, le=1.0, doc="fraction of the social drive a completed mark relieves"
+    )
+    satisfaction_tau: float = setting(1.0, gt=0.0, doc="s, decay of the drive-satisfaction signal D_sat")
 
 
 @dataclass(frozen=True)
 class PlannerConfig:
     """Behavior selection from drives and stimuli (paper §3.6): thresholds with hysteresis, dwell times."""
 
-    survival_enter: float = 0.6  # survival drive that makes the creature rest (pre-empts everything)
-    survival_exit: float = 0.3  # … until it falls below this
-    fatigue_enter: float = 0.8  # comfort drive that makes the creature rest
-    fatigue_exit: float = 0.3
-    sniff_enter: float = 0.27  # remembered smell strength (1/(1+d)) that makes it sniff (d ≲ 2.7 m)
-    sniff_exit: float = 0.22
-    smell_weak: float = 0.1  # remembered smell below this counts as no smell (search by trotting)
-    smell_memory_tau: float = 1.0  # s, decay of the peak-held smell strength between plume contacts
-    trot_enter: float = 0.6  # exploration drive that makes it trot when it smells nothing
-    trot_exit: float = 0.45
-    trot_max_survival: float = 0.2  # no trot while the survival drive is above this
-    trot_max_fatigue: float = 0.6  # no trot while the comfort drive is above this
-    social_enter: float = 0.75  # social drive that makes it mark
-    look_bearing: float = 1.05  # rad; a sound from outside ±this bearing is followed by look_around
-    cast_after: float = 5.0  # s without plume contact before it looks around for the scent (casting)
-    cast_min_exploration: float = 0.5  # exploration needed to cast
-    dwell_walk: float = 2.0  # s, minimum time in each behavior before a non-pre-emptive switch
-    dwell_trot: float = 2.0
-    dwell_sniff: float = 1.0
-    dwell_alert: float = 1.0
-    dwell_rest: float = 3.0
-    dwell_look_around: float = 2.4
-    dwell_mark: float = 2.5
-    dwell_motor_babbling: float = 0.0
+    survival_enter: float = setting(
+        0.6, ge=0.0, le=1.0, doc="survival drive that makes the creature rest (pre-empts everything)"
+    )
+    survival_exit: float = setting(0.3, ge=0.0, le=1.0, doc="… until it falls below this")
+    fatigue_enter: float = setting(0.8, ge=0.0, le=1.0, doc="comfort drive that makes the creature rest")
+    fatigue_exit: float = setting(0.3, ge=0.0, le=1.0, doc="… until it falls below this")
+    sniff_enter: float = setting(
+        0.27, ge=0.0, le=1.0, doc="remembered smell strength (1/(1+d)) that makes it sniff (d ≲ 2.7 m)"
+    )
+    sniff_exit: float = setting(0.22, ge=0.0, le=1.0, doc="… until it falls below this")
+    smell_weak: float = setting(
+        0.1, ge=0.0, le=1.0, doc="remembered smell below this counts as no smell (search by trotting)"
+    )
+    smell_memory_tau: float = setting(
+        1.0, gt=0.0, doc="s, decay of the peak-held smell strength between plume contacts"
+    )
+    trot_enter: float = setting(0.6, ge=0.0, le=1.0, doc="exploration drive that makes it trot when it smells nothing")
+    trot_exit: float = setting(0.45, ge=0.0, le=1.0, doc="… until it falls below this")
+    trot_max_survival: float = setting(0.2, ge=0.0, le=1.0, doc="no trot while the survival drive is above this")
+    trot_max_fatigue: float = setting(0.6, ge=0.0, le=1.0, doc="no trot while the comfort drive is above this")
+    social_enter: float = setting(0.75, ge=0.0, le=1.0, doc="social drive that makes it mark")
+    look_bearing: float = setting(
+        1.05, ge=0.0, le=math.pi, doc="rad; a sound from outside ±this bearing is followed by look_around"
+    )
+    cast_after: float = setting(
+        5.0, ge=0.0, doc="s without plume contact before it looks around for the scent (casting)"
+    )
+    cast_min_exploration: float = setting(0.5, ge=0.0, le=1.0, doc="exploration needed to cast")
+    dwell_walk: float = setting(2.0, ge=0.0, doc="s, minimum time in each behavior before a non-pre-emptive switch")
+    dwell_trot: float = setting(2.0, ge=0.0, doc="s, minimum time in trot")
+    dwell_sniff: float = setting(1.0, ge=0.0, doc="s, minimum time in sniff")
+    dwell_alert: float = setting(1.0, ge=0.0, doc="s, minimum time in alert")
+    dwell_rest: float = setting(3.0, ge=0.0, doc="s, minimum time in rest")
+    dwell_look_around: float = setting(2.4, ge=0.0, doc="s, minimum time in look_around")
+    dwell_mark: float = setting(2.5, ge=0.0, doc="s, minimum time in mark")
+    dwell_motor_babbling: float = setting(0.0, ge=0.0, doc="s, minimum time in motor_babbling")
 
 
 @dataclass(frozen=True)
 class ExecutorConfig:
     """Behavior → CPG modulation and an additive 12-joint posture offset (normalised action units)."""
 
-    ramp_tau: float = 0.25  # s, every setting moves to its behavior's target with this time constant
-    trot_frequency: float = 1.15  # frequency scale of trot over the configured trot frequency
-    slow_after_fall: float = 0.5  # walk frequency reduction per unit of survival drive
-    sniff_frequency: float = 0.6  # frequency scale of sniffing (slow walk)
-    sniff_amplitude: float = 0.6  # amplitude scale of sniffing
-    sniff_nose_down: float = 0.3  # front knee flexion (front thigh +half of it): nose down
-    alert_posture: float = 0.6  # CPG posture while alert (stand tall)
-    alert_head_up: float = 0.1  # extra front knee extension while alert
-    rest_posture: float = -1.0  # CPG posture while resting (crouch)
-    rest_crouch: float = 0.25  # extra knee flexion while resting (thigh +half of it)
-    look_sweep: float = 0.3  # abduction amplitude of the trunk sweep (front and hind in antiphase)
-    look_period: float = 2.4  # s, one left-right sweep
-    mark_abduction: float = 0.4  # outward abduction of the lifted hind leg
-    mark_thigh: float = 0.35  # forward swing of the lifted hind leg's thigh
-    mark_knee: float = 0.5  # knee flexion of the lifted hind leg
-    mark_shift: float = 0.1  # abduction of the three standing legs that moves the trunk away from the lifted leg
-    mark_forward: float = 0.0  # thigh offset of the three standing legs that moves the trunk forward
-    mark_lift_delay: float = 0.4  # s between the weight shift and the lift (anticipatory postural adjustment)
+    ramp_tau: float = setting(
+        0.25, gt=0.0, doc="s, every setting moves to its behavior's target with this time constant"
+    )
+    trot_frequency: float = setting(1.15, gt=0.0, doc="frequency scale of trot over the configured trot frequency")
+    slow_after_fall: float = setting(0.5, ge=0.0, le=1.0, doc="walk frequency reduction per unit of survival drive")
+    sniff_frequency: float = setting(0.6, gt=0.0, doc="frequency scale of sniffing (slow walk)")
+    sniff_amplitude: float = setting(0.6, ge=0.0, doc="amplitude scale of sniffing")
+    sniff_nose_down: float = setting(
+        0.3, ge=-1.0, le=1.0, doc="front knee flexion (front thigh +half of it): nose down"
+    )
+    alert_posture: float = setting(0.6, ge=-1.0, le=1.0, doc="CPG posture while alert (stand tall)")
+    alert_head_up: float = setting(0.1, ge=-1.0, le=1.0, doc="extra front knee extension while alert")
+    rest_posture: float = setting(-1.0, ge=-1.0, le=1.0, doc="CPG posture while resting (crouch)")
+    rest_crouch: float = setting(0.25, ge=-1.0, le=1.0, doc="extra knee flexion while resting (thigh +half of it)")
+    look_sweep: float = setting(
+        0.3, ge=0.0, le=1.0, doc="abduction amplitude of the trunk sweep (front and hind in antiphase)"
+    )
+    look_period: float = setting(2.4, gt=0.0, doc="s, one left-right sweep")
+    mark_abduction: float = setting(0.4, ge=-1.0, le=1.0, doc="outward abduction of the lifted hind leg")
+    mark_thigh: float = setting(0.35, ge=-1.0, le=1.0, doc="forward swing of the lifted hind leg's thigh")
+    mark_knee: float = setting(0.5, ge=-1.0, le=1.0, doc="knee flexion of the lifted hind leg")
+    mark_shift: float = setting(
+        0.1,
+        ge=-1.0,
+        le=1.0,
+        doc="abduction of the three standing legs that moves the trunk away from the lifted leg",
+    )
+    mark_forward: float = setting(
+        0.0, ge=-1.0, le=1.0, doc="thigh offset of the three standing legs that moves the trunk forward"
+    )
+    mark_lift_delay: float = setting(
+        0.4, ge=0.0, doc="s between the weight shift and the lift (anticipatory postural adjustment)"
+    )
 
 
 @dataclass(frozen=True)
 class SteeringConfig:
     """Olfactory steering by asymmetric hip abduction (paper §3.6, §5.3, §6.2)."""
 
-    gain: float = 0.05  # normalised abduction per unit of steering signal (paper §5.3)
-    mode: str = "snn_input"  # snn_input (before the cerebellar pathway, §6.2/§7) | post_cerebellar (v0.4.0)
-    memory_tau: float = 0.5  # s, averaging of the perceived scent direction over plume contacts
-    confidence_tau: float = 3.0  # s, decay of the steering signal after the last plume contact
+    gain: float = setting(0.05, ge=-1.0, le=1.0, doc="normalised abduction per unit of steering signal (paper §5.3)")
+    mode: str = setting(
+        "snn_input",
+        choices=STEERING_MODES,
+        doc="snn_input (before the cerebellar pathway, §6.2/§7) or post_cerebellar (v0.4.0)",
+    )
+    memory_tau: float = setting(0.5, gt=0.0, doc="s, averaging of the perceived scent direction over plume contacts")
+    confidence_tau: float = setting(3.0, gt=0.0, doc="s, decay of the steering signal after the last plume contact")
 
 
 @dataclass(frozen=True)
 class BehaviorConfig:
     """The behavior layer: drives, planner, executor, olfactory steering (configurations B and C)."""
 
-    enabled: bool = False
+    enabled: bool = setting(False, doc="the behavior layer runs (on in B and C)")
     drives: DrivesConfig = field(default_factory=DrivesConfig)
     planner: PlannerConfig = field(default_factory=PlannerConfig)
     executor: ExecutorConfig = field(default_factory=ExecutorConfig)
@@ -351,238 +456,296 @@ class BehaviorConfig:
 class SenseConfig:
     """Step 1 SENSE: the tick's proprioceptive and exteroceptive state vector s(t)."""
 
-    enabled: bool = False
+    enabled: bool = setting(False, doc="step 1 runs")
 
 
 @dataclass(frozen=True)
 class BodySchemaConfig:
     """Step 2 BODY SCHEMA: efference copy (last joint command) against the joints' actual positions."""
 
-    enabled: bool = False
-    stats_tau: float = 2.0  # s, running mean and variance of each joint's command-tracking error
-    z_threshold: float = 4.0  # a joint is anomalous when its error deviates by more than this many σ
-    min_std: float = 0.02  # normalised units: floor of the error σ (a still joint is no hair trigger)
-    tilt_upright: float = 0.7  # posture flag: uprightness below this (the fall detector's arming level)
-    sag_height: float = -0.3  # posture flag: normalised trunk height below this (sagging, collapsing)
-    joint_weight: float = 0.25  # anomaly score per flagged joint
-    posture_weight: float = 0.5  # anomaly score per posture flag (tilt, sag, airborne)
+    enabled: bool = setting(False, doc="step 2 runs")
+    stats_tau: float = setting(2.0, gt=0.0, doc="s, running mean and variance of each joint's command-tracking error")
+    z_threshold: float = setting(
+        4.0, gt=0.0, doc="a joint is anomalous when its error deviates by more than this many σ"
+    )
+    min_std: float = setting(
+        0.02, gt=0.0, doc="normalised units: floor of the error σ (a still joint is no hair trigger)"
+    )
+    tilt_upright: float = setting(
+        0.7, ge=0.0, le=1.0, doc="posture flag: uprightness below this (the fall detector's arming level)"
+    )
+    sag_height: float = setting(
+        -0.3, ge=-2.0, le=2.0, doc="posture flag: normalised trunk height below this (sagging, collapsing)"
+    )
+    joint_weight: float = setting(0.25, ge=0.0, doc="anomaly score per flagged joint")
+    posture_weight: float = setting(0.5, ge=0.0, doc="anomaly score per posture flag (tilt, sag, airborne)")
 
 
 @dataclass(frozen=True)
 class WorldModelConfig:
     """Step 3 WORLD MODEL: an MLP predicting Δs from [s(t); a(t)], trained online by SGD."""
 
-    enabled: bool = False
-    hidden: int = 32  # tanh units of the one hidden layer (16 + 12 inputs → hidden → 16 outputs)
-    learning_rate: float = 0.02  # SGD step per tick on ½‖Δŝ − Δs‖²
-    grad_clip: float = 1.0  # largest norm of the output error used for one SGD step
-    error_tau: float = 20.0  # s, slow average of the prediction error (the curiosity reference)
-    ach_learning: bool = True  # acetylcholine scales the learning rate (attention, step 15)
+    enabled: bool = setting(False, doc="step 3 runs")
+    hidden: int = setting(
+        32, ge=1, le=4096, doc="tanh units of the one hidden layer (16 + 12 inputs → hidden → 16 outputs)"
+    )
+    learning_rate: float = setting(0.02, ge=0.0, le=1.0, doc="SGD step per tick on ½‖Δŝ − Δs‖²")
+    grad_clip: float = setting(1.0, gt=0.0, doc="largest norm of the output error used for one SGD step")
+    error_tau: float = setting(20.0, gt=0.0, doc="s, slow average of the prediction error (the curiosity reference)")
+    ach_learning: bool = setting(True, doc="acetylcholine scales the learning rate (attention, step 15)")
 
 
 @dataclass(frozen=True)
 class EmotionsConfig:
     """Step 4 EMOTIONS: valence and arousal from body signals; somatic markers for step 15."""
 
-    enabled: bool = False
-    valence_tau: float = 1.0  # s, valence follows its target (× (1 + serotonin_stability·(5-HT − base)))
-    arousal_tau: float = 0.5  # s
-    serotonin_stability: float = 1.0  # how much serotonin slows valence changes (mood stability)
-    w_upright: float = 0.3  # valence per unit of (2·upright − 1)
-    w_progress: float = 0.4  # valence per unit of progress_scale·v_forward/v_max (clipped to ±1)
-    progress_scale: float = 2.0
-    w_satisfaction: float = 0.5  # valence per unit of satisfaction_scale·D_sat (clipped to ±1)
-    satisfaction_scale: float = 10.0
-    w_anomaly: float = 0.3  # valence lost per unit of body-schema anomaly
-    w_threat: float = 0.6  # valence lost per unit of survival drive
-    w_fatigue: float = 0.2  # valence lost per unit of comfort (fatigue) drive
-    a_speed: float = 0.3  # arousal per unit of 2·|v_forward|/v_max
-    a_curiosity: float = 0.3  # arousal per unit of world-model curiosity
-    a_anomaly: float = 0.3
-    a_threat: float = 0.5
-    a_sound: float = 0.4  # arousal per unit of received sound intensity
-    neutral_valence: float = 0.1  # |valence| below this …
-    neutral_arousal: float = 0.3  # … with arousal below this is "neutral"
-    arousal_mid: float = 0.5  # circumplex split: above it joy / fear, below it calm / sadness
+    enabled: bool = setting(False, doc="step 4 runs")
+    valence_tau: float = setting(
+        1.0, gt=0.0, doc="s, valence follows its target (× (1 + serotonin_stability·(5-HT − base)))"
+    )
+    arousal_tau: float = setting(0.5, gt=0.0, doc="s, arousal follows its target")
+    serotonin_stability: float = setting(1.0, ge=0.0, doc="how much serotonin slows valence changes (mood stability)")
+    w_upright: float = setting(0.3, ge=0.0, doc="valence per unit of (2·upright − 1)")
+    w_progress: float = setting(0.4, ge=0.0, doc="valence per unit of progress_scale·v_forward/v_max (clipped to ±1)")
+    progress_scale: float = setting(2.0, ge=0.0, doc="scale of v_forward/v_max before clipping to ±1")
+    w_satisfaction: float = setting(0.5, ge=0.0, doc="valence per unit of satisfaction_scale·D_sat (clipped to ±1)")
+    satisfaction_scale: float = setting(10.0, ge=0.0, doc="scale of D_sat before clipping to ±1")
+    w_anomaly: float = setting(0.3, ge=0.0, doc="valence lost per unit of body-schema anomaly")
+    w_threat: float = setting(0.6, ge=0.0, doc="valence lost per unit of survival drive")
+    w_fatigue: float = setting(0.2, ge=0.0, doc="valence lost per unit of comfort (fatigue) drive")
+    a_speed: float = setting(0.3, ge=0.0, doc="arousal per unit of 2·|v_forward|/v_max")
+    a_curiosity: float = setting(0.3, ge=0.0, doc="arousal per unit of world-model curiosity")
+    a_anomaly: float = setting(0.3, ge=0.0, doc="arousal per unit of body-schema anomaly")
+    a_threat: float = setting(0.5, ge=0.0, doc="arousal per unit of survival drive")
+    a_sound: float = setting(0.4, ge=0.0, doc="arousal per unit of received sound intensity")
+    neutral_valence: float = setting(0.1, ge=0.0, le=1.0, doc="|valence| below this …")
+    neutral_arousal: float = setting(0.3, ge=0.0, le=1.0, doc='… with arousal below this is "neutral"')
+    arousal_mid: float = setting(
+        0.5, ge=0.0, le=1.0, doc="circumplex split: above it joy / fear, below it calm / sadness"
+    )
 
 
 @dataclass(frozen=True)
 class MemoryConfig:
     """Step 5 MEMORY: a bounded ring of sensorimotor episodes, retrieved by similarity."""
 
-    enabled: bool = False
-    capacity: int = 256  # episodes kept (the oldest is overwritten)
-    episode_ticks: int = 100  # ticks per episode (0.5 s)
-    retrieve_every: int = 20  # ticks between retrievals
+    enabled: bool = setting(False, doc="step 5 runs")
+    capacity: int = setting(256, ge=1, le=1_000_000, doc="episodes kept (the oldest is overwritten)")
+    episode_ticks: int = setting(100, ge=1, le=1_000_000, doc="ticks per episode (0.5 s)")
+    retrieve_every: int = setting(20, ge=1, le=SEED_MAX, doc="ticks between retrievals")
     # σ of the Gaussian similarity, per key dimension (RMS over the 12): episodes of a C1 run lie a median
     # 0.16 apart (10 % within 0.08), so the nearest weigh ~0.7, a typical one ~0.3, a new context ~0
-    similarity_width: float = 0.1
-    min_weight: float = 0.5  # summed similarity a behavior needs before memory biases it
-    bias_gain: float = 0.2  # planner threshold shift per unit of recalled outcome advantage
-    bias_limit: float = 0.05  # largest threshold shift either way
+    similarity_width: float = setting(0.1, gt=0.0, doc="σ of the Gaussian similarity per key dimension")
+    min_weight: float = setting(0.5, ge=0.0, doc="summed similarity a behavior needs before memory biases it")
+    bias_gain: float = setting(0.2, ge=0.0, doc="planner threshold shift per unit of recalled outcome advantage")
+    bias_limit: float = setting(0.05, ge=0.0, le=1.0, doc="largest threshold shift either way")
 
 
 @dataclass(frozen=True)
 class DrivesStepConfig:
     """Step 6 DRIVES: the behavior layer's drives, planner and executor stepped inside the loop."""
 
-    enabled: bool = False
+    enabled: bool = setting(False, doc="step 6 runs (needs brain.behavior.enabled)")
 
 
 @dataclass(frozen=True)
 class WorkspaceConfig:
     """Step 7 GLOBAL WORKSPACE: five modules compete; the winner is broadcast into the SNN."""
 
-    enabled: bool = False
-    baseline_tau: float = 5.0  # s, running mean and σ of each module's salience (salience is its z-score)
-    novelty_tau: float = 1.0  # s, running mean of the senses for the sensory module's novelty
-    hysteresis: float = 0.5  # σ added to the incumbent's score
-    ignition: float = 1.0  # score (σ above usual) the winner needs for its content to be broadcast
-    broadcast_pool: int = 8  # hidden neurons per content channel and sign (8 channels × 2 × pool)
-    broadcast_gain: float = 8.0  # current per unit of broadcast content
+    enabled: bool = setting(False, doc="step 7 runs")
+    baseline_tau: float = setting(
+        5.0, gt=0.0, doc="s, running mean and σ of each module's salience (salience is its z-score)"
+    )
+    novelty_tau: float = setting(1.0, gt=0.0, doc="s, running mean of the senses for the sensory module's novelty")
+    hysteresis: float = setting(0.5, ge=0.0, doc="σ added to the incumbent's score")
+    ignition: float = setting(1.0, doc="score (σ above usual) the winner needs for its content to be broadcast")
+    broadcast_pool: int = setting(
+        8, ge=1, le=100_000, doc="hidden neurons per content channel and sign (8 channels × 2 × pool)"
+    )
+    broadcast_gain: float = setting(8.0, ge=0.0, doc="current per unit of broadcast content")
     # salience gains by modulator (arousal, negative valence, positive valence, survival, exploration)
-    mod_sensory: tuple[float, ...] = (0.5, 0.0, 0.0, 0.5, 0.5)
-    mod_motor: tuple[float, ...] = (0.0, 0.0, 0.5, 0.0, 0.0)
-    mod_predictive: tuple[float, ...] = (0.0, 0.0, 0.5, 0.0, 0.5)
-    mod_error: tuple[float, ...] = (0.5, 1.0, 0.0, 0.5, 0.0)
-    mod_memory: tuple[float, ...] = (0.0, 0.5, 0.0, 0.0, 0.5)
+    mod_sensory: tuple[float, ...] = setting(
+        (0.5, 0.0, 0.0, 0.5, 0.5), length=5, doc="sensory module's salience gains by modulator"
+    )
+    mod_motor: tuple[float, ...] = setting(
+        (0.0, 0.0, 0.5, 0.0, 0.0), length=5, doc="motor module's salience gains by modulator"
+    )
+    mod_predictive: tuple[float, ...] = setting(
+        (0.0, 0.0, 0.5, 0.0, 0.5), length=5, doc="predictive module's salience gains by modulator"
+    )
+    mod_error: tuple[float, ...] = setting(
+        (0.5, 1.0, 0.0, 0.5, 0.0), length=5, doc="error module's salience gains by modulator"
+    )
+    mod_memory: tuple[float, ...] = setting(
+        (0.0, 0.5, 0.0, 0.0, 0.5), length=5, doc="memory module's salience gains by modulator"
+    )
 
 
 @dataclass(frozen=True)
 class MetacognitionConfig:
     """Step 8 METACOGNITION: confidence, learning progress, module activity, PCI."""
 
-    enabled: bool = False
-    fast_tau: float = 1.0  # s, recent prediction error and |TD error|
-    slow_tau: float = 10.0  # s, their usual level
-    k_surprise: float = 1.0  # confidence lost per unit of (recent / usual prediction error − 1)
-    k_td: float = 1.0  # … per unit of (recent / usual |TD error| − 1)
-    k_anomaly: float = 1.0  # … per unit of recent body-schema anomaly
-    k_conflict: float = 1.0  # … per unit of recent consistency conflict
-    activity_tau: float = 5.0  # s, module activity (share of workspace wins)
+    enabled: bool = setting(False, doc="step 8 runs")
+    fast_tau: float = setting(1.0, gt=0.0, doc="s, recent prediction error and |TD error|")
+    slow_tau: float = setting(10.0, gt=0.0, doc="s, their usual level")
+    k_surprise: float = setting(1.0, ge=0.0, doc="confidence lost per unit of (recent / usual prediction error − 1)")
+    k_td: float = setting(1.0, ge=0.0, doc="… per unit of (recent / usual |TD error| − 1)")
+    k_anomaly: float = setting(1.0, ge=0.0, doc="… per unit of recent body-schema anomaly")
+    k_conflict: float = setting(1.0, ge=0.0, doc="… per unit of recent consistency conflict")
+    activity_tau: float = setting(5.0, gt=0.0, doc="s, module activity (share of workspace wins)")
 
 
 @dataclass(frozen=True)
 class PCIConfig:
     """Perturbational complexity (§2.4, §4.4), measured on a copy of the network; never acts."""
 
-    enabled: bool = True  # for every configuration whose SNN is driven (A's silent network: null)
-    every: int = 5000  # ticks between measurements
-    window_ticks: int = 10  # response window after the pulse (50 ms)
-    pulse_current: float = 20.0  # current of the synthetic pulse, for one tick
-    pulse_fraction: float = 0.5  # share of the sensory (input) neurons the pulse reaches (seeded)
+    enabled: bool = setting(True, doc="for every configuration whose SNN is driven (A's silent network: null)")
+    every: int = setting(5000, ge=1, le=SEED_MAX, doc="ticks between measurements")
+    window_ticks: int = setting(10, ge=1, le=62, doc="response window after the pulse (50 ms)")
+    pulse_current: float = setting(20.0, ge=0.0, doc="current of the synthetic pulse, for one tick")
+    pulse_fraction: float = setting(
+        0.5, gt=0.0, le=1.0, doc="share of the sensory (input) neurons the pulse reaches (seeded)"
+    )
 
 
 @dataclass(frozen=True)
 class ConsistencyConfig:
     """Step 9 CONSISTENCY: conflicts between prediction, body and memory (anterior cingulate)."""
 
-    enabled: bool = False
-    threshold: float = 0.2  # a pair of (smoothed) evidences in conflict disagrees by more than this
-    memory_scale: float = 1.0  # valence difference that counts as a full memory mismatch
-    tau: float = 0.5  # s, smoothing of each evidence before they are compared
+    enabled: bool = setting(False, doc="step 9 runs")
+    threshold: float = setting(
+        0.2, ge=0.0, doc="a pair of (smoothed) evidences in conflict disagrees by more than this"
+    )
+    memory_scale: float = setting(1.0, gt=0.0, doc="valence difference that counts as a full memory mismatch")
+    tau: float = setting(0.5, gt=0.0, doc="s, smoothing of each evidence before they are compared")
 
 
 @dataclass(frozen=True)
 class CombinedRewardConfig:
     """Step 10 COMBINED REWARD: R = R_ext + R_int (§3.9.5), each λ in [0, 0.3]."""
 
-    enabled: bool = False
-    lambda_curiosity: float = 0.1  # λ_c · PE_world (as curiosity in [0, 1))
-    lambda_empowerment: float = 0.05  # λ_e · empowerment in [0, 1)
-    lambda_drive: float = 0.2  # λ_d · D_sat
-    lambda_valence: float = 0.1  # λ_v · valence
-    neuromodulated: bool = True  # λ_c × ACh/base, λ_e and λ_d × DA/base, λ_v × 5-HT/base (capped at 0.3)
-    empowerment_every: int = 50  # ticks between empowerment estimates (0.25 s)
-    empowerment_action_std: float = 0.1  # std of the action channel (normalised units)
-    empowerment_half: float = 1.0  # bits at which the squashed empowerment is 0.5
+    enabled: bool = setting(False, doc="step 10 runs")
+    lambda_curiosity: float = setting(0.1, ge=0.0, le=0.3, doc="λ_c · PE_world (as curiosity in [0, 1))")
+    lambda_empowerment: float = setting(0.05, ge=0.0, le=0.3, doc="λ_e · empowerment in [0, 1)")
+    lambda_drive: float = setting(0.2, ge=0.0, le=0.3, doc="λ_d · D_sat")
+    lambda_valence: float = setting(0.1, ge=0.0, le=0.3, doc="λ_v · valence")
+    neuromodulated: bool = setting(True, doc="λ_c × ACh/base, λ_e and λ_d × DA/base, λ_v × 5-HT/base (capped at 0.3)")
+    empowerment_every: int = setting(50, ge=1, le=SEED_MAX, doc="ticks between empowerment estimates (0.25 s)")
+    empowerment_action_std: float = setting(0.1, gt=0.0, doc="std of the action channel (normalised units)")
+    empowerment_half: float = setting(1.0, gt=0.0, doc="bits at which the squashed empowerment is 0.5")
 
 
 @dataclass(frozen=True)
 class LearningStepConfig:
     """Step 11 R-STDP LEARNING on the combined reward (off: the neural core's R-STDP on R_ext, as in B)."""
 
-    enabled: bool = False
+    enabled: bool = setting(False, doc="step 11 runs")
 
 
 @dataclass(frozen=True)
 class SynaptogenesisConfig:
     """Step 12 SYNAPTOGENESIS: recurring spike patterns → concept nodes in a knowledge graph; astrocytes."""
 
-    enabled: bool = False
-    window_ticks: int = 10  # ticks per spike pattern (50 ms); also the Hebbian step's window
+    enabled: bool = setting(False, doc="step 12 runs")
+    window_ticks: int = setting(
+        10, ge=1, le=100_000, doc="ticks per spike pattern (50 ms); also the Hebbian step's window"
+    )
     # populations whose spike counts form the pattern (the hidden layer's did not recur: docs/cognition.md)
-    populations: tuple[str, ...] = ("sensory", "actor_e", "critic_e")
-    signature_dims: int = 128  # random projection of a pattern (cosine between random ones: σ ≈ 0.09)
-    match_cosine: float = 0.4  # a pattern recurs at this cosine to a concept's (or candidate's) centroid
-    min_recurrence: int = 3  # occurrences that turn a candidate pattern into a concept node
-    capacity: int = 128  # concept nodes in the knowledge graph (the least used is replaced)
-    candidates: int = 64  # candidate patterns awaiting recurrence (the oldest is replaced)
-    centroid_memory: int = 20  # a centroid moves by 1/min(matches, this) toward each match
-    usage_tau: float = 60.0  # s, decay of a concept's usage count (eviction order)
-    activity_tau: float = 2.0  # s, mean activity per neuron that patterns are centred on
-    astrocyte_tau: float = 2.0  # s, calcium trace per neuron (its recent rate)
-    astrocyte_ref: float = 10.0  # Hz of calcium at which the gate is fully open; it closes above and below
+    populations: tuple[str, ...] = setting(
+        ("sensory", "actor_e", "critic_e"),
+        choices=POPULATION_NAMES,
+        doc="populations whose spike counts form the pattern",
+    )
+    signature_dims: int = setting(
+        128, ge=1, le=65_536, doc="random projection of a pattern (cosine between random ones: σ ≈ 0.09)"
+    )
+    match_cosine: float = setting(
+        0.4, gt=0.0, lt=1.0, doc="a pattern recurs at this cosine to a concept's (or candidate's) centroid"
+    )
+    min_recurrence: int = setting(
+        3, ge=1, le=SEED_MAX, doc="occurrences that turn a candidate pattern into a concept node"
+    )
+    capacity: int = setting(
+        128, ge=1, le=100_000, doc="concept nodes in the knowledge graph (the least used is replaced)"
+    )
+    candidates: int = setting(
+        64, ge=1, le=100_000, doc="candidate patterns awaiting recurrence (the oldest is replaced)"
+    )
+    centroid_memory: int = setting(
+        20, ge=1, le=SEED_MAX, doc="a centroid moves by 1/min(matches, this) toward each match"
+    )
+    usage_tau: float = setting(60.0, gt=0.0, doc="s, decay of a concept's usage count (eviction order)")
+    activity_tau: float = setting(2.0, gt=0.0, doc="s, mean activity per neuron that patterns are centred on")
+    astrocyte_tau: float = setting(2.0, gt=0.0, doc="s, calcium trace per neuron (its recent rate)")
+    astrocyte_ref: float = setting(
+        10.0, gt=0.0, doc="Hz of calcium at which the gate is fully open; it closes above and below"
+    )
 
 
 @dataclass(frozen=True)
 class HebbianConfig:
     """Step 13 HEBBIAN LEARNING: coincidence learning on the plastic (non-cerebellar) synapses, sampled."""
 
-    enabled: bool = False
-    every: int = 10  # ticks per coincidence window
-    samples: int = 32  # active presynaptic neurons whose rows learn per window (seeded draw)
-    learning_rate: float = 0.001  # Δw = η_H · gate_j · (y_j − θ) per sampled row
-    target_activity: float = 0.2  # θ: a silent post depresses by this much per unit of η_H
+    enabled: bool = setting(False, doc="step 13 runs")
+    every: int = setting(10, ge=1, le=SEED_MAX, doc="ticks per coincidence window")
+    samples: int = setting(
+        32, ge=1, le=1_000_000, doc="active presynaptic neurons whose rows learn per window (seeded draw)"
+    )
+    learning_rate: float = setting(0.001, ge=0.0, le=1.0, doc="Δw = η_H · gate_j · (y_j − θ) per sampled row")
+    target_activity: float = setting(0.2, ge=0.0, le=1.0, doc="θ: a silent post depresses by this much per unit of η_H")
 
 
 @dataclass(frozen=True)
 class DreamConfig:
     """Step 14 DREAM MODE: replay stored sequences through R-STDP (§3.7, [25])."""
 
-    enabled: bool = False
-    interval: int = 500  # ticks between dreams (paper: dream_interval = 500)
-    n_replay: int = 20  # sequences per dream (paper: n_replay = 20)
-    seq_len: int = 4  # ticks per stored sequence (the last ticks of each episode)
+    enabled: bool = setting(False, doc="step 14 runs")
+    interval: int = setting(500, ge=1, le=SEED_MAX, doc="ticks between dreams (paper: dream_interval = 500)")
+    n_replay: int = setting(20, ge=1, le=100_000, doc="sequences per dream (paper: n_replay = 20)")
+    seq_len: int = setting(4, ge=1, le=100_000, doc="ticks per stored sequence (the last ticks of each episode)")
 
 
 @dataclass(frozen=True)
 class NeuromodulationConfig:
     """Step 15 NEUROMODULATION: DA, 5-HT, NE, ACh from somatic markers; NE scales exploration noise."""
 
-    enabled: bool = False
-    da_base: float = 0.5
-    serotonin_base: float = 0.5
-    ne_base: float = 0.3
-    ach_base: float = 0.3
-    da_tau: float = 0.5  # s
-    serotonin_tau: float = 5.0  # s (mood is slow)
-    ne_tau: float = 0.2  # s
-    ach_tau: float = 0.5  # s
-    da_reward: float = 0.3  # DA per unit of reward marker
-    da_threat: float = 0.3  # DA lost per unit of threat marker
-    da_td: float = 0.5  # DA per unit of the critic's TD error (phasic dopamine)
-    serotonin_calm: float = 0.3
-    serotonin_threat: float = 0.3
-    ne_threat: float = 0.5
-    ne_novelty: float = 0.3
-    ne_conflict: float = 0.3
-    ach_novelty: float = 0.5
-    ach_conflict: float = 0.3
-    ach_concept: float = 0.2  # ACh per unit of concept novelty (an unrecognised spike pattern)
-    noise_gain: float = 1.0  # exploration noise scale = 1 + noise_gain·(NE − ne_base) …
-    noise_min: float = 0.5  # … clipped to [noise_min, noise_max]
-    noise_max: float = 1.5
+    enabled: bool = setting(False, doc="step 15 runs")
+    da_base: float = setting(0.5, gt=0.0, le=1.0, doc="dopamine (DA) baseline level")
+    serotonin_base: float = setting(0.5, gt=0.0, le=1.0, doc="serotonin (5-HT) baseline level")
+    ne_base: float = setting(0.3, gt=0.0, le=1.0, doc="noradrenaline (NE) baseline level")
+    ach_base: float = setting(0.3, gt=0.0, le=1.0, doc="acetylcholine (ACh) baseline level")
+    da_tau: float = setting(0.5, gt=0.0, doc="s, DA follows its target")
+    serotonin_tau: float = setting(5.0, gt=0.0, doc="s, 5-HT follows its target (mood is slow)")
+    ne_tau: float = setting(0.2, gt=0.0, doc="s, NE follows its target")
+    ach_tau: float = setting(0.5, gt=0.0, doc="s, ACh follows its target")
+    da_reward: float = setting(0.3, ge=0.0, doc="DA per unit of reward marker")
+    da_threat: float = setting(0.3, ge=0.0, doc="DA lost per unit of threat marker")
+    da_td: float = setting(0.5, ge=0.0, doc="DA per unit of the critic's TD error (phasic dopamine)")
+    serotonin_calm: float = setting(0.3, ge=0.0, doc="5-HT per unit of calm marker")
+    serotonin_threat: float = setting(0.3, ge=0.0, doc="5-HT lost per unit of threat marker")
+    ne_threat: float = setting(0.5, ge=0.0, doc="NE per unit of threat marker")
+    ne_novelty: float = setting(0.3, ge=0.0, doc="NE per unit of novelty")
+    ne_conflict: float = setting(0.3, ge=0.0, doc="NE per unit of consistency conflict")
+    ach_novelty: float = setting(0.5, ge=0.0, doc="ACh per unit of novelty")
+    ach_conflict: float = setting(0.3, ge=0.0, doc="ACh per unit of consistency conflict")
+    ach_concept: float = setting(0.2, ge=0.0, doc="ACh per unit of concept novelty (an unrecognised spike pattern)")
+    noise_gain: float = setting(1.0, ge=0.0, doc="exploration noise scale = 1 + noise_gain·(NE − ne_base) …")
+    noise_min: float = setting(0.5, gt=0.0, le=1.0, doc="… clipped to [noise_min, noise_max]")
+    noise_max: float = setting(1.5, ge=1.0, doc="upper clip of the exploration noise scale")
 
 
 @dataclass(frozen=True)
 class CouplingsConfig:
     """The couplings the paper names as missing (§6.1, §7)."""
 
-    dopamine_learning_rate: bool = False  # η_eff = η · clip(DA / da_base, 0, dopamine_max) (needs steps 11, 15)
-    dopamine_max: float = 2.0
-    confidence_exploration: bool = False  # exploration noise × (floor + (1 − floor)·confidence) (needs step 8)
-    confidence_floor: float = 0.3
+    dopamine_learning_rate: bool = setting(
+        False, doc="η_eff = η · clip(DA / da_base, 0, dopamine_max) (needs steps 11, 15)"
+    )
+    dopamine_max: float = setting(2.0, gt=0.0, doc="upper clip of DA / da_base in η_eff")
+    confidence_exploration: bool = setting(
+        False, doc="exploration noise × (floor + (1 − floor)·confidence) (needs step 8)"
+    )
+    confidence_floor: float = setting(0.3, ge=0.0, le=1.0, doc="floor of the confidence factor on exploration noise")
 
 
 @dataclass(frozen=True)
@@ -631,9 +794,9 @@ class BrainConfig:
 class LogConfig:
     """What the FLOG log records and how often."""
 
-    physics_every: int = 10  # steps between creature physics snapshots (paper: 10)
-    stats_every: int = 1000  # steps between training-stats frames (paper: 1,000)
-    checkpoint: bool = True  # write a brain checkpoint at the end of the run
+    physics_every: int = setting(10, ge=1, le=SEED_MAX, doc="steps between creature physics snapshots (paper: 10)")
+    stats_every: int = setting(1000, ge=1, le=SEED_MAX, doc="steps between training-stats frames (paper: 1,000)")
+    checkpoint: bool = setting(True, doc="write a brain checkpoint at the end of the run")
 
 
 @dataclass(frozen=True)
@@ -644,28 +807,28 @@ class PPOConfig:
     every other setting at the library default; those defaults are the values below.
     """
 
-    learning_rate: float = 3e-4
-    clip_range: float = 0.2
-    batch_size: int = 64  # minibatch size
-    n_steps: int = 2048  # environment steps per policy update
-    n_epochs: int = 10  # passes over each rollout
-    gamma: float = 0.99
-    gae_lambda: float = 0.95
-    ent_coef: float = 0.0
-    vf_coef: float = 0.5
-    max_grad_norm: float = 0.5
-    net_width: int = 64  # units per hidden layer of the policy and the value network (tanh)
-    net_depth: int = 2  # hidden layers of each
-    log_std_init: float = 0.0  # initial log standard deviation of the Gaussian policy
+    learning_rate: float = setting(3e-4, gt=0.0, le=1.0, doc="Adam learning rate (paper: 3e-4)")
+    clip_range: float = setting(0.2, gt=0.0, le=1.0, doc="PPO clip range ε (paper: 0.2)")
+    batch_size: int = setting(64, ge=1, le=10_000_000, doc="minibatch size (paper: 64)")
+    n_steps: int = setting(2048, ge=1, le=10_000_000, doc="environment steps per policy update (paper: 2048)")
+    n_epochs: int = setting(10, ge=1, le=10_000, doc="passes over each rollout")
+    gamma: float = setting(0.99, ge=0.0, le=1.0, doc="discount factor")
+    gae_lambda: float = setting(0.95, ge=0.0, le=1.0, doc="λ of generalised advantage estimation")
+    ent_coef: float = setting(0.0, ge=0.0, doc="entropy bonus coefficient")
+    vf_coef: float = setting(0.5, ge=0.0, doc="value-loss coefficient")
+    max_grad_norm: float = setting(0.5, gt=0.0, doc="largest gradient norm (clipped)")
+    net_width: int = setting(64, ge=1, le=4096, doc="units per hidden layer of the policy and the value network (tanh)")
+    net_depth: int = setting(2, ge=1, le=64, doc="hidden layers of each")
+    log_std_init: float = setting(0.0, ge=-20.0, le=20.0, doc="initial log standard deviation of the Gaussian policy")
 
 
 @dataclass(frozen=True)
 class RunConfig:
     """One run: a body on a terrain driven by a brain configuration for a number of steps."""
 
-    config: str = "B"  # preset (A | B | C) or baseline (ppo)
-    steps: int = 10_000  # simulation steps (5 ms each)
-    seed: int = 0  # seeds every random draw of the run
+    config: str = setting("B", choices=_config_names, doc="preset (A | B | C) or baseline (ppo)")
+    steps: int = setting(10_000, ge=1, le=SEED_MAX, doc="simulation steps (5 ms each)")
+    seed: int = setting(0, ge=0, le=SEED_MAX, doc="seeds every random draw of the run")
     body: BodyConfig = field(default_factory=BodyConfig)
     terrain: TerrainConfig = field(default_factory=TerrainConfig)
     env: EnvConfig = field(default_factory=EnvConfig)
@@ -679,40 +842,58 @@ class RunConfig:
 class PlotConfig:
     """`flocke plot`: the PNG figures of a run."""
 
-    dpi: int = 120  # resolution of the PNGs
-    width_in: float = 10.0  # figure width (inches)
-    panel_height_in: float = 2.4  # height of one panel (inches)
-    smooth_s: float = 1.0  # s, moving-average window over the physics-snapshot velocity
-    spike_bin_s: float = 0.01  # s, bin width of the population-rate traces under the raster
+    dpi: int = setting(120, ge=20, le=1200, doc="resolution of the PNGs")
+    width_in: float = setting(10.0, gt=0.0, le=100.0, doc="inches, figure width")
+    panel_height_in: float = setting(2.4, gt=0.0, le=100.0, doc="inches, height of one panel")
+    smooth_s: float = setting(1.0, gt=0.0, doc="s, moving-average window over the physics-snapshot velocity")
+    spike_bin_s: float = setting(0.01, gt=0.0, doc="s, bin width of the population-rate traces under the raster")
 
 
 @dataclass(frozen=True)
 class ReplayConfig:
     """`flocke replay`: video of a run rebuilt from its log's physics snapshots."""
 
-    width: int = 960  # frame width (pixels, even)
-    height: int = 540  # frame height (pixels, even)
-    fps: float | None = None  # frames per second (None = real time at every=1: 1 / (dt · physics_every))
-    every: int = 1  # render every Nth physics snapshot
-    shadows: bool = True  # shadow pass (software GL: about half the frame time)
-    reflections: bool = True  # floor reflection pass
-    shadow_size: int = 2048  # pixels per side of the shadow map (MuJoCo's default 4096 costs a third more)
-    multisample: int = 4  # multisample anti-aliasing samples (0 = off, about twice as fast in software GL)
-    terrain_margin: float = 10.0  # m of heightfield rendered around the path (the rest of the relief is not drawn)
-    quality: int = 6  # imageio-ffmpeg quality, 0 (worst) … 10 (best); 6 ≈ x264 CRF 20
-    preset: str = "veryfast"  # x264 preset: veryfast encodes 2.5x cheaper than medium at ~10 % more bytes
+    width: int = setting(960, ge=16, le=4096, multiple_of=2, doc="pixels, frame width")
+    height: int = setting(540, ge=16, le=4096, multiple_of=2, doc="pixels, frame height")
+    fps: float | None = setting(
+        None, gt=0.0, le=240.0, doc="frames per second (None = real time at every=1: 1 / (dt · physics_every))"
+    )
+    every: int = setting(1, ge=1, le=SEED_MAX, doc="render every Nth physics snapshot")
+    shadows: bool = setting(True, doc="shadow pass (software GL: about half the frame time)")
+    reflections: bool = setting(True, doc="floor reflection pass")
+    shadow_size: int = setting(
+        2048, ge=64, le=16384, doc="pixels per side of the shadow map (MuJoCo's default 4096 costs a third more)"
+    )
+    multisample: int = setting(
+        4, ge=0, le=16, doc="multisample anti-aliasing samples (0 = off, about twice as fast in software GL)"
+    )
+    terrain_margin: float = setting(
+        10.0, ge=0.0, doc="m of heightfield rendered around the path (the rest of the relief is not drawn)"
+    )
+    quality: int = setting(6, ge=0, le=10, doc="imageio-ffmpeg quality, 0 (worst) … 10 (best); 6 ≈ x264 CRF 20")
+    preset: str = setting(
+        "veryfast",
+        choices=X264_PRESETS,
+        doc="x264 preset: veryfast encodes 2.5x cheaper than medium at ~10 % more bytes",
+    )
 
 
 @dataclass(frozen=True)
 class DashboardConfig:
     """`flocke dashboard`: the local web page of runs and sweeps."""
 
-    host: str = "127.0.0.1"  # bind address (loopback only unless explicitly allowed)
-    port: int = 8765
-    max_points: int = 1000  # points per series in a JSON answer (longer series are downsampled)
-    max_spikes: int = 20_000  # spikes per raster in a JSON answer (more are thinned evenly)
-    poll_s: float = 2.0  # s between the page's polls of a run still being written
-    live_s: float = 120.0  # s: a run without summary.json counts as running if its log changed this recently
+    host: str = setting("127.0.0.1", doc="bind address (loopback only unless explicitly allowed)")
+    port: int = setting(8765, ge=0, le=65535, doc="TCP port (0 = any free port)")
+    max_points: int = setting(
+        1000, ge=4, le=10_000_000, doc="points per series in a JSON answer (longer series are downsampled)"
+    )
+    max_spikes: int = setting(
+        20_000, ge=1, le=100_000_000, doc="spikes per raster in a JSON answer (more are thinned evenly)"
+    )
+    poll_s: float = setting(2.0, gt=0.0, doc="s between the page's polls of a run still being written")
+    live_s: float = setting(
+        120.0, gt=0.0, doc="s: a run without summary.json counts as running if its log changed this recently"
+    )
 
 
 # The cognitive steps of B and those only C adds (paper §3.7: "Steps 1–6 and 15 run in every seed

@@ -10,74 +10,71 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import math
 import tomllib
-import types
-import typing
 from pathlib import Path
 from typing import Any
 
+from flocke.config import schema
 from flocke.config.defaults import (
     COGNITION_B,
     COGNITION_C,
-    POPULATION_NAMES,
+    STEERING_MODES,
     BrainConfig,
     ConfigError,
     RunConfig,
     SensoryConfig,
+    SNNConfig,
     config_changes,
 )
 
+__all__ = ["STEERING_MODES", "from_dict", "load_config_file", "network_estimate", "override", "resolve", "to_dict",
+           "validate"]  # fmt: skip
+
 
 def to_dict(cfg: Any) -> dict:
-    """A plain, JSON-ready nested dict of a config dataclass."""
-    return dataclasses.asdict(cfg)
+    """A plain, JSON-ready nested dict of a config dataclass; raises `ConfigError` for a value that is
+    not a finite number where one is needed (standard JSON has no NaN or infinity)."""
+    out = dataclasses.asdict(cfg)
+    _check_finite(out, "")
+    return out
 
 
-def _field_types(cls: type) -> dict[str, Any]:
-    return typing.get_type_hints(cls)
+def _check_finite(tree: dict, prefix: str) -> None:
+    for k, v in tree.items():
+        if isinstance(v, dict):
+            _check_finite(v, f"{prefix}{k}.")
+        elif isinstance(v, float | list | tuple):
+            for x in v if isinstance(v, list | tuple) else (v,):
+                if isinstance(x, float) and not math.isfinite(x):
+                    raise ConfigError(f"{prefix}{k}: {schema.show(v)} is not a finite number")
 
 
-def _coerce(value: Any, tp: Any, key: str) -> Any:
-    """Checks ``value`` against the annotation ``tp`` (int, float, bool, str, X | None)."""
-    origin = typing.get_origin(tp)
-    if origin in (typing.Union, types.UnionType):
-        args = typing.get_args(tp)
-        if value is None and type(None) in args:
-            return None
-        for a in args:
-            if a is type(None):
-                continue
-            try:
-                return _coerce(value, a, key)
-            except ConfigError:
-                pass
-        raise ConfigError(f"{key}: {value!r} is not a valid {tp}")
-    if origin is tuple:  # tuple[float, ...]: a list of equal-typed numbers
-        (item, *_) = typing.get_args(tp)
-        if not isinstance(value, list | tuple):
-            raise ConfigError(f"{key}: expected a list, got {value!r}")
-        return tuple(_coerce(v, item, key) for v in value)
-    if tp is bool:
-        if isinstance(value, bool):
-            return value
-        raise ConfigError(f"{key}: expected true/false, got {value!r}")
-    if tp is int:
-        if isinstance(value, int) and not isinstance(value, bool):
-            return value
-        raise ConfigError(f"{key}: expected an integer, got {value!r}")
-    if tp is float:
-        if isinstance(value, int | float) and not isinstance(value, bool):
-            return float(value)
-        raise ConfigError(f"{key}: expected a number, got {value!r}")
-    if tp is str:
-        if isinstance(value, str):
-            return value
-        raise ConfigError(f"{key}: expected a string, got {value!r}")
-    raise ConfigError(f"{key}: unsupported type {tp}")
+def _nest(changes: Any, prefix: str) -> dict[str, Any]:
+    """Dotted and nested keys of ``changes`` merged into one level of nesting (a new dict)."""
+    if not isinstance(changes, dict):
+        raise ConfigError(f"{prefix.rstrip('.') or 'configuration'}: {schema.show(changes)} is not a table of settings")
+    nested: dict[str, Any] = {}
+    for k, v in changes.items():
+        if not isinstance(k, str):
+            raise ConfigError(f"{prefix}{schema.show(k)}: a configuration key must be a string")
+        head, _, rest = k.partition(".")
+        if rest:
+            if head not in nested:
+                nested[head] = {}
+            elif not isinstance(nested[head], dict):
+                raise ConfigError(f"{prefix}{head}: conflicting values")
+            nested[head] = {**nested[head], rest: v}
+        elif isinstance(v, dict) and isinstance(nested.get(head), dict):
+            nested[head] = {**nested[head], **v}
+        else:
+            nested[head] = v
+    return nested
 
 
 def override(cfg: Any, changes: dict[str, Any], prefix: str = "") -> Any:
-    """A copy of ``cfg`` with nested ``changes`` applied; unknown keys raise `ConfigError`.
+    """A copy of ``cfg`` with nested ``changes`` applied; an unknown key, or a value its setting does
+    not allow (`flocke.config.schema`), raises `ConfigError` naming it.
 
     Args:
         cfg: a config dataclass instance.
@@ -85,98 +82,173 @@ def override(cfg: Any, changes: dict[str, Any], prefix: str = "") -> Any:
             (``{"brain.cpg.gait": "trot"}``).
         prefix: key path used in error messages.
     """
-    nested: dict[str, Any] = {}
-    for k, v in changes.items():
-        head, _, rest = k.partition(".")
-        if rest:
-            nested.setdefault(head, {})
-            if not isinstance(nested[head], dict):
-                raise ConfigError(f"{prefix}{head}: conflicting values")
-            nested[head][rest] = v
-        elif isinstance(v, dict) and isinstance(nested.get(head), dict):
-            nested[head].update(v)
-        else:
-            nested[head] = v
-    types_ = _field_types(type(cfg))
+    nested = _nest(changes, prefix)
+    types_ = schema.field_types(type(cfg))
+    specs = schema.field_specs(type(cfg))
     updates = {}
     for k, v in nested.items():
         key = f"{prefix}{k}"
         if k not in types_:
-            raise ConfigError(f"unknown configuration key {key!r}")
+            raise ConfigError(f"unknown configuration key {schema.show(key, 120)}")
         cur = getattr(cfg, k)
         if dataclasses.is_dataclass(cur):
             if not isinstance(v, dict):
-                raise ConfigError(f"{key}: expected a table of settings, got {v!r}")
+                raise ConfigError(f"{key}: {schema.show(v)} is not a table of settings")
             updates[k] = override(cur, v, key + ".")
         else:
-            updates[k] = _coerce(v, types_[k], key)
+            updates[k] = schema.coerce(v, types_[k], specs[k], key)
     return dataclasses.replace(cfg, **updates)
 
 
 def load_config_file(path: str | Path) -> dict[str, Any]:
-    """Reads a TOML or JSON file of overrides (a nested table)."""
+    """Reads a TOML or JSON file of overrides (a nested table); any unreadable or malformed content
+    raises `ConfigError` naming the file."""
     p = Path(path)
+    name = repr(str(p))
     if not p.is_file():
-        raise ConfigError(f"config file {str(p)!r} does not exist")
-    text = p.read_text(encoding="utf-8")
+        raise ConfigError(f"config file {name} does not exist")
+    try:
+        raw = p.read_bytes()
+    except OSError as e:
+        raise ConfigError(f"cannot read config file {name}: {e.strerror or e}") from None
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as e:
+        raise ConfigError(
+            f"config file {name} is not UTF-8 text (byte 0x{raw[e.start]:02x} at offset {e.start})"
+        ) from None
     try:
         data = json.loads(text) if p.suffix.lower() == ".json" else tomllib.loads(text)
     except (tomllib.TOMLDecodeError, json.JSONDecodeError) as e:
-        raise ConfigError(f"config file {str(p)!r} is malformed: {e}") from None
+        raise ConfigError(f"config file {name} is malformed: {e}") from None
+    except RecursionError:
+        raise ConfigError(f"config file {name} is nested too deeply") from None
     if not isinstance(data, dict):
-        raise ConfigError(f"config file {str(p)!r} must hold a table of settings")
+        raise ConfigError(f"config file {name} must hold a table of settings")
     return data
 
 
 def validate(cfg: RunConfig) -> RunConfig:
-    """Checks the values a run needs; raises `ConfigError` naming the first bad one."""
-    from flocke.body.registry import body_names
+    """Checks every value against its setting's schema, then the relations between settings and the
+    memory the network needs; raises `ConfigError` naming the first bad one."""
     from flocke.body.terrain import make_terrain
 
-    config_changes(cfg.config)
-    if cfg.body.name not in body_names():
-        raise ConfigError(f"unknown body {cfg.body.name!r} (known: {', '.join(body_names())})")
-    if cfg.steps <= 0:
-        raise ConfigError(f"steps must be a positive integer, got {cfg.steps}")
+    if not isinstance(cfg, RunConfig):
+        raise ConfigError(f"expected a RunConfig, got {schema.show(cfg)}")
+    schema.check_tree(cfg)
     try:
         make_terrain(cfg.terrain.name, cfg.terrain.difficulty, 0)
     except ValueError as e:
-        raise ConfigError(str(e)) from None
-    if cfg.brain.cpg.gait not in ("walk", "trot"):
-        raise ConfigError(f"unknown gait {cfg.brain.cpg.gait!r} (known: walk, trot)")
-    if cfg.env.auto_reset_steps is not None and cfg.env.auto_reset_steps < 0:
-        raise ConfigError(f"env.auto_reset_steps must be >= 0, got {cfg.env.auto_reset_steps}")
-    if cfg.log.physics_every <= 0 or cfg.log.stats_every <= 0:
-        raise ConfigError("log.physics_every and log.stats_every must be positive")
+        raise ConfigError(f"terrain.difficulty: {e}") from None
     g = cfg.brain.gate
-    if not 0.0 <= g.w_min < g.w_max <= 1.0:
-        raise ConfigError(f"gate weights need 0 <= w_min < w_max <= 1, got {g.w_min}, {g.w_max}")
+    if not g.w_min < g.w_max:
+        raise ConfigError(f"brain.gate needs w_min < w_max, got {g.w_min}, {g.w_max}")
     _validate_sensory(cfg.env.sensory)
+    d = cfg.brain.behavior.drives
+    if not d.survival_upright_danger < d.survival_upright_safe:
+        raise ConfigError(
+            "brain.behavior.drives needs survival_upright_danger < survival_upright_safe, got "
+            f"{d.survival_upright_danger}, {d.survival_upright_safe}"
+        )
     pl = cfg.brain.behavior.planner
     for name in ("survival", "fatigue", "sniff", "trot"):
         if getattr(pl, f"{name}_exit") > getattr(pl, f"{name}_enter"):
             raise ConfigError(f"brain.behavior.planner.{name}_exit must not exceed {name}_enter (hysteresis)")
-    if cfg.brain.behavior.steering.mode not in STEERING_MODES:
-        raise ConfigError(
-            f"unknown steering mode {cfg.brain.behavior.steering.mode!r} (known: {', '.join(STEERING_MODES)})"
-        )
     _validate_cognition(cfg.brain)
     p = cfg.ppo
-    for name in ("n_steps", "batch_size", "n_epochs", "net_width", "net_depth"):
-        if getattr(p, name) <= 0:
-            raise ConfigError(f"ppo.{name} must be a positive integer, got {getattr(p, name)}")
     if p.batch_size > p.n_steps:
         raise ConfigError(f"ppo.batch_size ({p.batch_size}) must not exceed ppo.n_steps ({p.n_steps})")
-    if p.learning_rate <= 0 or p.clip_range <= 0:
-        raise ConfigError("ppo.learning_rate and ppo.clip_range must be positive")
+    _validate_network(cfg)
     return cfg
 
 
-STEERING_MODES = ("snn_input", "post_cerebellar")
+# the largest network a configuration may ask for: its estimated peak memory (`network_estimate`)
+NETWORK_MEMORY_LIMIT = 8 * 2**30
+# bytes per synapse while the wiring is drawn and compiled (indices, weights, CSR and CSC copies, traces)
+_BYTES_PER_SYNAPSE = 100
+# bytes per neuron of state (membrane, recovery, current, traces, noise, counts)
+_BYTES_PER_NEURON = 200
+# bytes per population pair of the largest projection while it is drawn (a float64 matrix and its mask)
+_BYTES_PER_PAIR = 10
+_SIZE_KEYS = ("neurons_per_channel", "hidden_ratio", "actor_pool", "critic_neurons", "purkinje_pool", "dcn_pool",
+              "inhibitory_fraction", "connectivity", "spike_window_steps")  # fmt: skip
+
+
+@dataclasses.dataclass(frozen=True)
+class NetworkEstimate:
+    """What a configuration's spiking network will hold, computed from its layout before anything is built.
+
+    Attributes:
+        populations: neurons per population (`flocke.neural.network.layout` order).
+        neurons: all neurons.
+        synapses: the expected number of synapses (connectivity × connected pairs).
+        bytes: estimated peak memory while the network is built and run.
+    """
+
+    populations: dict[str, int]
+    neurons: int
+    synapses: int
+    bytes: int
+
+
+def network_estimate(cfg: RunConfig) -> NetworkEstimate:
+    """The size of ``cfg``'s spiking network: its layout for the body's sensor channels and joints
+    (without building the body), the expected synapses and the peak memory they need."""
+    from flocke.body.sensory import SensoryObservation
+    from flocke.neural.encoding import PROPRIO_CHANNELS
+    from flocke.neural.network import PROJECTIONS, layout
+
+    brain = cfg.brain
+    steer = brain.behavior.enabled and brain.behavior.steering.mode == "snn_input"
+    n_channels = len(PROPRIO_CHANNELS) + (SensoryObservation.size if cfg.env.sensory.enabled else 0) + int(steer)
+    n_joints = _N_JOINTS
+    pops = {p.name: p.size for p in layout(brain.snn, n_channels, n_joints)}
+    synapses, largest = 0.0, 0
+    for pr in PROJECTIONS:
+        pairs = pops[pr.pre] * pops[pr.post]
+        largest = max(largest, pairs)
+        synapses += brain.snn.connectivity * (pairs / (2 * n_joints) if pr.topographic else pairs)
+    neurons = sum(pops.values())
+    spikes = brain.snn.spike_window_steps * neurons * 4  # the spike recording buffer (two int32 per spike, ½ per step)
+    total = int(synapses) * _BYTES_PER_SYNAPSE + neurons * _BYTES_PER_NEURON + largest * _BYTES_PER_PAIR + spikes
+    return NetworkEstimate(pops, neurons, int(synapses), total)
+
+
+_N_JOINTS = 12  # every registered body is a quadruped with 12 actuated joints (the encoder's q0…q11)
+
+
+def _validate_network(cfg: RunConfig) -> None:
+    """Every population non-empty and the whole network within `NETWORK_MEMORY_LIMIT`."""
+    est = network_estimate(cfg)
+    s, base = cfg.brain.snn, SNNConfig()
+    grown = max(_SIZE_KEYS, key=lambda k: getattr(s, k) / getattr(base, k))
+    empty = [name for name, n in est.populations.items() if n < 1]
+    if empty:
+        raise ConfigError(
+            f"brain.snn: population {empty[0]} would be empty with these sizes "
+            f"({', '.join(f'{k} = {getattr(s, k)}' for k in _SIZE_KEYS if getattr(s, k) != getattr(base, k))})"
+        )
+    if est.bytes > NETWORK_MEMORY_LIMIT:
+        raise ConfigError(
+            f"brain.snn.{grown}: {schema.show(getattr(s, grown))} makes a network of about "
+            f"{_count(est.neurons)} neurons and {_count(est.synapses)} synapses that would need "
+            f"about {_gib(est.bytes)} of memory "
+            f"(the limit is {_gib(NETWORK_MEMORY_LIMIT)})"
+        )
+
+
+def _count(n: int) -> str:
+    return f"{n:,}" if n < 10**12 else f"{n:.1e}"
+
+
+def _gib(n: float) -> str:
+    if n >= 2**70:
+        return f"{n / 2**30:.1e} GiB"
+    return f"{n / 2**30:,.1f} GiB" if n >= 2**30 else f"{n / 2**20:,.0f} MiB"
 
 
 def _validate_cognition(brain: BrainConfig) -> None:
-    """Dependencies between the cognitive steps and the ranges the paper fixes."""
+    """Dependencies between the cognitive steps and between their sizes (ranges are the schema's)."""
     c = brain.cognition
     on = {name for name in COGNITION_B + COGNITION_C if getattr(c, name).enabled}
     needs = {
@@ -198,73 +270,24 @@ def _validate_cognition(brain: BrainConfig) -> None:
     network_steps = on & {"workspace", "rstdp", "synaptogenesis", "hebbian", "dream"}
     if network_steps and not brain.snn.driven:
         raise ConfigError(f"brain.cognition.{sorted(network_steps)[0]} needs a driven network (brain.snn.driven)")
-    r = c.combined_reward
-    for k in ("lambda_curiosity", "lambda_empowerment", "lambda_drive", "lambda_valence"):
-        if not 0.0 <= getattr(r, k) <= 0.3:
-            raise ConfigError(
-                f"brain.cognition.combined_reward.{k} must be in [0, 0.3] (paper §3.9.5), got {getattr(r, k)!r}"
-            )
-    positive = {
-        "memory.capacity": c.memory.capacity,
-        "memory.episode_ticks": c.memory.episode_ticks,
-        "memory.retrieve_every": c.memory.retrieve_every,
-        "world_model.hidden": c.world_model.hidden,
-        "workspace.broadcast_pool": c.workspace.broadcast_pool,
-        "synaptogenesis.window_ticks": c.synaptogenesis.window_ticks,
-        "synaptogenesis.capacity": c.synaptogenesis.capacity,
-        "synaptogenesis.candidates": c.synaptogenesis.candidates,
-        "synaptogenesis.min_recurrence": c.synaptogenesis.min_recurrence,
-        "hebbian.samples": c.hebbian.samples,
-        "dream.interval": c.dream.interval,
-        "dream.n_replay": c.dream.n_replay,
-        "dream.seq_len": c.dream.seq_len,
-        "combined_reward.empowerment_every": c.combined_reward.empowerment_every,
-        "pci.every": c.pci.every,
-    }
-    for k, v in positive.items():
-        if v <= 0:
-            raise ConfigError(f"brain.cognition.{k} must be positive, got {v}")
     if c.dream.seq_len > c.memory.episode_ticks:
-        raise ConfigError("brain.cognition.dream.seq_len must not exceed memory.episode_ticks")
-    sy = c.synaptogenesis
-    if sy.signature_dims <= 0 or not sy.populations or not 0.0 < sy.match_cosine < 1.0:
-        raise ConfigError("brain.cognition.synaptogenesis needs populations, signature_dims > 0, 0 < match_cosine < 1")
-    unknown = [p for p in sy.populations if p not in POPULATION_NAMES]
-    if unknown:
-        raise ConfigError(f"brain.cognition.synaptogenesis.populations: unknown population {unknown[0]!r}")
-    if not 1 <= c.pci.window_ticks <= 62:
-        raise ConfigError("brain.cognition.pci.window_ticks must be in 1…62")
-    if not 0.0 < c.pci.pulse_fraction <= 1.0:
-        raise ConfigError("brain.cognition.pci.pulse_fraction must be in (0, 1]")
-    w = c.workspace
-    for k in ("mod_sensory", "mod_motor", "mod_predictive", "mod_error", "mod_memory"):
-        if len(getattr(w, k)) != 5:
-            raise ConfigError(
-                f"brain.cognition.workspace.{k} needs 5 gains (arousal, −valence, +valence, survival, exploration)"
-            )
-    n = c.neuromodulation
-    if min(n.da_base, n.serotonin_base, n.ne_base, n.ach_base) <= 0.0:
-        raise ConfigError("brain.cognition.neuromodulation base levels must be positive")
-    if not 0.0 < n.noise_min <= 1.0 <= n.noise_max:
-        raise ConfigError("brain.cognition.neuromodulation needs 0 < noise_min <= 1 <= noise_max")
-    if not 0.0 <= c.couplings.confidence_floor <= 1.0:
-        raise ConfigError("brain.cognition.couplings.confidence_floor must be in [0, 1]")
+        raise ConfigError(
+            f"brain.cognition.dream.seq_len ({c.dream.seq_len}) must not exceed "
+            f"brain.cognition.memory.episode_ticks ({c.memory.episode_ticks})"
+        )
 
 
 def _validate_sensory(s: SensoryConfig) -> None:
-    if not 0.0 < s.spawn_min <= s.spawn_max < s.respawn_distance:
+    if not s.spawn_min <= s.spawn_max < s.respawn_distance:
         raise ConfigError(
             f"env.sensory needs 0 < spawn_min <= spawn_max < respawn_distance, got "
             f"{s.spawn_min}, {s.spawn_max}, {s.respawn_distance}"
         )
-    if s.found_radius <= 0.0 or s.found_approach < 0.0:
-        raise ConfigError("env.sensory.found_radius must be > 0 and found_approach >= 0")
-    if not 0.0 < s.sound_interval_min <= s.sound_interval_max:
-        raise ConfigError("env.sensory needs 0 < sound_interval_min <= sound_interval_max")
-    if not 0.0 <= s.sound_informative <= 1.0:
-        raise ConfigError(f"env.sensory.sound_informative must be in [0, 1], got {s.sound_informative}")
-    if min(s.plume_length, s.plume_width, s.plume_switch_tau, s.sound_tau) <= 0.0 or s.plume_spread < 0.0:
-        raise ConfigError("env.sensory plume and sound time/length constants must be positive")
+    if not s.sound_interval_min <= s.sound_interval_max:
+        raise ConfigError(
+            f"env.sensory needs sound_interval_min <= sound_interval_max, got "
+            f"{s.sound_interval_min}, {s.sound_interval_max}"
+        )
 
 
 def resolve(config: str | None = None, file: str | Path | None = None, **flags: Any) -> RunConfig:
@@ -280,8 +303,8 @@ def resolve(config: str | None = None, file: str | Path | None = None, **flags: 
     preset = config_changes(letter)
     from flocke.body.registry import CONFIG_DEFAULTS
 
-    body = flags.get("body.name") or (file_changes.get("body") or {}).get("name") or RunConfig().body.name
-    cfg = override(RunConfig(), CONFIG_DEFAULTS.get(body, {}))
+    body = flags.get("body.name") or _dotted(file_changes, "body.name") or RunConfig().body.name
+    cfg = override(RunConfig(), CONFIG_DEFAULTS.get(body, {}) if isinstance(body, str) else {})
     cfg = override(cfg, preset)
     cfg = override(cfg, file_changes)
     cfg = override(cfg, {k: v for k, v in flags.items() if v is not None})
@@ -289,6 +312,17 @@ def resolve(config: str | None = None, file: str | Path | None = None, **flags: 
     return validate(cfg)
 
 
+def _dotted(changes: dict[str, Any], key: str) -> Any:
+    """The value ``changes`` gives dotted ``key`` (nested or dotted), or None; never raises."""
+    head, _, rest = key.partition(".")
+    for k, v in changes.items():
+        if k == key:
+            return v
+        if k == head and isinstance(v, dict) and rest:
+            return _dotted(v, rest)
+    return None
+
+
 def from_dict(data: dict) -> RunConfig:
-    """Rebuilds a `RunConfig` from `to_dict` output (e.g. a run's ``config.json``)."""
+    """Rebuilds a `RunConfig` from `to_dict` output (e.g. a run's ``config.json``), validated."""
     return validate(override(RunConfig(), data))
