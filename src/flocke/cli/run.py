@@ -18,16 +18,41 @@ def add_parser(sub, name: str) -> None:
         description="Train one creature (one continuous life) and write config.json, "
         "log.flog, summary.json and a checkpoint into a run directory.",
     )
+    add_config_flags(p)
+    p.add_argument("--out", type=Path, help="run directory (default runs/<body>-<config><terrain>-s<seed>-<time>)")
+    p.add_argument("--force", action="store_true", help="overwrite a non-empty output directory")
+    p.set_defaults(handler=main)
+
+
+def add_config_flags(p) -> None:
+    """The flags that choose a run's configuration (shared by ``flocke run`` and ``flocke config show``)."""
     p.add_argument("--body", help="go2 | bommel (default go2)")
     p.add_argument("--config", help="A | B | C (paper §4.2) or ppo (the PPO baseline, §4.3); default B")
     p.add_argument("--terrain", help="flat | hilly")
     p.add_argument("--difficulty", type=float, help="terrain difficulty (default: flat 0.0, hilly 0.3)")
     p.add_argument("--steps", type=int, help="simulation steps of 5 ms (default 10000)")
     p.add_argument("--seed", type=int, help="seed of every random draw (default 0)")
-    p.add_argument("--out", type=Path, help="run directory (default runs/<body>-<config><terrain>-s<seed>-<time>)")
     p.add_argument("--config-file", type=Path, help="TOML or JSON file of configuration overrides")
-    p.add_argument("--force", action="store_true", help="overwrite a non-empty output directory")
-    p.set_defaults(handler=main)
+
+
+def resolve_flags(args: argparse.Namespace):
+    """The configuration the flags of `add_config_flags` choose, validated; `UsageError` if it is bad."""
+    from flocke.cli import UsageError
+
+    try:
+        return resolve(
+            args.config,
+            args.config_file,
+            **{
+                "body.name": args.body,
+                "terrain.name": args.terrain,
+                "terrain.difficulty": args.difficulty,
+                "steps": args.steps,
+                "seed": args.seed,
+            },
+        )
+    except ConfigError as e:
+        raise UsageError(str(e)) from None
 
 
 def default_out(cfg) -> Path:
@@ -41,20 +66,7 @@ def main(args: argparse.Namespace) -> int:
     from flocke.cli import UsageError
     from flocke.train import train
 
-    try:
-        cfg = resolve(
-            args.config,
-            args.config_file,
-            **{
-                "body.name": args.body,
-                "terrain.name": args.terrain,
-                "terrain.difficulty": args.difficulty,
-                "steps": args.steps,
-                "seed": args.seed,
-            },
-        )
-    except ConfigError as e:
-        raise UsageError(str(e)) from None
+    cfg = resolve_flags(args)
     if cfg.config == "ppo":
         from flocke.experiments.ppo import check_available
         from flocke.extras import MissingExtra

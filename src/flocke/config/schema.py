@@ -97,6 +97,8 @@ def field_specs(cls: type) -> dict[str, Spec | None]:
 
 # --------------------------------------------------------------------------- describing a setting
 def _num(x: float) -> str:
+    if x == 2**63 - 1:
+        return "2^63−1"
     if isinstance(x, int) or (float(x).is_integer() and abs(x) < 1e15):
         return str(int(x))
     return f"{x:.6g}"
