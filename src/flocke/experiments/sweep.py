@@ -192,10 +192,10 @@ class Sweep:
                 raise ConfigError(f"{name} lists a value twice: {', '.join(values)}")
         if not self.seeds:
             raise ConfigError("the sweep needs at least one seed")
-        if len(set(self.seeds)) != len(self.seeds):
-            raise ConfigError(f"seeds list a value twice: {', '.join(map(str, self.seeds))}")
         if any(not isinstance(s, int) or isinstance(s, bool) or s < 0 for s in self.seeds):
             raise ConfigError(f"seeds must be non-negative integers, got {list(self.seeds)}")
+        if len(set(self.seeds)) != len(self.seeds):
+            raise ConfigError(f"seeds list a value twice: {', '.join(map(str, self.seeds))}")
         _, missing = available(self.configs)
         if missing:
             raise ConfigError(
@@ -316,6 +316,8 @@ def sweep_from_dict(data: dict[str, Any], source: str = "sweep file") -> Sweep:
             raise ConfigError(f"{source}: overrides must be a table")
         kw["overrides"] = _frozen(data["overrides"])
     ablations = []
+    if not isinstance(data.get("ablation", []), list):
+        raise ConfigError(f"{source}: ablation must be a list of tables ([[ablation]])")
     for i, a in enumerate(data.get("ablation", [])):
         if not isinstance(a, dict):
             raise ConfigError(f"{source}: [[ablation]] {i + 1} must be a table")
