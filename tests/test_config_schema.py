@@ -420,3 +420,12 @@ def test_the_configuration_reference_is_up_to_date():
     assert page.read_text(encoding="utf-8") == markdown(), f"docs/configuration.md is out of date: run `{DOC_COMMAND}`"
     for s in schema.settings(RunConfig()):
         assert f"`{s.key.rpartition('.')[2]}`" in page.read_text(encoding="utf-8")
+
+
+def test_resume_checks_the_new_step_count_with_the_same_schema(tmp_path):
+    run = tmp_path / "run"
+    assert _flocke("run", "--config", "A", "--steps", "20", "--out", str(run)).returncode == 0
+    before = (run / "log.flog").read_bytes()
+    r = _flocke("resume", str(run), "--steps", str(2**63))
+    assert r.returncode == 2 and "--steps: steps: 9223372036854775808 is not an integer in [1, 2^63\u22121]" in r.stderr
+    assert "Traceback" not in r.stderr and (run / "log.flog").read_bytes() == before

@@ -26,7 +26,7 @@ def main(args: argparse.Namespace) -> int:
     """Checks the run directory and the step count, then continues the run."""
     from flocke import checkpoint
     from flocke.cli import UsageError
-    from flocke.config import ConfigError
+    from flocke.config import ConfigError, validate
     from flocke.train import CHECKPOINT_FILE, load_run_config, train
 
     ckpt = args.run_dir / CHECKPOINT_FILE
@@ -41,7 +41,10 @@ def main(args: argparse.Namespace) -> int:
     done = int(checkpoint.load(ckpt)["step"])
     if args.steps <= done:
         raise UsageError(f"--steps {args.steps} must exceed the {done} steps already run")
-    cfg = dataclasses.replace(cfg, steps=args.steps)
+    try:
+        cfg = validate(dataclasses.replace(cfg, steps=args.steps))
+    except ConfigError as e:
+        raise UsageError(f"--steps: {e}") from None
     with step_progress(cfg.steps, start=done, label="resume") as cb:
         summary = train(cfg, args.run_dir, progress=cb, resume=True)
     print_summary(summary, args.run_dir)
