@@ -127,6 +127,15 @@ API_CASES = {
 }
 
 
+def test_the_api_refuses_what_is_not_a_table_or_a_path():
+    with pytest.raises(ConfigError, match=r"configuration: \[1, 2\] is not a table of settings"):
+        from_dict([1, 2])
+    with pytest.raises(ConfigError, match="config file: expected a path, got 123"):
+        resolve("B", 123)
+    with pytest.raises(ConfigError, match="expected a RunConfig"):
+        validate({"seed": 1})
+
+
 @pytest.mark.parametrize("case", sorted(API_CASES))
 def test_bad_values_name_key_value_and_range(case):
     changes, message = API_CASES[case]
@@ -289,6 +298,11 @@ def test_bad_config_files_end_in_one_line_and_exit_2(case, tmp_path):
 
 
 def test_cli_seed_checks(tmp_path):
+    kept = tmp_path / "kept"
+    kept.mkdir()
+    (kept / "thesis.txt").write_text("mine")
+    r = _flocke("run", "--seed", "-1", "--out", str(kept), "--force")
+    assert r.returncode == 2 and "Traceback" not in r.stderr and (kept / "thesis.txt").read_text() == "mine"
     out = tmp_path / "out"
     r = _flocke("run", "--seed", "-1", "--out", str(out))
     assert r.returncode == 2 and "seed: -1 is not an integer in [0, 2^63\u22121]" in r.stderr

@@ -11,6 +11,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+import os
 import tomllib
 from pathlib import Path
 from typing import Any
@@ -103,6 +104,8 @@ def override(cfg: Any, changes: dict[str, Any], prefix: str = "") -> Any:
 def load_config_file(path: str | Path) -> dict[str, Any]:
     """Reads a TOML or JSON file of overrides (a nested table); any unreadable or malformed content
     raises `ConfigError` naming the file."""
+    if not isinstance(path, str | os.PathLike):
+        raise ConfigError(f"config file: expected a path, got {schema.show(path)}")
     p = Path(path)
     name = repr(str(p))
     if not p.is_file():
