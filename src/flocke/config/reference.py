@@ -117,7 +117,8 @@ def listing(prefix: str = "") -> str:
     ]
     if not rows:
         return ""
-    widths = [max(len(r[i]) for r in rows) for i in range(4)]
+    # columns as wide as their usual cell (a long default or range just pushes its line's doc along)
+    widths = [min(max(len(r[i]) for r in rows), cap) for i, cap in enumerate((60, 14, 12, 26))]
     return (
         "\n".join("  ".join(c.ljust(w) for c, w in zip(r[:4], widths, strict=True)) + "  " + r[4] for r in rows) + "\n"
     )
