@@ -22,6 +22,7 @@ COMMANDS = {
     "dashboard": "dashboard",
     "ablate": "ablate",
     "report": "report",
+    "config": "config",
 }
 
 

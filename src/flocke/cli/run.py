@@ -18,6 +18,14 @@ def add_parser(sub, name: str) -> None:
         description="Train one creature (one continuous life) and write config.json, "
         "log.flog, summary.json and a checkpoint into a run directory.",
     )
+    add_config_flags(p)
+    p.add_argument("--out", type=Path, help="run directory (default runs/<body>-<config><terrain>-s<seed>-<time>)")
+    p.add_argument("--force", action="store_true", help="overwrite a non-empty output directory")
+    p.set_defaults(handler=main)
+
+
+def add_config_flags(p) -> None:
+    """The flags that choose a run's configuration (shared by ``flocke run`` and ``flocke config show``)."""
     p.add_argument("--body", help="go2 | bommel (default go2)")
     p.add_argument(
         "--config",
@@ -28,7 +36,6 @@ def add_parser(sub, name: str) -> None:
     p.add_argument("--difficulty", type=float, help="terrain difficulty (default: flat 0.0, hilly 0.3)")
     p.add_argument("--steps", type=int, help="simulation steps of 5 ms (default 10000)")
     p.add_argument("--seed", type=int, help="seed of every random draw (default 0)")
-    p.add_argument("--out", type=Path, help="run directory (default runs/<body>-<config><terrain>-s<seed>-<time>)")
     p.add_argument("--config-file", type=Path, help="TOML or JSON file of configuration overrides")
     p.add_argument(
         "--set",
@@ -37,8 +44,28 @@ def add_parser(sub, name: str) -> None:
         metavar="KEY=VALUE",
         help="one override (repeatable), e.g. perturb.injury.onset=10000 or freeze.all=0",
     )
-    p.add_argument("--force", action="store_true", help="overwrite a non-empty output directory")
-    p.set_defaults(handler=main)
+
+
+def resolve_flags(args: argparse.Namespace):
+    """The configuration the flags of `add_config_flags` choose, validated; `UsageError` if it is bad."""
+    from flocke.cli import UsageError
+    from flocke.cli._common import parse_sets
+
+    try:
+        return resolve(
+            args.config,
+            args.config_file,
+            **{
+                "body.name": args.body,
+                "terrain.name": args.terrain,
+                "terrain.difficulty": args.difficulty,
+                "steps": args.steps,
+                "seed": args.seed,
+                **parse_sets(args.set),
+            },
+        )
+    except ConfigError as e:
+        raise UsageError(str(e)) from None
 
 
 def default_out(cfg) -> Path:
@@ -50,25 +77,9 @@ def default_out(cfg) -> Path:
 def main(args: argparse.Namespace) -> int:
     """Validates the input, prepares the directory, trains, prints the summary."""
     from flocke.cli import UsageError
-    from flocke.cli._common import parse_sets
     from flocke.train import train
 
-    try:
-        sets = parse_sets(args.set)
-        cfg = resolve(
-            args.config,
-            args.config_file,
-            **{
-                "body.name": args.body,
-                "terrain.name": args.terrain,
-                "terrain.difficulty": args.difficulty,
-                "steps": args.steps,
-                "seed": args.seed,
-                **sets,
-            },
-        )
-    except ConfigError as e:
-        raise UsageError(str(e)) from None
+    cfg = resolve_flags(args)
     if cfg.config == "ppo":
         from flocke.experiments.ppo import check_available
         from flocke.extras import MissingExtra
