@@ -90,13 +90,14 @@ class StatsWindow:
         return out
 
 
-def physics_frame(env: QuadrupedEnv, step: int, info: dict) -> dict:
+def physics_frame(env: QuadrupedEnv, step: int, info: dict, behavior: str | None = None) -> dict:
     """A FLOG creature-physics frame of the environment's current state.
 
     Args:
         env: the environment (its MuJoCo data is read).
         step: the run's step count.
         info: the ``info`` of that step.
+        behavior: the brain's current behavior (None: a controller without one, e.g. PPO).
     """
     d = env.data
     frame = {
@@ -108,9 +109,13 @@ def physics_frame(env: QuadrupedEnv, step: int, info: dict) -> dict:
         "pos": d.qpos.tolist(),
         "vel": d.qvel.tolist(),
         "com": d.subtree_com[env.world.trunk_id].tolist(),
+        "tau": info["joint_torque"].tolist(),
     }
+    if behavior is not None:
+        frame["behavior"] = behavior
     if "scent_xy" in info:  # the sensory world: where the current scent source is, for replays
         frame["scent"] = list(info["scent_xy"])
+        frame["found"] = info["scents_found"]
     return frame
 
 
@@ -220,7 +225,9 @@ class Run:
         env, brain, metrics, cfg = self.env, self.brain, self.metrics, self.cfg
         phys_every, stats_every = cfg.log.physics_every, cfg.log.stats_every
         dt = env.dt
-        spikes_every, spikes_len = cfg.brain.snn.spike_window_every, cfg.brain.snn.spike_window_steps
+        snn = cfg.brain.snn
+        spikes_len = snn.spike_window_steps
+        spikes_every = max(0, spikes_len) if snn.record_all_spikes else snn.spike_window_every  # all: back to back
         neural = brain.neural
         obs, info, reward = self.obs, self.info, self.reward
         while self.step < until:
@@ -237,7 +244,7 @@ class Run:
             self.behavior_steps[behavior] += 1
             self._competence_tail.append(brain.actor_competence)
             if self.step % phys_every == 0:
-                log.write(flog.PHYSICS, self.step * dt, physics_frame(env, self.step, info))
+                log.write(flog.PHYSICS, self.step * dt, physics_frame(env, self.step, info, brain.behavior))
             if spikes_every and neural.spike_window_ready():
                 log.write(flog.SPIKES, self.step * dt, neural.take_spike_window(self._window_start, dt))
             if self.step % stats_every == 0:

@@ -19,6 +19,7 @@ COMMANDS = {
     "dashboard": "dashboard",
     "ablate": "ablate",
     "report": "report",
+    "export": "export",
 }
 
 

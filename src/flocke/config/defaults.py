@@ -189,6 +189,7 @@ class SNNConfig:
     cerebellar_drive: float = 10.0  # current per unit of prediction (Purkinje) or command (nuclei)
     spike_window_every: int = 10000  # steps between recorded spike windows in the log (0 = never)
     spike_window_steps: int = 200  # control steps per recorded spike window
+    record_all_spikes: bool = False  # log every spike of the run: back-to-back windows (spike_window_every unused)
 
 
 # the network's populations, in layout order (`flocke.neural.network.layout`; a test keeps them equal)

@@ -1,0 +1,186 @@
+"""A run's discrete events, derived from its log (no pandas; shared by the API, NWB export and maps).
+
+Every event has a step, a kind, the creature's position (x, y) at that step (from the
+physics snapshot at or before it) and, for scent events, the source's position. How each
+kind is derived:
+
+- ``fall``: the paper's definition (`flocke.metrics`: uprightness from above 0.7 to below
+  0.3) applied to the snapshots' trunk quaternions; falls a training frame's counter
+  reports but the snapshots missed are placed at that frame's step (`flocke.viz.series`).
+- ``reset``: the auto-reset after lying fallen. The training frame's ``resets`` counter
+  says in which 1,000-step window it happened; inside that window, the first snapshot
+  whose uprightness jumps from below 0.3 to above 0.7 since the previous snapshot gives
+  the step (else the frame's step).
+- ``scent_spawned``: a snapshot's ``scent`` (the current source's position) differs from
+  the previous snapshot's (the first snapshot's source spawned at step 0).
+- ``scent_found`` / ``scent_lost``: the source changed and the snapshot's ``found``
+  counter grew (found) or did not (lost: the creature got too far away). Logs without
+  ``found`` fall back on the training frames' ``scents_found`` counter.
+- ``behavior_switch``: the behavior differs from the previous sample's; from the
+  snapshots' ``behavior`` (every 10 steps) where the log has it, else from the training
+  frames (every 1,000 steps). ``label`` is ``old→new``.
+- event frames (FLOG type 3, e.g. perturbations): one event each, ``kind`` from the
+  frame's ``kind`` (or ``type``) key, ``event`` if it has neither.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from flocke import flog
+from flocke.metrics import UPRIGHT_HIGH, UPRIGHT_LOW
+from flocke.viz.series import RunSeries
+
+KINDS = ("fall", "reset", "scent_spawned", "scent_found", "scent_lost", "behavior_switch")
+
+
+@dataclass(frozen=True)
+class Event:
+    """One event of a run.
+
+    Attributes:
+        step: control step at which it happened.
+        kind: one of `KINDS` or an event frame's kind.
+        x, y: the creature's position (m) at the snapshot at or before ``step`` (NaN without one).
+        label: what changed (``walk→sniff``), an event frame's description, or empty.
+        source_x, source_y: the scent source (m) for scent events, else NaN.
+    """
+
+    step: int
+    kind: str
+    x: float
+    y: float
+    label: str = ""
+    source_x: float = math.nan
+    source_y: float = math.nan
+
+
+@dataclass(frozen=True)
+class ScentSource:
+    """One scent source over its life: spawned at ``spawn_step``, ended at ``end_step`` (None = current)."""
+
+    x: float
+    y: float
+    spawn_step: int
+    end_step: int | None
+    outcome: str  # "found", "lost" or "current"
+
+
+def _position(s: RunSeries, step: int) -> tuple[float, float]:
+    k = int(np.searchsorted(s.phys_step, step, side="right")) - 1
+    if len(s.phys_step) == 0:
+        return math.nan, math.nan
+    k = max(0, k)
+    return float(s.x[k]), float(s.y[k])
+
+
+def physics_labels(phys: list[dict], s: RunSeries) -> list[str | None]:
+    """The behavior at every snapshot: its own ``behavior`` key, else the latest training frame's."""
+    if any("behavior" in p for p in phys):
+        return [p.get("behavior") for p in phys]
+    labels = s.categorical.get("behavior")
+    if labels is None:
+        return [None] * len(phys)
+    idx = np.searchsorted(s.train_step, s.phys_step, side="right") - 1
+    return [labels[j] if j >= 0 else None for j in idx.tolist()]
+
+
+def scent_sources(phys: list[dict], s: RunSeries) -> list[ScentSource]:
+    """The sources the snapshots show, in order, with how each ended (see the module docstring)."""
+    out: list[ScentSource] = []
+    prev: tuple[float, float] | None = None
+    start = 0
+    prev_found: int | None = None
+    counter = s.numeric.get("scents_found")
+    for k, p in enumerate(phys):
+        sc = p.get("scent")
+        if sc is None or len(sc) < 2:
+            continue
+        cur = (float(sc[0]), float(sc[1]))
+        found = p.get("found")
+        step = int(s.phys_step[k])
+        if prev is not None and cur != prev:
+            if found is not None and prev_found is not None:
+                outcome = "found" if found > prev_found else "lost"
+            else:
+                outcome = _outcome_from_counter(s, counter, out, step)
+            out.append(ScentSource(prev[0], prev[1], start, step, outcome))
+            start = step
+        if prev is None:
+            start = 0
+        prev, prev_found = cur, found
+    if prev is not None:
+        out.append(ScentSource(prev[0], prev[1], start, None, "current"))
+    return out
+
+
+def _outcome_from_counter(s: RunSeries, counter, done: list[ScentSource], step: int) -> str:
+    """Found or lost from the training counter: found while the counter exceeds the finds so far."""
+    if counter is None:
+        return "unknown"
+    j = int(np.searchsorted(s.train_step, step, side="left"))  # the frame whose window holds ``step``
+    if j >= len(counter) or not math.isfinite(counter[j]):
+        return "unknown"
+    finds = sum(1 for d in done if d.outcome == "found")
+    return "found" if counter[j] > finds else "lost"
+
+
+def _resets(s: RunSeries) -> list[int]:
+    out: list[int] = []
+    for st in s.reset_steps.tolist():
+        j = int(np.searchsorted(s.train_step, st, side="left"))
+        lo = int(s.train_step[j - 1]) if j > 0 else 0
+        ks = np.nonzero((s.phys_step > lo) & (s.phys_step <= st))[0]
+        pick = st
+        for k in ks.tolist():
+            stood_up = k > 0 and s.upright[k - 1] < UPRIGHT_LOW and s.upright[k] > UPRIGHT_HIGH
+            if stood_up and int(s.phys_step[k]) not in out:
+                pick = int(s.phys_step[k])
+                break
+        out.append(pick)
+    return out
+
+
+def derive_events(log: flog.Flog, s: RunSeries) -> list[Event]:
+    """Every event of a parsed log, ordered by step (ties in `KINDS` order).
+
+    Args:
+        log: the parsed log (`flocke.flog.read`).
+        s: its signals (`flocke.viz.series.from_log`).
+    """
+    phys = log.of_type(flog.PHYSICS)
+    ev: list[Event] = []
+    for st in s.fall_steps.tolist():
+        ev.append(Event(int(st), "fall", *_position(s, st)))
+    for st in _resets(s):
+        ev.append(Event(int(st), "reset", *_position(s, st)))
+    for src in scent_sources(phys, s):
+        ev.append(Event(src.spawn_step, "scent_spawned", *_position(s, src.spawn_step), "", src.x, src.y))
+        if src.end_step is not None and src.outcome in ("found", "lost"):
+            kind = f"scent_{src.outcome}"
+            ev.append(Event(src.end_step, kind, *_position(s, src.end_step), "", src.x, src.y))
+    if any("behavior" in p for p in phys):
+        steps, labels = s.phys_step.tolist(), [p.get("behavior") for p in phys]
+    else:
+        steps, labels = s.train_step.tolist(), s.categorical.get("behavior", [])
+    last = None
+    for st, lab in zip(steps, labels, strict=False):
+        if lab is None:
+            continue
+        if last is not None and lab != last:
+            ev.append(Event(int(st), "behavior_switch", *_position(s, st), f"{last}→{lab}"))
+        last = lab
+    dt = float(log.meta.get("dt") or 0.005)
+    for ts, ftype, p in log.frames:
+        if ftype != flog.EVENT:
+            continue
+        st = int(p.get("step", round(ts / dt)))
+        kind = str(p.get("kind") or p.get("type") or "event")
+        label = str(p.get("label") or p.get("description") or "")
+        ev.append(Event(st, kind, *_position(s, st), label))
+    order = {k: n for n, k in enumerate(KINDS)}
+    ev.sort(key=lambda e: (e.step, order.get(e.kind, len(KINDS))))
+    return ev
