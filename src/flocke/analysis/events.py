@@ -77,40 +77,36 @@ def _position(s: RunSeries, step: int) -> tuple[float, float]:
     return float(s.x[k]), float(s.y[k])
 
 
-def physics_labels(phys: list[dict], s: RunSeries) -> list[str | None]:
+def physics_labels(s: RunSeries) -> list[str | None]:
     """The behavior at every snapshot: its own ``behavior`` key, else the latest training frame's."""
-    if any("behavior" in p for p in phys):
-        return [p.get("behavior") for p in phys]
+    if any(b is not None for b in s.phys_behavior):
+        return list(s.phys_behavior)
     labels = s.categorical.get("behavior")
     if labels is None:
-        return [None] * len(phys)
+        return [None] * len(s.phys_step)
     idx = np.searchsorted(s.train_step, s.phys_step, side="right") - 1
     return [labels[j] if j >= 0 else None for j in idx.tolist()]
 
 
-def scent_sources(phys: list[dict], s: RunSeries) -> list[ScentSource]:
+def scent_sources(s: RunSeries) -> list[ScentSource]:
     """The sources the snapshots show, in order, with how each ended (see the module docstring)."""
     out: list[ScentSource] = []
     prev: tuple[float, float] | None = None
     start = 0
-    prev_found: int | None = None
+    prev_found = -1
     counter = s.numeric.get("scents_found")
-    for k, p in enumerate(phys):
-        sc = p.get("scent")
-        if sc is None or len(sc) < 2:
+    for k in range(len(s.phys_step)):
+        sx, sy = s.scent_xy[k]
+        if not (math.isfinite(sx) and math.isfinite(sy)):
             continue
-        cur = (float(sc[0]), float(sc[1]))
-        found = p.get("found")
-        step = int(s.phys_step[k])
+        cur, found, step = (float(sx), float(sy)), int(s.scents_found[k]), int(s.phys_step[k])
         if prev is not None and cur != prev:
-            if found is not None and prev_found is not None:
+            if found >= 0 and prev_found >= 0:
                 outcome = "found" if found > prev_found else "lost"
             else:
                 outcome = _outcome_from_counter(s, counter, out, step)
             out.append(ScentSource(prev[0], prev[1], start, step, outcome))
             start = step
-        if prev is None:
-            start = 0
         prev, prev_found = cur, found
     if prev is not None:
         out.append(ScentSource(prev[0], prev[1], start, None, "current"))
@@ -128,7 +124,8 @@ def _outcome_from_counter(s: RunSeries, counter, done: list[ScentSource], step: 
     return "found" if counter[j] > finds else "lost"
 
 
-def _resets(s: RunSeries) -> list[int]:
+def reset_steps(s: RunSeries) -> list[int]:
+    """Steps of the auto-resets (see the module docstring)."""
     out: list[int] = []
     for st in s.reset_steps.tolist():
         j = int(np.searchsorted(s.train_step, st, side="left"))
@@ -151,19 +148,18 @@ def derive_events(log: flog.Flog, s: RunSeries) -> list[Event]:
         log: the parsed log (`flocke.flog.read`).
         s: its signals (`flocke.viz.series.from_log`).
     """
-    phys = log.of_type(flog.PHYSICS)
     ev: list[Event] = []
     for st in s.fall_steps.tolist():
         ev.append(Event(int(st), "fall", *_position(s, st)))
-    for st in _resets(s):
+    for st in reset_steps(s):
         ev.append(Event(int(st), "reset", *_position(s, st)))
-    for src in scent_sources(phys, s):
+    for src in scent_sources(s):
         ev.append(Event(src.spawn_step, "scent_spawned", *_position(s, src.spawn_step), "", src.x, src.y))
         if src.end_step is not None and src.outcome in ("found", "lost"):
             kind = f"scent_{src.outcome}"
             ev.append(Event(src.end_step, kind, *_position(s, src.end_step), "", src.x, src.y))
-    if any("behavior" in p for p in phys):
-        steps, labels = s.phys_step.tolist(), [p.get("behavior") for p in phys]
+    if any(b is not None for b in s.phys_behavior):
+        steps, labels = s.phys_step.tolist(), s.phys_behavior
     else:
         steps, labels = s.train_step.tolist(), s.categorical.get("behavior", [])
     last = None

@@ -199,12 +199,11 @@ class RunData:
         for k, n in enumerate(names):
             cols[f"{n}_tau"] = tau[:, k]
         if any("behavior" in p for p in phys):
-            cols["behavior"] = pd.Categorical(physics_labels(phys, s))
+            cols["behavior"] = pd.Categorical(physics_labels(s))
         if any("scent" in p for p in phys):
-            sc = _matrix(phys, "scent", 2)
-            cols["scent_x"], cols["scent_y"] = sc[:, 0], sc[:, 1]
+            cols["scent_x"], cols["scent_y"] = s.scent_xy[:, 0], s.scent_xy[:, 1]
         if any("found" in p for p in phys):
-            cols["scents_found"] = pd.array([p.get("found") for p in phys], dtype="Int64")
+            cols["scents_found"] = pd.array([v if v >= 0 else None for v in s.scents_found.tolist()], dtype="Int64")
         return pd.DataFrame(cols)
 
     @cached_property
@@ -289,7 +288,7 @@ class RunData:
     @cached_property
     def scent_sources(self) -> list[ScentSource]:
         """The scent sources the creature met, with how each ended (found, lost, current)."""
-        return scent_sources(self.log.of_type(flog.PHYSICS), self.series)
+        return scent_sources(self.series)
 
     @cached_property
     def events(self) -> pd.DataFrame:

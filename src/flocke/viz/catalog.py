@@ -30,6 +30,7 @@ from flocke.config import DashboardConfig
 from flocke.viz import spikes as spk
 from flocke.viz.figures import figures
 from flocke.viz.series import RunSeries, downsample, from_log
+from flocke.viz.trajectory import thin_indices, trajectory
 
 CONFIG_FILE, LOG_FILE, SUMMARY_FILE, RESULTS_FILE = "config.json", "log.flog", "summary.json", "results.sqlite"
 SUMMARY_KEYS = (
@@ -320,6 +321,7 @@ class Catalog:
                 "last_step": s.last_step,
                 "truncated": s.truncated,
                 "frames": {"physics": len(s.phys_step), "training": len(s.train_step), "spikes": len(s.spike_windows)},
+                "trajectory": bool(len(s.phys_step)),
                 "falls": s.fall_steps[: self.cfg.max_points],
                 "resets": s.reset_steps[: self.cfg.max_points],
                 "figures": [_figure_json(f, n) for f in figures(s)],
@@ -336,6 +338,58 @@ class Catalog:
             }
         )
         return clean(out)
+
+    def trajectory_detail(self, run_id: str, max_points: int | None = None) -> dict | None:
+        """The run's trajectory map (``/api/trajectory``), or None for an unknown id or a log without snapshots.
+
+        The path comes thinned to about ``max_points`` points (default `DashboardConfig.max_points`)
+        plus both points of every behavior change; ``b`` indexes ``labels`` per point (−1 = unknown).
+
+        Args:
+            run_id: the run's id (from the list).
+            max_points: evenly spaced path points to keep (at least 4).
+        """
+        path = self.run_path(run_id)
+        if path is None:
+            return None
+        n = max(4, int(max_points or self.cfg.max_points))
+        stamp = _stamp(path / LOG_FILE)
+        return self._cached(("trajectory", path, n), stamp, lambda: self._trajectory(path, n, stamp))
+
+    def _trajectory(self, path: Path, n: int, stamp: tuple) -> dict | None:
+        s = self._series(path)
+        tm = trajectory(s) if s is not None else None
+        if tm is None:
+            return None
+        keep = thin_indices(tm.behavior, n)
+        labels = tm.labels()
+        index = {lab: k for k, lab in enumerate(labels)}
+
+        def marks(ms):
+            return [{"step": m.step, "x": m.x, "y": m.y} for m in ms[: self.cfg.max_points]]
+
+        return clean(
+            {
+                "id": rel_id(self.root, path),
+                "stamp": "-".join(f"{a}.{b}" for a, b in (x or (0, 0) for x in stamp)),
+                "n": len(tm.step),
+                "shown": len(keep),
+                "last_step": int(tm.step[-1]),
+                "step": tm.step[keep],
+                "x": compact(tm.x[keep]),
+                "y": compact(tm.y[keep]),
+                "labels": labels,
+                "b": [index.get(tm.behavior[k], -1) for k in keep.tolist()],
+                "sources": [
+                    {"x": src.x, "y": src.y, "spawn": src.spawn_step, "end": src.end_step, "outcome": src.outcome}
+                    for src in tm.sources[: self.cfg.max_points]
+                ],
+                "found": marks(tm.found),
+                "falls": marks(tm.falls),
+                "resets": marks(tm.resets),
+                "extent": list(tm.extent()),
+            }
+        )
 
     def spike_detail(self, run_id: str, index: int = -1) -> dict | None:
         """One spike window as raster points and population rates (``/api/spikes``), or None."""

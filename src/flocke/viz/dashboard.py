@@ -3,7 +3,8 @@
 Routes: ``/`` (the page), ``/static/<file>`` (its script and style, package data), and the
 JSON endpoints ``/api/runs`` (the run and sweep lists), ``/api/run?id=…&points=…&since=…``
 (one run's charts, downsampled; ``since`` = the stamp the page already has, answered with
-``{"unchanged": true}`` while the files are unchanged) and ``/api/spikes?id=…&window=…``.
+``{"unchanged": true}`` while the files are unchanged), ``/api/spikes?id=…&window=…`` and
+``/api/trajectory?id=…&points=…`` (the top-down map of the path, `Catalog.trajectory_detail`).
 Only GET and HEAD; ids are checked to name a run directory inside the root.
 """
 
@@ -133,6 +134,8 @@ class Handler(BaseHTTPRequestHandler):
                 return self._run(q)
             if path == "/api/spikes":
                 return self._spikes(q)
+            if path == "/api/trajectory":
+                return self._trajectory(q)
             return self._error(HTTPStatus.NOT_FOUND, f"no page {path!r}")
         except (BrokenPipeError, ConnectionResetError):
             return None
@@ -155,6 +158,15 @@ class Handler(BaseHTTPRequestHandler):
             return self._error(HTTPStatus.NOT_FOUND, f"no run {q.get('id', '')!r}")
         if q.get("since") and q["since"] == detail.get("stamp"):
             return self._json({"unchanged": True, "stamp": detail["stamp"], "status": detail["status"]})
+        return self._json(detail)
+
+    def _trajectory(self, q: dict) -> None:
+        points = self._int(q, "points", self.server.catalog.cfg.max_points)
+        if points is None:
+            return
+        detail = self.server.catalog.trajectory_detail(q.get("id", ""), points)
+        if detail is None:
+            return self._error(HTTPStatus.NOT_FOUND, f"no trajectory for run {q.get('id', '')!r}")
         return self._json(detail)
 
     def _spikes(self, q: dict) -> None:

@@ -7,10 +7,37 @@ own fonts (`mjr_overlay`) before the pixels are read back.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+from dataclasses import dataclass
+
 import mujoco
 import numpy as np
 
 from flocke.viz.gl import GLBackendError
+
+_EYE = np.eye(3).ravel()
+
+
+@dataclass(frozen=True)
+class Marker:
+    """A shape drawn into a rendered scene: a MuJoCo geom type, half-sizes (m), centre (m) and RGBA."""
+
+    geom: int
+    size: tuple[float, float, float]
+    pos: tuple[float, float, float]
+    rgba: tuple[float, float, float, float]
+
+
+def add_marker(scene: mujoco.MjvScene, m: Marker) -> bool:
+    """Appends ``m`` to ``scene``'s geoms (after `mjv_updateScene`); False when the scene is full."""
+    if scene.ngeom >= scene.maxgeom:
+        return False
+    g = scene.geoms[scene.ngeom]
+    mujoco.mjv_initGeom(
+        g, m.geom, np.asarray(m.size, float), np.asarray(m.pos, float), _EYE, np.asarray(m.rgba, np.float32)
+    )
+    scene.ngeom += 1
+    return True
 
 
 def font_scale(height: int) -> mujoco.mjtFontScale:
@@ -67,12 +94,16 @@ class Offscreen:
         self._flags = {mujoco.mjtRndFlag.mjRND_SHADOW: shadows, mujoco.mjtRndFlag.mjRND_REFLECTION: reflections}
         self._rgb = np.empty((height, width, 3), dtype=np.uint8)
 
-    def render(self, data: mujoco.MjData, overlay: tuple[str, str] | None = None) -> np.ndarray:
+    def render(
+        self, data: mujoco.MjData, overlay: tuple[str, str] | None = None, markers: Sequence[Marker] = ()
+    ) -> np.ndarray:
         """The camera's view of ``data`` (kinematics must be current, e.g. after `mj_forward`).
 
         Args:
             data: simulator state to draw.
             overlay: (left column, right column) text drawn at the top left, lines split by newlines.
+            markers: extra shapes drawn into the scene (not part of the model: no shadows on the body's
+                physics, nothing collides with them).
 
         Returns:
             A new (height, width, 3) uint8 array, top row first.
@@ -81,6 +112,8 @@ class Offscreen:
         mujoco.mjv_updateScene(
             self.model, data, self._opt, self._pert, self._cam, mujoco.mjtCatBit.mjCAT_ALL.value, self._scene
         )
+        for m in markers:
+            add_marker(self._scene, m)
         for flag, on in self._flags.items():
             self._scene.flags[flag] = on
         mujoco.mjr_render(self._rect, self._scene, self._con)

@@ -16,8 +16,11 @@ from flocke.viz import spikes as spk
 from flocke.viz.extras import require_matplotlib
 from flocke.viz.figures import Figure, Panel, Timeline, figures
 from flocke.viz.series import RunSeries
+from flocke.viz.trajectory import TrajectoryMap, trajectory
 
 FALL_COLOR, RESET_COLOR = "#d62728", "#ff7f0e"
+SOURCE_COLORS = {"found": "#2ca02c", "lost": "#7f7f7f", "current": "#ff7f0e", "unknown": "#bcbd22"}
+FOUND_COLOR = "#1b5e20"
 E_COLOR, I_COLOR = "#1f77b4", "#d62728"
 
 
@@ -156,6 +159,63 @@ def render_spikes(w: spk.SpikeWindow, cfg: PlotConfig, path: Path, title: str = 
     return _save(fig, Canvas, path, cfg.dpi)
 
 
+def render_trajectory(tm: TrajectoryMap, cfg: PlotConfig, path: Path, title: str = "") -> Path:
+    """Writes the trajectory map (top-down path coloured by behavior, sources, finds, falls) as a PNG.
+
+    Args:
+        tm: the map (`flocke.viz.trajectory.trajectory`).
+        cfg: sizes and resolution.
+        path: the PNG to write.
+        title: figure title.
+    """
+    MplFigure, Canvas = require_matplotlib()
+    from matplotlib.collections import LineCollection
+
+    x0, x1, y0, y1 = tm.extent()
+    width = cfg.width_in
+    aspect = (y1 - y0) / max(1e-9, x1 - x0)
+    height = min(max(3.0, width * 0.8 * aspect + 0.8), 2.0 * width)
+    fig = MplFigure(figsize=(width, height), layout="constrained")
+    ax = fig.subplots()
+    labels = tm.labels()
+    colors = {lab: f"C{k % 10}" for k, lab in enumerate(labels)}
+    pts = np.column_stack([tm.x, tm.y])
+    for lab in [*labels, None]:
+        segs = [pts[a : b + 1] for a, b, seg_lab in tm.segments() if seg_lab == lab and b > a]
+        if not segs:
+            continue
+        color = colors.get(lab, "0.6")
+        ax.add_collection(LineCollection(segs, colors=color, linewidths=2.4, label=lab or "unknown"))
+    ax.plot(tm.x[:1], tm.y[:1], "o", color="black", ms=6, label="start", zorder=5)
+    for outcome, color in SOURCE_COLORS.items():
+        src = [s for s in tm.sources if s.outcome == outcome]
+        if src:
+            ax.scatter(
+                [s.x for s in src], [s.y for s in src], marker="*", s=90, color=color, edgecolors="black",
+                linewidths=0.4, label=f"source {outcome} ({len(src)})", zorder=4,
+            )  # fmt: skip
+    if tm.found:
+        label = f"scent found here ({len(tm.found)})"
+        ax.scatter([m.x for m in tm.found], [m.y for m in tm.found], marker="o", s=14, facecolors="white",
+                   edgecolors=FOUND_COLOR, linewidths=1.2, label=label, zorder=6)  # fmt: skip
+    if tm.falls:
+        ax.scatter([m.x for m in tm.falls], [m.y for m in tm.falls], marker="X", s=70, color=FALL_COLOR,
+                   edgecolors="white", linewidths=0.6, label=f"fall ({len(tm.falls)})", zorder=7)  # fmt: skip
+    if tm.resets:
+        ax.scatter([m.x for m in tm.resets], [m.y for m in tm.resets], marker="^", s=50, color=RESET_COLOR,
+                   label=f"reset ({len(tm.resets)})", zorder=7)  # fmt: skip
+    ax.set_xlim(x0, x1)
+    ax.set_ylim(y0, y1)
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.0, 1.0), frameon=False)
+    ax.set_title(f"{len(tm.step):,} snapshots, steps 0–{int(tm.step[-1]):,}", fontsize=10, loc="left")
+    fig.suptitle(title or "Trajectory", fontsize=11)
+    return _save(fig, Canvas, path, cfg.dpi)
+
+
 def plot_run(s: RunSeries, out_dir: Path, cfg: PlotConfig, spike_window: int = -1) -> PlotResult:
     """Writes every figure the run supports, and a spike raster, into ``out_dir``.
 
@@ -169,6 +229,11 @@ def plot_run(s: RunSeries, out_dir: Path, cfg: PlotConfig, spike_window: int = -
     res = PlotResult()
     for f in figures(s, cfg.smooth_s):
         res.written.append(render_figure(f, s, cfg, out_dir / f"{f.key}.png"))
+    tm = trajectory(s)
+    if tm is None:
+        res.notes.append("no physics snapshots in the log: trajectory map skipped")
+    else:
+        res.written.append(render_trajectory(tm, cfg, out_dir / "trajectory.png", "Trajectory" + _run_label(s)))
     if not s.spike_windows:
         res.notes.append("no spike windows in the log (frame type 5): spike raster skipped")
         return res

@@ -3,9 +3,12 @@
 The body and the terrain are rebuilt from the run's ``config.json`` (the relief seed from
 the log's ``terrain_seed``), each snapshot's ``pos``/``vel`` are written into the state and
 `mj_forward` brings the kinematics up to date before the frame is drawn. The overlay shows
-step, time, distance, speed, behavior, w_CPG and falls: behavior and w_CPG from the latest
-training frame at or before the snapshot; falls as in `flocke.viz.series` (uprightness of
-the snapshots, never fewer than the latest training frame's counter).
+step, time, distance, speed, behavior, w_CPG and falls: behavior from the snapshot where it
+logs one, else (and w_CPG) from the latest training frame at or before the snapshot; falls
+as in `flocke.viz.series` (uprightness of the snapshots, never fewer than the latest
+training frame's counter). With the sensory world, the current scent source stands in the
+scene as an orange post, the sources found so far as small green posts, and the overlay
+adds the scents found and the distance to the source.
 """
 
 from __future__ import annotations
@@ -19,11 +22,16 @@ import mujoco
 import numpy as np
 
 from flocke import flog
+from flocke.analysis.events import scent_sources
+from flocke.body.terrain import height_at
 from flocke.config import ReplayConfig, RunConfig
 from flocke.viz import gl, scene
 from flocke.viz.extras import require_imageio
-from flocke.viz.offscreen import Offscreen
+from flocke.viz.offscreen import Marker, Offscreen
 from flocke.viz.series import RunSeries, from_log
+
+SOURCE_RGBA = (1.0, 0.5, 0.05, 1.0)  # the current scent source
+FOUND_RGBA = (0.15, 0.65, 0.2, 0.9)  # sources found so far
 
 
 class ReplayError(ValueError):
@@ -36,23 +44,29 @@ def overlay_text(s: RunSeries, k: int) -> tuple[str, str]:
     dt = float(s.meta.get("dt") or 0.005)
     j = s.training_at(step)
     tr = {key: v[j] for key, v in s.numeric.items()} if j >= 0 else {}
-    behavior = s.categorical.get("behavior", [None] * (j + 1))[j] if j >= 0 else None
+    behavior = s.phys_behavior[k] if k < len(s.phys_behavior) and s.phys_behavior[k] else None
+    if behavior is None and j >= 0:
+        behavior = s.categorical.get("behavior", [None] * (j + 1))[j]
     w = tr.get("cpg_weight", math.nan)
     falls = max(s.falls_until(step), int(s.falls_counter[j]) if j >= 0 else 0)
     resets = s.resets_until(step)
     labels = "step\ntime\ndistance\nspeed\nbehavior\nw_CPG\nfalls"
-    values = "\n".join(
-        (
-            f"{step:,}",
-            f"{step * dt:.1f} s",
-            f"{s.distance[k]:.2f} m (max {s.max_distance[k]:.2f})",
-            f"{s.speed[k]:+.2f} m/s" if math.isfinite(s.speed[k]) else "-",
-            behavior or "-",
-            "-" if not math.isfinite(w) else f"{w:.3f}",
-            f"{falls}" + (f" (resets {resets})" if resets else ""),
-        )
-    )
-    return labels, values
+    rows = [
+        f"{step:,}",
+        f"{step * dt:.1f} s",
+        f"{s.distance[k]:.2f} m (max {s.max_distance[k]:.2f})",
+        f"{s.speed[k]:+.2f} m/s" if math.isfinite(s.speed[k]) else "-",
+        behavior or "-",
+        "-" if not math.isfinite(w) else f"{w:.3f}",
+        f"{falls}" + (f" (resets {resets})" if resets else ""),
+    ]
+    sx, sy = s.scent_xy[k] if k < len(s.scent_xy) else (math.nan, math.nan)
+    if math.isfinite(sx) and math.isfinite(sy):
+        found = int(s.scents_found[k]) if k < len(s.scents_found) else -1
+        near = math.hypot(sx - s.x[k], sy - s.y[k])
+        labels += "\nscents"
+        rows.append((f"{found} found, " if found >= 0 else "") + f"source {near:.1f} m")
+    return labels, "\n".join(rows)
 
 
 class Replay:
@@ -86,8 +100,15 @@ class Replay:
                     f"{run_dir}: snapshot at step {bad[0]} does not fit the {cfg.body.name} body "
                     f"(qpos {nq}, qvel {nv}): the log and config.json disagree"
                 )
-            xy = np.column_stack([s.x[self.frames], s.y[self.frames]])
+            self._sources = scent_sources(s)
+            src_xy = np.asarray([(src.x, src.y) for src in self._sources]).reshape(-1, 2)
+            xy = np.concatenate([np.column_stack([s.x[self.frames], s.y[self.frames]]), src_xy])
             self.model, self.crop = scene.render_model(env, xy, rc)
+            w = env.world
+            self._ground = [
+                float(height_at(w.terrain, w.relief, src.x, src.y)) if w.terrain.has_relief else 0.0
+                for src in self._sources
+            ]
         finally:
             env.close()
         self.data = mujoco.MjData(self.model)
@@ -108,7 +129,26 @@ class Replay:
         self.data.qpos[:] = p["pos"]
         self.data.qvel[:] = p["vel"]
         mujoco.mj_forward(self.model, self.data)
-        return self._renderer.render(self.data, overlay_text(self.series, k))
+        return self._renderer.render(self.data, overlay_text(self.series, k), self.markers(k))
+
+    def markers(self, k: int) -> list[Marker]:
+        """The scent sources at snapshot ``k``: a post at the current one, smaller posts at those found."""
+        step = int(self.series.phys_step[k])
+        out: list[Marker] = []
+        for src, z in zip(self._sources, self._ground, strict=True):
+            if src.spawn_step > step:
+                break
+            current = src.end_step is None or src.end_step > step
+            if current:
+                h, r, rgba = 0.6, 0.03, SOURCE_RGBA
+            elif src.outcome == "found":
+                h, r, rgba = 0.25, 0.025, FOUND_RGBA
+            else:
+                continue
+            cyl, sph = mujoco.mjtGeom.mjGEOM_CYLINDER, mujoco.mjtGeom.mjGEOM_SPHERE
+            out.append(Marker(int(cyl), (r, h / 2, 0.0), (src.x, src.y, z + h / 2), rgba))
+            out.append(Marker(int(sph), (2.5 * r, 0.0, 0.0), (src.x, src.y, z + h), rgba))
+        return out
 
     def render(self, n: int) -> np.ndarray:
         """Frame ``n`` of the replay (every ``every``-th snapshot) as a (height, width, 3) uint8 array."""

@@ -66,6 +66,9 @@ class RunSeries:
         fall_steps, reset_steps: steps at which falls and auto-resets happened.
         latest: the last training frame (empty without one).
         spike_windows: the log's spike-window payloads (frame type 5).
+        phys_behavior: the behavior each snapshot logged (None where it has none).
+        scent_xy: (k, 2) position of the current scent source per snapshot (NaN without one).
+        scents_found: scents found so far per snapshot (−1 where the snapshot does not say).
     """
 
     meta: dict
@@ -86,6 +89,9 @@ class RunSeries:
     reset_steps: np.ndarray
     latest: dict = field(default_factory=dict)
     spike_windows: list[dict] = field(default_factory=list)
+    phys_behavior: list[str | None] = field(default_factory=list)
+    scent_xy: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
+    scents_found: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
 
     @property
     def last_step(self) -> int:
@@ -152,6 +158,12 @@ def from_log(log: flog.Flog) -> RunSeries:
     quats = [p["pos"][3:7] if len(p.get("pos", ())) >= 7 else (1.0, 0.0, 0.0, 0.0) for p in phys]
     up = uprightness(np.asarray(quats, dtype=float)) if n else np.zeros(0)
     dist = np.hypot(x, y)
+    scent = np.full((n, 2), math.nan)
+    for k, p in enumerate(phys):
+        sc = p.get("scent")
+        if isinstance(sc, list | tuple) and len(sc) == 2:
+            scent[k] = sc
+    found = np.fromiter((int(p.get("found", -1)) for p in phys), dtype=np.int64, count=n)
     maxd = np.maximum.accumulate(dist) if n else np.zeros(0)
 
     m = len(train)
@@ -183,6 +195,9 @@ def from_log(log: flog.Flog) -> RunSeries:
         reset_steps=_counter_events(train_step, resets_c),
         latest=dict(train[-1]) if train else {},
         spike_windows=log.of_type(flog.SPIKES),
+        phys_behavior=[b if isinstance(b := p.get("behavior"), str) else None for p in phys],
+        scent_xy=scent,
+        scents_found=found,
     )
 
 

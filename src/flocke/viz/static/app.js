@@ -6,7 +6,7 @@
   const state = {
     runs: [], sweeps: [], sort: { key: "name", dir: 1 }, filter: "", sweep: null,
     selected: null, detail: null, stamp: null, pollS: 2, timer: null, listTimer: null,
-    colors: {}, spikeIndex: -1, listRendered: 0, detailRendered: 0,
+    colors: {}, spikeIndex: -1, listRendered: 0, detailRendered: 0, trajectory: null, trajectoryRendered: 0,
   };
 
   function num(v, digits) {
@@ -133,8 +133,9 @@
 
   function select(id) {
     clearTimeout(state.timer);
-    state.selected = id; state.stamp = null; state.detail = null; state.spikeIndex = -1;
+    state.selected = id; state.stamp = null; state.detail = null; state.spikeIndex = -1; state.trajectory = null;
     $("#figures").replaceChildren();
+    $("#trajectory-section").hidden = true;
     $("#detail").hidden = !id;
     renderRuns();
     if (id) loadDetail();
@@ -216,6 +217,7 @@
     }
     for (const box of root.querySelectorAll("div.figure")) if (!keep.has(box.dataset.figure)) box.remove();
     renderSpikeChoice(d);
+    if (d.trajectory) loadTrajectory(); else $("#trajectory-section").hidden = true;
     state.detailRendered++;
     document.body.dataset.detail = d.id;
     performance.mark("detail-rendered");
@@ -231,6 +233,29 @@
     const idx = prev >= 0 && prev < d.spikes.length ? prev : d.spikes.length - 1;
     sel.value = String(idx);
     if (idx !== prev) { state.spikeIndex = idx; loadSpikes(); }
+  }
+
+  // the map is fetched again whenever the run's files change, so it follows a run that is still writing
+  async function loadTrajectory() {
+    const id = state.selected;
+    let d;
+    try { d = await getJSON("/api/trajectory?id=" + encodeURIComponent(id) + "&points=" + pointsWanted()); }
+    catch (e) { $("#trajectory-note").textContent = "cannot load the trajectory: " + e.message; return; }
+    if (id !== state.selected) return;
+    state.trajectory = d;
+    renderTrajectory(d);
+  }
+
+  function renderTrajectory(d) {
+    $("#trajectory-section").hidden = false;
+    for (const l of d.labels) colorFor(l);
+    window.FlockeChart.map($("#trajectory"), d, state.colors);
+    const found = d.sources.filter((s) => s.outcome === "found").length;
+    $("#trajectory-note").textContent = "· " + num(d.n) + " snapshots to step " + num(d.last_step) + ", " + num(d.sources.length) +
+      " scent sources (" + num(found) + " found), " + num(d.falls.length) + " falls" + (d.shown < d.n ? "; " + num(d.shown) + " points drawn" : "");
+    state.trajectoryRendered++;
+    document.body.dataset.trajectory = d.id;
+    performance.mark("trajectory-rendered");
   }
 
   async function loadSpikes() {

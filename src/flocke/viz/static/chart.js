@@ -247,5 +247,88 @@
     return points;
   }
 
-  window.FlockeChart = { line, timeline, raster, attachHover, PALETTE };
+  const SOURCE = { found: "#2ca02c", lost: "#7f7f7f", current: "#ff7f0e", unknown: "#bcbd22" };
+
+  function star(ctx, x, y, r) {
+    ctx.beginPath();
+    for (let k = 0; k < 10; k++) {
+      const a = -Math.PI / 2 + (k * Math.PI) / 5, rr = k % 2 ? r * 0.45 : r;
+      if (k) ctx.lineTo(x + rr * Math.cos(a), y + rr * Math.sin(a)); else ctx.moveTo(x + rr * Math.cos(a), y + rr * Math.sin(a));
+    }
+    ctx.closePath();
+  }
+
+  // data: /api/trajectory {x, y, b, labels, sources, found, falls, resets, extent}; colors: label -> color
+  function map(canvas, data, colors) {
+    const { ctx, w, h } = setup(canvas);
+    const LEG = 170;  // legend column on the right
+    let [x0, x1, y0, y1] = data.extent;
+    const pw = w - PAD.l - PAD.r - LEG, ph = h - PAD.t - PAD.b;
+    const scale = Math.min(pw / (x1 - x0 || 1), ph / (y1 - y0 || 1));  // equal metres per pixel on both axes
+    const cx = (x0 + x1) / 2, cy = (y0 + y1) / 2;
+    x0 = cx - pw / scale / 2; x1 = cx + pw / scale / 2; y0 = cy - ph / scale / 2; y1 = cy + ph / scale / 2;
+    const { sx, sy } = frame(ctx, w - LEG, h, x0, x1, y0, y1, "Top-down path, coloured by behavior", "m");
+    ctx.save();
+    ctx.beginPath(); ctx.rect(PAD.l, PAD.t, pw, ph); ctx.clip();
+    ctx.lineWidth = 2.2; ctx.lineJoin = "round";
+    let points = 0;
+    for (let i = 1; i < data.x.length; i++) {
+      const lab = data.labels[data.b[i - 1]];
+      ctx.strokeStyle = lab === undefined ? "#999" : (colors[lab] || "#999");
+      ctx.beginPath(); ctx.moveTo(sx(data.x[i - 1]), sy(data.y[i - 1])); ctx.lineTo(sx(data.x[i]), sy(data.y[i])); ctx.stroke();
+    }
+    points = data.x.length;
+    for (const s of data.sources) {
+      star(ctx, sx(s.x), sy(s.y), s.outcome === "current" ? 8 : 6);
+      ctx.fillStyle = SOURCE[s.outcome] || "#999"; ctx.fill();
+      ctx.strokeStyle = "#1d2733"; ctx.lineWidth = 0.6; ctx.stroke();
+    }
+    for (const m of data.found) {
+      ctx.beginPath(); ctx.arc(sx(m.x), sy(m.y), 3, 0, 2 * Math.PI);
+      ctx.fillStyle = "#fff"; ctx.fill(); ctx.strokeStyle = "#1b5e20"; ctx.lineWidth = 1.4; ctx.stroke();
+    }
+    for (const m of data.resets) {
+      const X = sx(m.x), Y = sy(m.y);
+      ctx.beginPath(); ctx.moveTo(X, Y - 6); ctx.lineTo(X + 5, Y + 4); ctx.lineTo(X - 5, Y + 4); ctx.closePath();
+      ctx.fillStyle = RESET; ctx.fill();
+    }
+    ctx.strokeStyle = FALL; ctx.lineWidth = 2.4;
+    for (const m of data.falls) {
+      const X = sx(m.x), Y = sy(m.y);
+      ctx.beginPath(); ctx.moveTo(X - 5, Y - 5); ctx.lineTo(X + 5, Y + 5); ctx.moveTo(X + 5, Y - 5); ctx.lineTo(X - 5, Y + 5); ctx.stroke();
+    }
+    if (data.x.length) {
+      ctx.fillStyle = "#1d2733";
+      ctx.beginPath(); ctx.arc(sx(data.x[0]), sy(data.y[0]), 4, 0, 2 * Math.PI); ctx.fill();
+      const n = data.x.length - 1;  // where the creature is now (the latest snapshot)
+      ctx.beginPath(); ctx.arc(sx(data.x[n]), sy(data.y[n]), 6, 0, 2 * Math.PI);
+      ctx.strokeStyle = "#1d2733"; ctx.lineWidth = 2; ctx.stroke();
+    }
+    ctx.restore();
+    const count = (o) => data.sources.filter((s) => s.outcome === o).length;
+    const items = data.labels.map((l) => ({ label: l, color: colors[l] || "#999", kind: "line" }));
+    items.push({ label: "start", color: "#1d2733", kind: "dot" }, { label: "latest position", color: "#1d2733", kind: "ring" });
+    for (const o of ["found", "lost", "current"]) if (count(o)) items.push({ label: "source " + o + " (" + count(o) + ")", color: SOURCE[o], kind: "star" });
+    if (data.found.length) items.push({ label: "scent found here (" + data.found.length + ")", color: "#1b5e20", kind: "ring" });
+    if (data.falls.length) items.push({ label: "fall (" + data.falls.length + ")", color: FALL, kind: "x" });
+    if (data.resets.length) items.push({ label: "reset (" + data.resets.length + ")", color: RESET, kind: "dot" });
+    ctx.textAlign = "left"; ctx.textBaseline = "middle";
+    items.forEach((it, k) => {
+      const X = w - LEG + 6, Y = PAD.t + 8 + k * 17;
+      ctx.fillStyle = it.color; ctx.strokeStyle = it.color; ctx.lineWidth = 2;
+      if (it.kind === "line") { ctx.beginPath(); ctx.moveTo(X, Y); ctx.lineTo(X + 16, Y); ctx.stroke(); }
+      else if (it.kind === "star") { star(ctx, X + 8, Y, 6); ctx.fill(); }
+      else if (it.kind === "ring") { ctx.beginPath(); ctx.arc(X + 8, Y, 4, 0, 2 * Math.PI); ctx.stroke(); }
+      else if (it.kind === "x") { ctx.beginPath(); ctx.moveTo(X + 4, Y - 4); ctx.lineTo(X + 12, Y + 4); ctx.moveTo(X + 12, Y - 4); ctx.lineTo(X + 4, Y + 4); ctx.stroke(); }
+      else { ctx.beginPath(); ctx.arc(X + 8, Y, 4, 0, 2 * Math.PI); ctx.fill(); }
+      ctx.fillStyle = "#1d2733"; ctx.fillText(it.label, X + 22, Y);
+    });
+    canvas.dataset.points = String(points);
+    canvas.dataset.sources = String(data.sources.length);
+    canvas.dataset.found = String(data.found.length);
+    canvas.dataset.falls = String(data.falls.length);
+    return points;
+  }
+
+  window.FlockeChart = { line, timeline, raster, map, attachHover, PALETTE };
 })();
