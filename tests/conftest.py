@@ -34,6 +34,19 @@ def short_run(tmp_path_factory) -> Path:
 
 
 @pytest.fixture(scope="session")
+def b_runs(tmp_path_factory) -> tuple[Path, Path]:
+    """Two real 2,000-step Go2 configuration-B runs (seed 1) written by `flocke run`: the default spike
+    windows (one, at step 0), and every spike (``brain.snn.record_all_spikes``)."""
+    from vizdata import real_run
+
+    root = tmp_path_factory.mktemp("b")
+    (root / "all.toml").write_text("[brain.snn]\nrecord_all_spikes = true\n")
+    plain = real_run(root / "plain", 2000, "--config", "B")
+    every = real_run(root / "all", 2000, "--config", "B", "--config-file", str(root / "all.toml"))
+    return plain, every
+
+
+@pytest.fixture(scope="session")
 def synthetic_run(tmp_path_factory) -> Path:
     """A synthetic 5,000-step run with every signal, a fall, a reset and two spike windows."""
     from vizdata import write_synthetic_run

@@ -93,7 +93,7 @@ def open_sweep(path: str | Path, summary: bool = True) -> pd.DataFrame:
     df["run_dir"] = [str(store.parent / n) for n in df["name"]]
     if summary:
         extra: dict[str, list] = {}
-        parsed = [json.loads(b) if b else {} for b in blobs]
+        parsed = [json.loads(b) if isinstance(b, str) and b else {} for b in blobs]
         keys = sorted(
             {
                 k
