@@ -72,6 +72,10 @@ def test_real_run_and_live_run_in_chromium(tmp_path):
             dist = "document.querySelector('canvas[data-key=\"locomotion/distance\"]')"
             assert int(js(f"return {dist}.dataset.points")) == 400  # 200 snapshots × (distance, max distance)
             assert js("return document.querySelectorAll('#figures canvas').length") >= 5
+            traj = "document.querySelector('#trajectory')"
+            wait_for(lambda: js(f"return +{traj}.dataset.points") > 0, what="the trajectory map")
+            assert int(js(f"return {traj}.dataset.sources")) >= 1  # a B run smells: sources on the map
+            assert "scent sources" in js("return document.querySelector('#trajectory-note').innerText")
             shot = tmp_path / "dashboard.png"
             assert d.save_screenshot(str(shot))
             assert shot.read_bytes()[:4] == b"\x89PNG" and shot.stat().st_size > 20_000
@@ -88,6 +92,8 @@ def test_real_run_and_live_run_in_chromium(tmp_path):
                     if step % 1000 == 0:
                         w.write(flog.TRAINING, step * 0.005, training_frame(step))
             wait_for(lambda: int(js(f"return {dist}.dataset.points")) > before, timeout=30, what="a live update")
+            wait_for(lambda: js(f"return {traj}.dataset.points") == "500", what="the map following the run")
+            assert js(f"return {traj}.dataset.falls") == "1"
             assert "step 5,000" in js("return document.querySelector('#detail-meta').innerText")
             severe = [e for e in d.get_log("browser") if e.get("level") == "SEVERE"]
             assert not severe, severe

@@ -19,7 +19,7 @@ from flocke import flog
 from flocke.config import DashboardConfig
 from flocke.viz.catalog import Catalog, scan
 from flocke.viz.dashboard import DashboardServer, check_host, is_loopback
-from vizdata import flocke_cli, synthetic_meta, training_frame, write_synthetic_run
+from vizdata import FALL_STEP, RESET_STEP, flocke_cli, synthetic_meta, training_frame, write_synthetic_run
 
 
 @pytest.fixture
@@ -166,6 +166,29 @@ def test_spike_endpoint(serve):
     assert d["rates"] == pytest.approx({"E0": 5.0, "I0": 10.0})
     assert len(d["t"]) == len(d["i"]) == 30
     assert get("/api/spikes?id=solo&window=7")[0] == 404
+
+
+def test_trajectory_endpoint(serve, tree, b_runs, tmp_path):
+    get = serve()
+    status, d = get("/api/trajectory?id=solo")
+    assert status == 200 and d["n"] == d["shown"] == 500 and len(d["x"]) == len(d["y"]) == len(d["b"]) == 500
+    assert d["sources"] == [] and d["found"] == []
+    assert [f["step"] for f in d["falls"]] == [FALL_STEP] and d["falls"][0]["x"] == pytest.approx(0.001 * FALL_STEP)
+    assert [r["step"] for r in d["resets"]] == [RESET_STEP]
+    assert get("/api/run?id=solo")[1]["trajectory"] is True
+    assert get("/api/trajectory?id=nope")[0] == 404 and get("/api/trajectory?id=solo&points=x")[0] == 400
+
+    root = tmp_path / "b"
+    shutil.copytree(b_runs[0], root / "b")
+    get = serve(root)
+    status, d = get("/api/trajectory?id=b&points=50")
+    assert status == 200 and d["n"] == 200 and d["shown"] < 200
+    summary = json.loads((root / "b" / "summary.json").read_text())
+    assert len(d["found"]) == summary["scents_found"] == sum(s["outcome"] == "found" for s in d["sources"])
+    assert d["sources"][-1]["outcome"] == "current" and d["sources"][-1]["end"] is None
+    assert set(d["labels"]) == set(summary["behavior_time"]) and set(d["b"]) <= set(range(len(d["labels"])))
+    x0, x1, y0, y1 = d["extent"]
+    assert all(x0 <= v <= x1 for v in d["x"]) and all(y0 <= v <= y1 for v in d["y"])
 
 
 def test_page_static_files_and_refusals(serve):

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import sys
 
 import pytest
@@ -43,7 +44,7 @@ def test_a_real_configuration_b_run_gets_its_network_figures(tmp_path):
     run = real_run(tmp_path / "b", 1200, "--config", "B")
     out = tmp_path / "p"
     assert main(["plot", str(run), "--out", str(out), "--dpi", "40"]) == 0
-    assert {"locomotion", "gate", "forward_model", "behavior", "spikes"} <= set(pngs(out))
+    assert {"locomotion", "gate", "forward_model", "behavior", "spikes", "trajectory"} <= set(pngs(out))
 
 
 def test_default_out_dir_and_spike_window_choice(tmp_path, capsys):
@@ -87,3 +88,28 @@ def test_without_matplotlib_it_says_how_to_get_it(monkeypatch, synthetic_run, tm
     assert e.value.code == 2
     assert "flocke[viz]" in capsys.readouterr().err
     assert not (tmp_path / "x").exists()
+
+
+def test_trajectory_map_of_a_run_with_scents(b_runs, tmp_path):
+    from flocke import flog
+    from flocke.config import PlotConfig
+    from flocke.viz.plots import render_trajectory
+    from flocke.viz.series import from_log
+    from flocke.viz.trajectory import thin_indices, trajectory
+
+    s = from_log(flog.read(b_runs[0] / "log.flog"))
+    tm = trajectory(s)
+    assert len(tm.step) == 200 and tm.labels() and None not in tm.behavior
+    assert tm.sources and tm.sources[-1].outcome == "current"
+    assert len(tm.found) == sum(src.outcome == "found" for src in tm.sources)
+    x0, x1, y0, y1 = tm.extent()
+    assert all(x0 < src.x < x1 and y0 < src.y < y1 for src in tm.sources)
+    segs = tm.segments()
+    assert segs[0][0] == 0 and segs[-1][1] == 199 and all(a[1] == b[0] for a, b in itertools.pairwise(segs))
+    assert all(len({tm.behavior[k] for k in range(a, b)}) == 1 for a, b, _ in segs if b > a)
+    keep = thin_indices(tm.behavior, 20)
+    changes = {k for k in range(1, 200) if tm.behavior[k] != tm.behavior[k - 1]}
+    assert changes <= set(keep.tolist()) and keep[0] == 0 and keep[-1] == 199
+    png = render_trajectory(tm, PlotConfig(dpi=40), tmp_path / "t.png")
+    assert png.read_bytes().startswith(PNG) and png.stat().st_size > 2000
+    assert trajectory(from_log(flog.Flog(1, 0, {}))) is None

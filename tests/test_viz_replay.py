@@ -152,3 +152,25 @@ def test_backend_choice_respects_the_environment():
     with pytest.raises(gl.GLBackendError, match="MUJOCO_GL"):
         gl.choose_backend({"MUJOCO_GL": "vulkan"})
     assert dataclasses.is_dataclass(scene.Crop)
+
+
+def test_scent_sources_stand_in_the_replay(b_runs, backend):
+    from flocke.config import ReplayConfig
+    from flocke.train import load_run_config
+    from flocke.viz.replay import Replay
+
+    log = flog.read(b_runs[0] / "log.flog")
+    rc = ReplayConfig(width=96, height=64)
+    with Replay(b_runs[0], load_run_config(b_runs[0]), log, rc, backend) as rp:
+        s = rp.series
+        for k in (0, 120, 199):
+            ms = rp.markers(k)
+            current = [m for m in ms if m.rgba[:3] == (1.0, 0.5, 0.05)]
+            assert len(current) == 2  # post and knob
+            assert current[0].pos[:2] == tuple(s.scent_xy[k]) and current[0].pos[2] > 0
+            found = s.scents_found[k]
+            assert len(ms) == 2 + 2 * found  # every source found so far, and the current one
+        img = rp.render_snapshot(199)
+        assert img.shape == (64, 96, 3)
+        labels, values = overlay_text(s, 199)
+        assert labels.split("\n")[-1] == "scents" and values.split("\n")[-1].startswith(f"{s.scents_found[199]} found")
