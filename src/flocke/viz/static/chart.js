@@ -270,7 +270,7 @@
     const { sx, sy } = frame(ctx, w - LEG, h, x0, x1, y0, y1, "Top-down path, coloured by behavior", "m");
     ctx.save();
     ctx.beginPath(); ctx.rect(PAD.l, PAD.t, pw, ph); ctx.clip();
-    ctx.lineWidth = 2.2; ctx.lineJoin = "round";
+    ctx.lineWidth = 3; ctx.lineJoin = "round";
     let points = 0;
     for (let i = 1; i < data.x.length; i++) {
       const lab = data.labels[data.b[i - 1]];
@@ -284,7 +284,7 @@
       ctx.strokeStyle = "#1d2733"; ctx.lineWidth = 0.6; ctx.stroke();
     }
     for (const m of data.found) {
-      ctx.beginPath(); ctx.arc(sx(m.x), sy(m.y), 3, 0, 2 * Math.PI);
+      ctx.beginPath(); ctx.arc(sx(m.x), sy(m.y), 2.5, 0, 2 * Math.PI);
       ctx.fillStyle = "#fff"; ctx.fill(); ctx.strokeStyle = "#1b5e20"; ctx.lineWidth = 1.4; ctx.stroke();
     }
     for (const m of data.resets) {
