@@ -76,6 +76,13 @@ def test_real_run_and_live_run_in_chromium(tmp_path):
             wait_for(lambda: js(f"return +{traj}.dataset.points") > 0, what="the trajectory map")
             assert int(js(f"return {traj}.dataset.sources")) >= 1  # a B run smells: sources on the map
             assert "scent sources" in js("return document.querySelector('#trajectory-note').innerText")
+            js(  # the wheel zooms the map, a double-click shows the whole path again
+                f"const c = {traj}, r = c.getBoundingClientRect(); c.dispatchEvent(new WheelEvent('wheel', "
+                "{deltaY: -500, clientX: r.left + 100, clientY: r.top + 100, bubbles: true, cancelable: true}))"
+            )
+            assert float(js(f"return {traj}.dataset.zoom")) > 2
+            js(f"{traj}.dispatchEvent(new MouseEvent('dblclick', {{bubbles: true}}))")
+            assert js(f"return {traj}.dataset.zoom") == "1"
             shot = tmp_path / "dashboard.png"
             assert d.save_screenshot(str(shot))
             assert shot.read_bytes()[:4] == b"\x89PNG" and shot.stat().st_size > 20_000

@@ -19,7 +19,8 @@ from flocke.viz.series import RunSeries
 from flocke.viz.trajectory import TrajectoryMap, trajectory
 
 FALL_COLOR, RESET_COLOR = "#d62728", "#ff7f0e"
-SOURCE_COLORS = {"found": "#2ca02c", "lost": "#7f7f7f", "current": "#ff7f0e", "unknown": "#bcbd22"}
+# star fill per source outcome; found sources are white with a dark green edge, apart from the behavior colours
+SOURCE_COLORS = {"found": "#ffffff", "lost": "#9aa4ae", "current": "#ff7f0e", "unknown": "#e0e0e0"}
 FOUND_COLOR = "#1b5e20"
 E_COLOR, I_COLOR = "#1f77b4", "#d62728"
 
@@ -190,9 +191,11 @@ def render_trajectory(tm: TrajectoryMap, cfg: PlotConfig, path: Path, title: str
     for outcome, color in SOURCE_COLORS.items():
         src = [s for s in tm.sources if s.outcome == outcome]
         if src:
+            found = outcome == "found"
             ax.scatter(
-                [s.x for s in src], [s.y for s in src], marker="*", s=90, color=color, edgecolors="black",
-                linewidths=0.4, label=f"source {outcome} ({len(src)})", zorder=4,
+                [s.x for s in src], [s.y for s in src], marker="*", s=110, color=color,
+                edgecolors=FOUND_COLOR if found else "black", linewidths=0.9 if found else 0.4,
+                label=f"source {outcome} ({len(src)})", zorder=4,
             )  # fmt: skip
     if tm.found:
         label = f"scent found here ({len(tm.found)})"

@@ -136,6 +136,7 @@
     state.selected = id; state.stamp = null; state.detail = null; state.spikeIndex = -1; state.trajectory = null;
     $("#figures").replaceChildren();
     $("#trajectory-section").hidden = true;
+    $("#trajectory")._view = null;
     $("#detail").hidden = !id;
     renderRuns();
     if (id) loadDetail();
@@ -252,7 +253,8 @@
     window.FlockeChart.map($("#trajectory"), d, state.colors);
     const found = d.sources.filter((s) => s.outcome === "found").length;
     $("#trajectory-note").textContent = "· " + num(d.n) + " snapshots to step " + num(d.last_step) + ", " + num(d.sources.length) +
-      " scent sources (" + num(found) + " found), " + num(d.falls.length) + " falls" + (d.shown < d.n ? "; " + num(d.shown) + " points drawn" : "");
+      " scent sources (" + num(found) + " found), " + num(d.falls.length) + " falls" + (d.shown < d.n ? "; " + num(d.shown) + " points drawn" : "") +
+      " · wheel: zoom, drag: pan, double-click: whole path";
     state.trajectoryRendered++;
     document.body.dataset.trajectory = d.id;
     performance.mark("trajectory-rendered");

@@ -247,7 +247,9 @@
     return points;
   }
 
-  const SOURCE = { found: "#2ca02c", lost: "#7f7f7f", current: "#ff7f0e", unknown: "#bcbd22" };
+  // star fill per outcome (found: white with a dark green edge, apart from the behavior colours)
+  const SOURCE = { found: "#ffffff", lost: "#9aa4ae", current: "#ff7f0e", unknown: "#e0e0e0" };
+  const FOUND_EDGE = "#1b5e20";
 
   function star(ctx, x, y, r) {
     ctx.beginPath();
@@ -258,15 +260,19 @@
     ctx.closePath();
   }
 
-  // data: /api/trajectory {x, y, b, labels, sources, found, falls, resets, extent}; colors: label -> color
+  // data: /api/trajectory {x, y, b, labels, sources, found, falls, resets, extent}; colors: label -> color.
+  // canvas._view = {z, cx, cy}: zoom factor over the fitted map and the centre (m); wheel, drag and double-click change it.
   function map(canvas, data, colors) {
     const { ctx, w, h } = setup(canvas);
     const LEG = 170;  // legend column on the right
     let [x0, x1, y0, y1] = data.extent;
     const pw = w - PAD.l - PAD.r - LEG, ph = h - PAD.t - PAD.b;
-    const scale = Math.min(pw / (x1 - x0 || 1), ph / (y1 - y0 || 1));  // equal metres per pixel on both axes
-    const cx = (x0 + x1) / 2, cy = (y0 + y1) / 2;
+    const view = canvas._view || { z: 1, cx: null, cy: null };
+    const scale = view.z * Math.min(pw / (x1 - x0 || 1), ph / (y1 - y0 || 1));  // equal metres per pixel on both axes
+    const cx = view.cx === null ? (x0 + x1) / 2 : view.cx, cy = view.cy === null ? (y0 + y1) / 2 : view.cy;
     x0 = cx - pw / scale / 2; x1 = cx + pw / scale / 2; y0 = cy - ph / scale / 2; y1 = cy + ph / scale / 2;
+    canvas._mapState = { data, colors, pw, ph, scale, cx, cy };
+    attachMapControls(canvas);
     const { sx, sy } = frame(ctx, w - LEG, h, x0, x1, y0, y1, "Top-down path, coloured by behavior", "m");
     ctx.save();
     ctx.beginPath(); ctx.rect(PAD.l, PAD.t, pw, ph); ctx.clip();
@@ -281,7 +287,8 @@
     for (const s of data.sources) {
       star(ctx, sx(s.x), sy(s.y), s.outcome === "current" ? 8 : 6);
       ctx.fillStyle = SOURCE[s.outcome] || "#999"; ctx.fill();
-      ctx.strokeStyle = "#1d2733"; ctx.lineWidth = 0.6; ctx.stroke();
+      const found = s.outcome === "found";
+      ctx.strokeStyle = found ? FOUND_EDGE : "#1d2733"; ctx.lineWidth = found ? 1.4 : 0.6; ctx.stroke();
     }
     for (const m of data.found) {
       ctx.beginPath(); ctx.arc(sx(m.x), sy(m.y), 2.5, 0, 2 * Math.PI);
@@ -317,7 +324,7 @@
       const X = w - LEG + 6, Y = PAD.t + 8 + k * 17;
       ctx.fillStyle = it.color; ctx.strokeStyle = it.color; ctx.lineWidth = 2;
       if (it.kind === "line") { ctx.beginPath(); ctx.moveTo(X, Y); ctx.lineTo(X + 16, Y); ctx.stroke(); }
-      else if (it.kind === "star") { star(ctx, X + 8, Y, 6); ctx.fill(); }
+      else if (it.kind === "star") { star(ctx, X + 8, Y, 6); ctx.fill(); ctx.strokeStyle = it.color === SOURCE.found ? FOUND_EDGE : "#1d2733"; ctx.lineWidth = 1; ctx.stroke(); }
       else if (it.kind === "ring") { ctx.beginPath(); ctx.arc(X + 8, Y, 4, 0, 2 * Math.PI); ctx.stroke(); }
       else if (it.kind === "x") { ctx.beginPath(); ctx.moveTo(X + 4, Y - 4); ctx.lineTo(X + 12, Y + 4); ctx.moveTo(X + 12, Y - 4); ctx.lineTo(X + 4, Y + 4); ctx.stroke(); }
       else { ctx.beginPath(); ctx.arc(X + 8, Y, 4, 0, 2 * Math.PI); ctx.fill(); }
@@ -327,7 +334,39 @@
     canvas.dataset.sources = String(data.sources.length);
     canvas.dataset.found = String(data.found.length);
     canvas.dataset.falls = String(data.falls.length);
+    canvas.dataset.zoom = String(view.z);
     return points;
+  }
+
+  function attachMapControls(canvas) {
+    if (canvas._mapControls) return;
+    canvas._mapControls = true;
+    const redraw = () => { const st = canvas._mapState; map(canvas, st.data, st.colors); };
+    const world = (ev) => {  // the map point under the pointer (m)
+      const st = canvas._mapState, r = canvas.getBoundingClientRect();
+      const px = ev.clientX - r.left - PAD.l - st.pw / 2, py = ev.clientY - r.top - PAD.t - st.ph / 2;
+      return { px, py, x: st.cx + px / st.scale, y: st.cy - py / st.scale };
+    };
+    canvas.addEventListener("wheel", (ev) => {
+      ev.preventDefault();
+      const st = canvas._mapState, p = world(ev);
+      const v = canvas._view || { z: 1 };
+      const z = Math.min(500, Math.max(1, v.z * Math.exp(-ev.deltaY * 0.0015)));
+      const s = st.scale * (z / v.z);  // keep the point under the pointer where it is
+      canvas._view = { z, cx: p.x - p.px / s, cy: p.y + p.py / s };
+      redraw();
+    }, { passive: false });
+    let drag = null;
+    canvas.addEventListener("mousedown", (ev) => { drag = { x: ev.clientX, y: ev.clientY }; });
+    window.addEventListener("mouseup", () => { drag = null; });
+    canvas.addEventListener("mousemove", (ev) => {
+      if (!drag || !canvas._mapState) return;
+      const st = canvas._mapState;
+      canvas._view = { z: (canvas._view || { z: 1 }).z, cx: st.cx - (ev.clientX - drag.x) / st.scale, cy: st.cy + (ev.clientY - drag.y) / st.scale };
+      drag = { x: ev.clientX, y: ev.clientY };
+      redraw();
+    });
+    canvas.addEventListener("dblclick", () => { canvas._view = null; redraw(); });
   }
 
   window.FlockeChart = { line, timeline, raster, map, attachHover, PALETTE };
