@@ -13,7 +13,7 @@ import pytest
 
 import flocke
 from flocke import flog
-from flocke.analysis.run import RunDirError, joint_layout
+from flocke.analysis.rundata import RunDirError, joint_layout
 from vizdata import FALL_STEP, RESET_STEP, flocke_cli, write_synthetic_run
 
 pd = pytest.importorskip("pandas")

@@ -5,7 +5,7 @@ from __future__ import annotations
 __version__ = "0.1.0"
 
 # the analysis API, imported on first use so that ``import flocke`` stays light (no pandas)
-_LAZY = {"open_run": "flocke.analysis.run", "open_sweep": "flocke.analysis.sweep", "run": "flocke.analysis.api"}
+_LAZY = {"open_run": "flocke.analysis.rundata", "open_sweep": "flocke.analysis.sweep", "run": "flocke.analysis.api"}
 __all__ = ["__version__", "open_run", "open_sweep", "run"]
 
 

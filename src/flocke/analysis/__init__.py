@@ -5,7 +5,7 @@ pandas is needed only by the DataFrames (the ``analysis`` extra), pynwb only by 
 """
 
 from flocke.analysis.api import run
-from flocke.analysis.run import RunData, RunDirError, open_run
+from flocke.analysis.rundata import RunData, RunDirError, open_run
 from flocke.analysis.sweep import open_sweep
 
 __all__ = ["RunData", "RunDirError", "open_run", "open_sweep", "run"]

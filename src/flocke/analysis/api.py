@@ -7,7 +7,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from flocke.analysis.run import RunData, open_run
+from flocke.analysis.rundata import RunData, open_run
 from flocke.config import RunConfig, resolve, validate
 
 

@@ -38,7 +38,7 @@ from typing import Any
 import numpy as np
 
 from flocke import __version__
-from flocke.analysis.run import RunData
+from flocke.analysis.rundata import RunData
 from flocke.extras import require
 
 KIND_NAMES = {"E": "excitatory", "I": "inhibitory"}

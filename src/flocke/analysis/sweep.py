@@ -13,7 +13,7 @@ import sqlite3
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from flocke.analysis.run import pandas
+from flocke.analysis.rundata import pandas
 
 if TYPE_CHECKING:
     import pandas as pd

@@ -31,7 +31,7 @@ def main(args: argparse.Namespace) -> int:
     """Validates the input, reads the run, writes the file."""
     from flocke import flog
     from flocke.analysis import nwb
-    from flocke.analysis.run import RunData
+    from flocke.analysis.rundata import RunData
     from flocke.cli import UsageError, fail
     from flocke.extras import MissingExtra
 
@@ -47,7 +47,7 @@ def main(args: argparse.Namespace) -> int:
         raise UsageError(f"--nwb {str(out)!r}: no such directory {str(out.parent)!r}")
     try:
         nwb.require_pynwb()
-        from flocke.analysis.run import pandas
+        from flocke.analysis.rundata import pandas
 
         pandas()
     except MissingExtra as e:
