@@ -23,6 +23,7 @@ COMMANDS = {
     "ablate": "ablate",
     "report": "report",
     "config": "config",
+    "export": "export",
 }
 
 

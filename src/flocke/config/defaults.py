@@ -246,6 +246,9 @@ class SNNConfig:
         10000, ge=0, le=SEED_MAX, doc="steps between recorded spike windows in the log (0 = never)"
     )
     spike_window_steps: int = setting(200, ge=1, le=100_000, doc="control steps per recorded spike window")
+    record_all_spikes: bool = setting(
+        False, doc="log every spike of the run as back-to-back windows (spike_window_every unused)"
+    )
 
 
 # the network's populations, in layout order (`flocke.neural.network.layout`; a test keeps them equal)
