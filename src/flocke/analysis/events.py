@@ -20,7 +20,8 @@ kind is derived:
   snapshots' ``behavior`` (every 10 steps) where the log has it, else from the training
   frames (every 1,000 steps). ``label`` is ``old→new``.
 - event frames (FLOG type 3, e.g. perturbations): one event each, ``kind`` from the
-  frame's ``kind`` (or ``type``) key, ``event`` if it has neither.
+  frame's ``kind`` (or ``type``) key, ``event`` if it has neither; the label its ``label``,
+  ``description`` or ``name`` (perturbation:injury → kind perturbation, label injury).
 """
 
 from __future__ import annotations
@@ -175,7 +176,7 @@ def derive_events(log: flog.Flog, s: RunSeries) -> list[Event]:
             continue
         st = int(p.get("step", round(ts / dt)))
         kind = str(p.get("kind") or p.get("type") or "event")
-        label = str(p.get("label") or p.get("description") or "")
+        label = str(p.get("label") or p.get("description") or p.get("name") or "")
         ev.append(Event(st, kind, *_position(s, st), label))
     order = {k: n for n, k in enumerate(KINDS)}
     ev.sort(key=lambda e: (e.step, order.get(e.kind, len(KINDS))))
