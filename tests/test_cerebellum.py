@@ -101,3 +101,17 @@ def test_phase_feedforward_learns_to_cancel_a_phase_locked_shortfall():
     V = ff.V.copy()
     ff.learn(np.zeros(n), plastic=False)  # frozen: the table does not move
     assert np.array_equal(V, ff.V)
+
+
+def test_the_cerebellum_does_not_learn_below_its_uprightness_floor():
+    cfg = CerebellumConfig(enabled=True, feedforward=True, learn_min_upright=0.7, ff_delay=0)
+    cb = Cerebellum(cfg, np.zeros(12), np.ones(12))
+    obs = np.zeros(35)
+    for tilt, learns in ((0.0, True), (0.8, False)):  # quaternion x: upright 1 − 2x² = 1.0, then −0.28
+        obs[24:28] = (np.sqrt(1 - tilt**2), tilt, 0.0, 0.0)
+        W, V = cb.fm.W.copy(), cb.ff.V.copy()
+        for k in range(5):
+            cb.learn(obs + 0.1 * k)
+            cmd = np.full(12, 0.5)
+            cb.efference_copy(cmd + cb.correct(cmd, 1.0, np.zeros(4)))
+        assert (not np.array_equal(W, cb.fm.W) or not np.array_equal(V, cb.ff.V)) == learns

@@ -314,6 +314,9 @@ class CerebellumConfig:
     imu_scale: float = setting(1.0, gt=0.0, doc="scale of roll and pitch (rad) in the state vector")
     rate_scale: float = setting(0.1, gt=0.0, doc="scale of roll and pitch rates (rad/s) in the state vector")
     learn: bool = setting(True, doc="the forward model learns (False: frozen at zero)")
+    learn_min_upright: float = setting(
+        0.0, ge=0.0, le=1.0, doc="the cerebellum learns only at this uprightness or above (0 = always, the paper)"
+    )
     # phase-indexed adaptive feedforward in the nuclei (flocke's, not the paper's; docs/learning.md):
     # per joint a learnt correction over the leg's CPG phase, trained on the tracking error
     feedforward: bool = setting(
@@ -323,6 +326,7 @@ class CerebellumConfig:
     ff_rate: float = setting(0.02, ge=0.0, le=1.0, doc="learning rate per tick on the normalised tracking error")
     ff_delay: int = setting(6, ge=0, le=1000, doc="ticks between a command and the joint position it is compared with")
     ff_limit: float = setting(0.3, ge=0.0, le=2.0, doc="normalised units, largest learnt correction per joint")
+    ff_decay: float = setting(0.0, ge=0.0, le=1.0, doc="leak of the feedforward table per learning tick")
 
 
 # --------------------------------------------------------------------------- behavior layer

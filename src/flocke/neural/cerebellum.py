@@ -30,6 +30,8 @@ import numpy as np
 
 from flocke.config import CerebellumConfig
 
+OBS_QUAT = 24  # the trunk quaternion (w, x, y, z) in the observation (`flocke.body.env.ObservationLayout`)
+
 
 @numba.njit(cache=True)
 def _predict(W, m, s, out):
@@ -154,7 +156,9 @@ class PhaseFeedforward:
     cancelled ahead of time; a frozen V keeps the body it was learnt on.
     """
 
-    def __init__(self, n_joints: int, legs: np.ndarray, bins: int, rate: float, delay: int, limit: float):
+    def __init__(
+        self, n_joints: int, legs: np.ndarray, bins: int, rate: float, delay: int, limit: float, decay: float = 0.0
+    ):
         """Args:
         n_joints: joints.
         legs: the leg (CPG oscillator) of each joint.
@@ -162,8 +166,10 @@ class PhaseFeedforward:
         rate: learning rate.
         delay: ticks between the command and the error.
         limit: largest correction per joint.
+        decay: leak of the table per learning tick (V ← (1 − decay)·V before the update).
         """
         self.V = np.zeros((n_joints, bins))
+        self.decay = decay
         self.legs, self.bins, self.rate, self.delay, self.limit = legs, bins, rate, delay, limit
         self._cmd = np.zeros((delay + 1, n_joints))  # desired commands of the last delay + 1 ticks
         self._phase = np.zeros((delay + 1, legs.max() + 1))
@@ -186,6 +192,8 @@ class PhaseFeedforward:
         e = self._cmd[old] - q
         k0, k1, f = self._basis(self._phase[old])
         r = self._rows
+        if self.decay:
+            self.V *= 1.0 - self.decay
         self.V[r, k0] += self.rate * e * (1.0 - f)
         self.V[r, k1] += self.rate * e * f
         np.clip(self.V, -self.limit, self.limit, out=self.V)
@@ -241,7 +249,9 @@ class Cerebellum:
         self.error_count = 0
         legs = np.arange(n) // max(1, n // 4)
         self.ff = (
-            PhaseFeedforward(n, legs, cfg.ff_bins, cfg.ff_rate, cfg.ff_delay, cfg.ff_limit) if cfg.feedforward else None
+            PhaseFeedforward(n, legs, cfg.ff_bins, cfg.ff_rate, cfg.ff_delay, cfg.ff_limit, cfg.ff_decay)
+            if cfg.feedforward
+            else None
         )
         self.frozen = False  # freeze switch: W_PF fixed, predictions and DCN corrections go on
 
@@ -255,9 +265,13 @@ class Cerebellum:
         s = self.sense(obs)
         self.predicted_joints[:] = self.fm.prediction[: self.n_joints]
         had_prediction = self.fm._has_prediction
-        err = self.fm.learn(s, plastic=self.cfg.learn and not self.frozen)
+        plastic = not self.frozen
+        if self.cfg.learn_min_upright > 0.0:  # no climbing-fibre learning while lying or falling
+            x, y = obs[OBS_QUAT + 1], obs[OBS_QUAT + 2]
+            plastic = plastic and 1.0 - 2.0 * (x * x + y * y) >= self.cfg.learn_min_upright
+        err = self.fm.learn(s, plastic=self.cfg.learn and plastic)
         if self.ff is not None:
-            self.ff.learn(s[: self.n_joints], plastic=not self.frozen)
+            self.ff.learn(s[: self.n_joints], plastic=plastic)
         if had_prediction:
             self._sum_error += err
             self.error_total += err
