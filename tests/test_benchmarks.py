@@ -44,3 +44,9 @@ def test_bench_brain_worker_prints_a_rate(mode, config):
     argv = [mode, config, "go2", "flat", "50", "10", "{}", str(BENCH)]
     out = subprocess.run([sys.executable, "-c", bench.WORKER, *argv], capture_output=True, text=True, check=True)
     assert '"steps_per_s"' in out.stdout.strip().splitlines()[-1]
+
+
+def test_bench_instruments_measures_both_arms():
+    out = _module("bench_instruments").measure("B", steps=50, repeats=1, warmup=20)
+    assert out["instruments_on_steps_per_s"] > 0 and out["instruments_off_steps_per_s"] > 0
+    assert out["credit_evaluation_steps"] == 4000
