@@ -38,7 +38,7 @@ def timed_advance(run: Run, steps: int) -> float:
     return steps / (time.process_time() - t0)
 
 
-def measure(config: str, steps: int, repeats: int, warmup: int = 1000) -> dict:
+def measure(config: str, steps: int, repeats: int, warmup: int = 1000, credit_steps: int | None = None) -> dict:
     """On/off steps/s of the per-tick instruments and the credit evaluation's cost."""
     run = Run(resolve(config, None, steps=10**9, seed=42), None)
     run.advance(warmup, _NoLog())
@@ -55,7 +55,7 @@ def measure(config: str, steps: int, repeats: int, warmup: int = 1000) -> dict:
             off.append(timed_advance(run, steps))
         finally:
             Attribution.add, LearningCurve.add = add_a, add_c
-    credit_steps = run.cfg.attribution.credit_steps
+    credit_steps = run.cfg.attribution.credit_steps if credit_steps is None else credit_steps
     t0 = time.perf_counter()
     credit_evaluation(run, credit_steps)
     credit_s = time.perf_counter() - t0

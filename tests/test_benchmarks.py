@@ -47,6 +47,6 @@ def test_bench_brain_worker_prints_a_rate(mode, config):
 
 
 def test_bench_instruments_measures_both_arms():
-    out = _module("bench_instruments").measure("B", steps=50, repeats=1, warmup=20)
+    out = _module("bench_instruments").measure("B", steps=50, repeats=1, warmup=20, credit_steps=20)
     assert out["instruments_on_steps_per_s"] > 0 and out["instruments_off_steps_per_s"] > 0
-    assert out["credit_evaluation_steps"] == 4000
+    assert out["credit_evaluation_steps"] == 40
