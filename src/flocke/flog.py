@@ -7,16 +7,25 @@ Layout (all little-endian)::
 
 Payloads are MessagePack maps. Frame types: 1 evolution, 2 training stats, 3 event,
 4 creature physics snapshot; 5 is flocke's spike window (a map like every other frame, so
-readers of the original format skip it by type). A reader returns every complete frame
-of a file cut anywhere and says whether the tail was truncated.
+readers of the original format skip it by type).
+
+The reader accepts any bytes after a valid header: it returns every well-formed frame,
+skips and counts malformed ones (a payload that is not a map of string keys, a frame
+without its integer ``step``, values of the wrong type under the keys the tools use),
+resynchronises on the next plausible frame after a corrupt length, and says why it
+stopped (`Flog.stop`). A file cut anywhere yields its complete frames and ``truncated``.
 """
 
 from __future__ import annotations
 
 import json
+import math
+import os
+import re
 import struct
 from collections.abc import Iterator
 from dataclasses import dataclass, field
+from numbers import Real
 from pathlib import Path
 from typing import Any, BinaryIO
 
@@ -31,6 +40,31 @@ FRAME = struct.Struct("<dBI")  # timestamp, type, payload length
 
 EVOLUTION, TRAINING, EVENT, PHYSICS, SPIKES = 1, 2, 3, 4, 5
 FRAME_NAMES = {EVOLUTION: "evolution", TRAINING: "training", EVENT: "event", PHYSICS: "physics", SPIKES: "spikes"}
+MAX_TIMESTAMP = 1e9  # s; a frame header claiming more is not plausible (resynchronisation)
+MAX_PROBLEMS = 20  # reasons kept per log (the counts cover all)
+STOP_END = "end of file"
+STOP_CUT = "the file ends inside a frame (cut, or still being written)"
+
+# a plausible frame start: 8 bytes of timestamp, a known type, 4 bytes of length, a map marker
+_PLAUSIBLE = re.compile(rb"(?=(?s:.{8})[\x01-\x05](?s:.{4})[\x80-\x8f\xde\xdf])")
+_MAP_MARKERS = frozenset(range(0x80, 0x90)) | {0xDE, 0xDF}
+
+# meta keys the tools read, and the types they need (a value of another type is dropped)
+_META_TYPES: dict[str, tuple[type, ...]] = {
+    "creature": (str,),
+    "scene": (str,),
+    "config": (str,),
+    "version": (str,),
+    "morphology": (str,),
+    "difficulty": (Real,),
+    "terrain_seed": (Real,),
+    "steps": (Real,),
+    "seed": (Real,),
+    "dt": (Real,),
+    "physics_every": (Real,),
+    "stats_every": (Real,),
+    "settings": (dict,),
+}
 
 
 class FlogError(ValueError):
@@ -55,43 +89,112 @@ def _header(meta: dict, phase: int) -> bytes:
     return MAGIC + HEADER.pack(VERSION, phase, len(blob)) + blob
 
 
-class FlogWriter:
-    """Appends frames to a FLOG file; the header is written on creation."""
+def _replace_file(path: Path, blob: bytes) -> None:
+    """Writes ``blob`` to ``path`` atomically (temporary file, fsync, rename); no temporary file is left."""
+    tmp = path.with_name(path.name + ".tmp")
+    try:
+        with open(tmp, "wb") as f:
+            f.write(blob)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
 
-    def __init__(self, path: str | Path, meta: dict, phase: int = PHASE_TRAINING, append: bool = False):
+
+class FlogWriter:
+    """Appends frames to a FLOG file; the header is written on creation.
+
+    `frames_bytes` counts the bytes of the frames after the header (those kept by an
+    append included); a checkpoint records it after `sync` so that a resume can cut the
+    log back to exactly the frames written up to the checkpoint's step.
+    """
+
+    def __init__(
+        self,
+        path: str | Path,
+        meta: dict,
+        phase: int = PHASE_TRAINING,
+        append: bool = False,
+        keep_bytes: int | None = None,
+    ):
         """Args:
         path: file to create (or to append to, with ``append=True``).
         meta: header metadata (creature, scene, difficulty, steps, seed, config, version …).
         phase: header phase byte (0 = training).
-        append: continue an existing log (a resumed run): a torn last frame is dropped and
-            the header is rewritten with ``meta`` (e.g. the new total of steps).
+        append: continue an existing log (a resumed run): the header is rewritten with
+            ``meta`` (e.g. the new total of steps), and the frames are kept up to
+            ``keep_bytes`` bytes after the header, or up to the last complete frame when
+            ``keep_bytes`` is None (a torn last frame is dropped). The file is replaced
+            atomically, so a crash leaves the old log or the new one.
+
+        Raises:
+            FlogError: (append) the file is not a FLOG log, or ``keep_bytes`` does not end
+                on a frame boundary the file reaches; the file is left as it was.
         """
         self.path = Path(path)
         header = _header(meta, phase)
+        self._pack = msgpack.Packer(default=_plain, use_bin_type=True)
         if append:
             data = self.path.read_bytes()
-            _, raw, end = _scan(data)
-            first = end - sum(FRAME.size + len(b) for _, _, b in raw)
-            self.path.write_bytes(header + data[first:end])
+            first, ends = frame_bounds(data)
+            if keep_bytes is None:
+                keep = ends[-1] - first if ends else 0
+            else:
+                keep = int(keep_bytes)
+                if keep != 0 and first + keep not in set(ends):
+                    reach = (ends[-1] - first) if ends else 0
+                    raise FlogError(
+                        f"{self.path.name} does not hold the frames the checkpoint expects "
+                        f"({keep} bytes of frames; the file's intact frames end after {reach})"
+                    )
+            _replace_file(self.path, header + data[first : first + keep])
             self._f: BinaryIO = open(self.path, "ab")
+            self.frames_bytes = keep
         else:
             self._f = open(self.path, "wb")
             self._f.write(header)
-        self._pack = msgpack.Packer(default=_plain, use_bin_type=True)
+            self.frames_bytes = 0
+        self._header_len = len(header)
+        self._synced = self.frames_bytes
 
     def write(self, ftype: int, timestamp: float, payload: dict) -> None:
         """Writes one frame (payload must be a map)."""
         body = self._pack.pack(payload)
         self._f.write(FRAME.pack(float(timestamp), ftype, len(body)) + body)
+        self.frames_bytes += FRAME.size + len(body)
 
     def flush(self) -> None:
         """Pushes buffered frames to the file (readers of a live log see them)."""
         self._f.flush()
 
+    def sync(self) -> int:
+        """Flushes the frames to the disk (fsync); returns `frames_bytes`, now durable."""
+        self._f.flush()
+        os.fsync(self._f.fileno())
+        self._synced = self.frames_bytes
+        return self.frames_bytes
+
     def close(self) -> None:
         """Flushes and closes the file."""
         if not self._f.closed:
             self._f.close()
+
+    def abort(self) -> None:
+        """Closes the file after a failed write and cuts it back to the last `sync`.
+
+        What a full disk left of a frame is dropped, so the log ends on a frame boundary
+        that a checkpoint knows. Never raises.
+        """
+        try:
+            self._f.close()
+        except OSError:
+            pass
+        try:
+            os.truncate(self.path, self._header_len + self._synced)
+        except OSError:
+            pass
 
     def __enter__(self) -> FlogWriter:
         return self
@@ -106,10 +209,15 @@ class Flog:
 
     Attributes:
         version, phase: header fields.
-        meta: header metadata.
-        frames: (timestamp, type, payload dict) for every complete frame.
+        meta: header metadata (values of the wrong type under the keys the tools read are dropped).
+        frames: (timestamp, type, payload dict) for every well-formed frame.
         truncated: True when the file ends inside a frame (a cut or still-written log).
-        undecodable: number of complete frames whose payload was not a valid map.
+        undecodable: number of complete frames skipped as malformed (not a map of string
+            keys, no integer ``step``, a wrong value type under a key the tools use).
+        skipped_bytes: bytes passed over while resynchronising after a corrupt frame header.
+        resyncs: how often the reader resynchronised.
+        stop: why reading stopped (`STOP_END` or `STOP_CUT`).
+        problems: the first few reasons for skipped frames, with their byte offsets.
     """
 
     version: int
@@ -118,15 +226,121 @@ class Flog:
     frames: list[tuple[float, int, dict]] = field(default_factory=list)
     truncated: bool = False
     undecodable: int = 0
+    skipped_bytes: int = 0
+    resyncs: int = 0
+    stop: str = STOP_END
+    problems: list[str] = field(default_factory=list)
+
+    @property
+    def malformed(self) -> int:
+        """Frames skipped as malformed (same as ``undecodable``)."""
+        return self.undecodable
 
     def of_type(self, ftype: int) -> list[dict]:
         """Payloads of every frame of one type, in order."""
         return [p for _, t, p in self.frames if t == ftype]
 
+    def _problem(self, offset: int, why: str) -> None:
+        if len(self.problems) < MAX_PROBLEMS:
+            self.problems.append(f"byte {offset}: {why}")
 
-def _scan(data: bytes) -> tuple[dict, list[tuple[float, int, bytes]], int]:
-    """Header check and frame split; returns (header dict, raw frames, end of last full frame)."""
-    if data[:4] != MAGIC[: len(data[:4])] or not data:
+
+def _is_int(v: Any) -> bool:
+    return isinstance(v, int) and not isinstance(v, bool)
+
+
+def _is_num(v: Any) -> bool:
+    return isinstance(v, Real) and not isinstance(v, bool)
+
+
+def _keys_are_strings(x: Any, depth: int = 0) -> bool:
+    if depth > 64:
+        return False
+    if isinstance(x, dict):
+        return all(isinstance(k, str) and _keys_are_strings(v, depth + 1) for k, v in x.items())
+    if isinstance(x, list):
+        return all(_keys_are_strings(v, depth + 1) for v in x)
+    return True
+
+
+def _num_list(v: Any) -> bool:
+    return isinstance(v, list) and all(_is_num(x) for x in v)
+
+
+def _int_list(v: Any) -> bool:
+    return isinstance(v, list) and all(_is_int(x) for x in v)
+
+
+def check_payload(ftype: int, payload: Any) -> str | None:
+    """Why a decoded payload is malformed for its frame type, or None if the tools can use it."""
+    if not isinstance(payload, dict):
+        return f"payload is a {type(payload).__name__}, not a map"
+    if not _keys_are_strings(payload):
+        return "a map key is not a string"
+    if ftype in (TRAINING, PHYSICS, SPIKES):
+        step = payload.get("step")
+        if not _is_int(step) or step < 0:
+            return f"{FRAME_NAMES[ftype]} frame without a non-negative integer step"
+    if ftype == PHYSICS:
+        for k in ("x", "y", "heading", "speed"):
+            if k in payload and not _is_num(payload[k]):
+                return f"physics frame: {k} is not a number"
+        for k in ("pos", "vel", "com", "scent"):
+            if k in payload and not _num_list(payload[k]):
+                return f"physics frame: {k} is not a list of numbers"
+    elif ftype == TRAINING:
+        for k in ("falls", "resets"):
+            if k in payload and (not _is_int(payload[k]) or payload[k] < 0):
+                return f"training frame: {k} is not a non-negative integer"
+    elif ftype == SPIKES:
+        for k in ("steps", "n_neurons"):
+            if k in payload and not _is_int(payload[k]):
+                return f"spike frame: {k} is not an integer"
+        if "dt" in payload and not _is_num(payload["dt"]):
+            return "spike frame: dt is not a number"
+        for k in ("t", "i"):
+            if k in payload and not _int_list(payload[k]):
+                return f"spike frame: {k} is not a list of integers"
+        pops = payload.get("populations", [])
+        if not isinstance(pops, list) or not all(isinstance(q, dict) for q in pops):
+            return "spike frame: populations is not a list of maps"
+    return None
+
+
+def _no_ext(code: int, data: bytes) -> Any:
+    raise ValueError(f"extension type {code} in a payload")
+
+
+def decode_payload(ftype: int, blob: bytes) -> tuple[dict | None, str | None]:
+    """(payload, None) for a well-formed frame payload, else (None, why). Never raises."""
+    try:
+        payload = msgpack.unpackb(blob, raw=False, strict_map_key=False, ext_hook=_no_ext)
+    except Exception as e:  # msgpack raises ValueError, TypeError (unhashable keys), its own errors …
+        return None, f"payload does not decode ({type(e).__name__})"
+    why = check_payload(ftype, payload)
+    return (None, why) if why else (payload, None)
+
+
+def _clean_meta(meta: Any, log: Flog) -> dict:
+    if not isinstance(meta, dict):
+        log._problem(0, f"metadata is a {type(meta).__name__}, not an object; ignored")
+        return {}
+    out = {}
+    for k, v in meta.items():
+        types = _META_TYPES.get(k)
+        if types is not None and (not isinstance(v, types) or isinstance(v, bool)):
+            log._problem(0, f"metadata {k!r} has the wrong type; ignored")
+            continue
+        if types is not None and isinstance(v, float) and not math.isfinite(v):
+            log._problem(0, f"metadata {k!r} is not finite; ignored")
+            continue
+        out[k] = v
+    return out
+
+
+def _parse_header(data: bytes) -> tuple[int, int, Any, int]:
+    """(version, phase, decoded meta or an error string, offset of the first frame)."""
+    if not data or data[:4] != MAGIC[: len(data[:4])]:
         raise FlogError("not a FLOG file (bad magic)")
     if len(data) < 4 + HEADER.size:
         raise FlogHeaderTruncated("FLOG header truncated")
@@ -137,22 +351,109 @@ def _scan(data: bytes) -> tuple[dict, list[tuple[float, int, bytes]], int]:
     if len(data) < start + meta_len:
         raise FlogHeaderTruncated("FLOG header truncated (metadata incomplete)")
     try:
-        meta = json.loads(data[start : start + meta_len].decode("utf-8"))
-    except (UnicodeDecodeError, json.JSONDecodeError) as e:
-        raise FlogError(f"FLOG metadata is not JSON: {e}") from None
-    off = start + meta_len
-    raw = []
-    while off + FRAME.size <= len(data):
-        ts, ftype, n = FRAME.unpack_from(data, off)
-        if off + FRAME.size + n > len(data):
-            break
-        raw.append((ts, ftype, data[off + FRAME.size : off + FRAME.size + n]))
+        meta: Any = json.loads(data[start : start + meta_len].decode("utf-8"))
+    except (UnicodeDecodeError, ValueError, RecursionError) as e:
+        meta = f"FLOG metadata is not JSON ({type(e).__name__})"
+    return version, phase, meta, start + meta_len
+
+
+def _plausible_at(data: bytes, off: int) -> tuple[float, int, int] | None:
+    """The frame header at ``off`` if it could start a frame that fits the file, else None."""
+    if off + FRAME.size >= len(data):
+        return None
+    ts, ftype, n = FRAME.unpack_from(data, off)
+    if not (math.isfinite(ts) and 0.0 <= ts <= MAX_TIMESTAMP) or n == 0:
+        return None
+    if off + FRAME.size + n > len(data) or data[off + FRAME.size] not in _MAP_MARKERS:
+        return None
+    return ts, ftype, n
+
+
+def _resync(data: bytes, start: int) -> int | None:
+    """Offset of the next frame after ``start`` that is well formed and is followed by another
+    plausible frame or by the end of the file; None if there is none."""
+    pos = start
+    while True:
+        m = _PLAUSIBLE.search(data, pos)
+        if m is None:
+            return None
+        q = m.start()
+        head = _plausible_at(data, q)
+        if head is not None:
+            _, ftype, n = head
+            end = q + FRAME.size + n
+            payload, _ = decode_payload(ftype, data[q + FRAME.size : end])
+            if payload is not None and (end == len(data) or _plausible_at(data, end) is not None):
+                return q
+        pos = q + 1
+
+
+def _frames(data: bytes, off: int, log: Flog | None):
+    """Yields (offset, timestamp, type, payload bytes) of every plausible frame from ``off``.
+
+    Updates ``log``'s resynchronisation counts and its stop reason when given.
+    """
+    while off < len(data):
+        head = _plausible_at(data, off)
+        if head is None:
+            nxt = _resync(data, off + 1)
+            if nxt is None:
+                if log is not None:
+                    log.truncated, log.stop = True, STOP_CUT
+                return
+            if log is not None:
+                log.resyncs += 1
+                log.skipped_bytes += nxt - off
+                log.undecodable += 1
+                log._problem(off, f"corrupt frame header; resynchronised after {nxt - off} bytes")
+            off = nxt
+            continue
+        ts, ftype, n = head
+        yield off, ts, ftype, data[off + FRAME.size : off + FRAME.size + n]
         off += FRAME.size + n
-    return {"version": version, "phase": phase, "meta": meta}, raw, off
+
+
+def frame_bounds(data: bytes) -> tuple[int, list[int]]:
+    """(offset of the first frame, end offsets of the consecutive intact frames from there).
+
+    Only the unbroken chain of frames from the header on counts (what an append may keep).
+
+    Raises:
+        FlogError: not a FLOG log.
+    """
+    _, _, _, first = _parse_header(data)
+    ends = []
+    off = first
+    for q, _, ftype, blob in _frames(data, first, None):
+        if q != off or decode_payload(ftype, blob)[0] is None:
+            break
+        off = q + FRAME.size + len(blob)
+        ends.append(off)
+    return first, ends
+
+
+def parse(data: bytes, types: set[int] | None = None) -> Flog:
+    """Parses the bytes of a FLOG file (see `read`)."""
+    version, phase, meta, off = _parse_header(bytes(data))
+    log = Flog(version, phase, {})
+    if isinstance(meta, str):
+        log._problem(0, meta)
+        meta = {}
+    log.meta = _clean_meta(meta, log)
+    for q, ts, ftype, blob in _frames(data, off, log):
+        if types is not None and ftype not in types:
+            continue
+        payload, why = decode_payload(ftype, blob)
+        if payload is None:
+            log.undecodable += 1
+            log._problem(q, why or "malformed")
+            continue
+        log.frames.append((ts, ftype, payload))
+    return log
 
 
 def read(path: str | Path, types: set[int] | None = None) -> Flog:
-    """Reads a FLOG file; a file cut mid-frame yields its complete frames and ``truncated``.
+    """Reads a FLOG file: every well-formed frame, malformed ones counted, the reason it stopped.
 
     Args:
         path: the log.
@@ -160,25 +461,11 @@ def read(path: str | Path, types: set[int] | None = None) -> Flog:
 
     Raises:
         FlogError: bad magic, unsupported version or an incomplete header.
+        OSError: the file cannot be read.
     """
-    data = Path(path).read_bytes()
-    head, raw, end = _scan(data)
-    log = Flog(head["version"], head["phase"], head["meta"], truncated=end < len(data))
-    for ts, ftype, blob in raw:
-        if types is not None and ftype not in types:
-            continue
-        try:
-            payload = msgpack.unpackb(blob, raw=False, strict_map_key=False)
-        except (msgpack.UnpackException, ValueError):
-            log.undecodable += 1
-            continue
-        if not isinstance(payload, dict):
-            log.undecodable += 1
-            continue
-        log.frames.append((ts, ftype, payload))
-    return log
+    return parse(Path(path).read_bytes(), types)
 
 
 def iter_frames(path: str | Path) -> Iterator[tuple[float, int, dict]]:
-    """Yields the decodable complete frames of a log, in order."""
+    """Yields the well-formed frames of a log, in order."""
     yield from read(path).frames

@@ -7,7 +7,10 @@ but writes the same run directory with the frame and summary definitions of this
 
 from __future__ import annotations
 
+import dataclasses
+import hashlib
 import json
+import os
 import time
 from collections import Counter, deque
 from collections.abc import Callable
@@ -16,16 +19,16 @@ from pathlib import Path
 
 import numpy as np
 
-from flocke import __version__, checkpoint, flog
+from flocke import __version__, checkpoint, flog, rundir
 from flocke.body.env import QuadrupedEnv
 from flocke.brain import Brain
 from flocke.config import BASELINES, RunConfig, from_dict, to_dict
 from flocke.metrics import RunMetrics
 
-CONFIG_FILE = "config.json"
-LOG_FILE = "log.flog"
-SUMMARY_FILE = "summary.json"
-CHECKPOINT_FILE = "checkpoint.msgpack"
+CONFIG_FILE = rundir.CONFIG_FILE
+LOG_FILE = rundir.LOG_FILE
+SUMMARY_FILE = rundir.SUMMARY_FILE
+CHECKPOINT_FILE = rundir.CHECKPOINT_FILE
 PROGRESS_EVERY = 250  # steps between progress callbacks
 
 ProgressFn = Callable[[int, dict], None]
@@ -279,48 +282,136 @@ class Run:
 def train(cfg: RunConfig, out: str | Path, progress: ProgressFn | None = None, resume: bool = False) -> dict:
     """Runs (or resumes) a run into directory ``out``; returns its summary.
 
+    The run holds the directory's lock (`flocke.rundir.lock`) while it writes. With
+    ``log.checkpoint`` on and ``log.checkpoint_every`` > 0 it writes a checkpoint at step 0
+    and at every multiple of ``checkpoint_every``, each after the log is synced to the disk
+    up to the same step, and always one at the end; a run killed at any moment resumes
+    from its last checkpoint to the same bytes as a run that was never interrupted.
+
     Args:
         cfg: resolved configuration; for a resume its ``steps`` is the new total.
         out: run directory; it must exist (the CLI creates it after validating input).
         progress: called every few hundred steps with (step, {"distance", "falls"}).
         resume: continue from ``out``'s checkpoint instead of starting afresh.
+
+    Raises:
+        flocke.checkpoint.CheckpointError: (resume) the checkpoint is damaged or belongs to
+            another configuration, or the log lacks frames it expects; nothing was written.
+        flocke.rundir.RunDirLocked: another process writes ``out``.
+        OSError: writing failed (disk full, permission); the log ends on its last synced frame.
     """
     if cfg.config in BASELINES:  # the PPO baseline: its own learner, the same run directory
         from flocke.experiments.ppo import train_ppo
 
-        return train_ppo(cfg, out, progress, resume)
+        with rundir.lock(out, "flocke train ppo"):
+            return train_ppo(cfg, out, progress, resume)
     out = Path(out)
-    run = Run(cfg, out)
-    if resume:
-        run.load_state_dict(checkpoint.load(out / CHECKPOINT_FILE))
-        log = flog.FlogWriter(out / LOG_FILE, log_meta(cfg, run.env), append=True)
-    else:
-        write_run_config(out, cfg)
-        log = flog.FlogWriter(out / LOG_FILE, log_meta(cfg, run.env))
-    start_step = run.step
-    t0 = time.perf_counter()
-    try:
-        run.advance(cfg.steps, log, progress)
-    finally:
-        log.close()
-    wall = time.perf_counter() - t0
-    if resume:
-        write_run_config(out, cfg)
-    if cfg.log.checkpoint:
-        checkpoint.save(out / CHECKPOINT_FILE, run.state_dict())
-    summary = run.summary(wall, run.step - start_step)
-    write_summary(out, summary)
+    with rundir.lock(out, "flocke resume" if resume else "flocke run"):
+        run = Run(cfg, out)
+        if resume:
+            state = read_checkpoint(out, cfg)
+            try:
+                run.load_state_dict(state)
+            except (KeyError, TypeError, ValueError, IndexError, AttributeError) as e:
+                raise checkpoint.CheckpointError(
+                    f"{CHECKPOINT_FILE} does not fit the run's configuration ({type(e).__name__})"
+                ) from None
+            Path(out, CHECKPOINT_FILE + ".tmp").unlink(missing_ok=True)
+            write_run_config(out, cfg)  # the new total first: a resume killed now resumes to it
+            log = flog.FlogWriter(out / LOG_FILE, log_meta(cfg, run.env), append=True, keep_bytes=state["log_bytes"])
+        else:
+            write_run_config(out, cfg)
+            log = flog.FlogWriter(out / LOG_FILE, log_meta(cfg, run.env))
+        every = cfg.log.checkpoint_every if cfg.log.checkpoint else 0
+        start_step = run.step
+        t0 = time.perf_counter()
+        try:
+            if every and not resume:
+                save_checkpoint(run, log)
+            while run.step < cfg.steps:
+                until = min(cfg.steps, (run.step // every + 1) * every) if every else cfg.steps
+                run.advance(until, log, progress)
+                if every and run.step < cfg.steps:
+                    save_checkpoint(run, log)
+            if cfg.log.checkpoint:
+                save_checkpoint(run, log)
+            log.close()
+        except BaseException:
+            log.abort()
+            raise
+        wall = time.perf_counter() - t0
+        summary = run.summary(wall, run.step - start_step)
+        write_summary(out, summary)
     return summary
 
 
+def config_hash(cfg: RunConfig) -> str:
+    """SHA-256 of the configuration a checkpoint belongs to (every setting except the total of steps)."""
+    blob = json.dumps(to_dict(dataclasses.replace(cfg, steps=0)), sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(blob.encode()).hexdigest()
+
+
+def save_checkpoint(run: Run, log: flog.FlogWriter) -> None:
+    """Syncs the log to the disk and writes the run's checkpoint with the log's length and the config hash."""
+    state = run.state_dict()
+    state["log_bytes"] = log.sync()
+    state["config_hash"] = config_hash(run.cfg)
+    checkpoint.save(run.out / CHECKPOINT_FILE, state)
+
+
+def read_checkpoint(out: str | Path, cfg: RunConfig) -> dict:
+    """The verified checkpoint of run directory ``out`` for a resume with configuration ``cfg``.
+
+    Checks the checksum, the configuration hash and that the log holds the frames the
+    checkpoint was written with; reads only.
+
+    Raises:
+        flocke.checkpoint.CheckpointError: one line naming what does not fit.
+        OSError: a file cannot be read.
+    """
+    out = Path(out)
+    state = checkpoint.load(out / CHECKPOINT_FILE)
+    if state.get("kind") == "ppo":
+        raise checkpoint.CheckpointError("a PPO checkpoint holds the final policy only; a PPO run cannot be resumed")
+    if state.get("config_hash") != config_hash(cfg):
+        raise checkpoint.CheckpointError(
+            f"{CHECKPOINT_FILE} was written with another configuration than {CONFIG_FILE} holds "
+            "(was config.json edited?)"
+        )
+    step, log_bytes = state.get("step"), state.get("log_bytes")
+    if not isinstance(step, int) or isinstance(step, bool) or step < 0 or not isinstance(log_bytes, int):
+        raise checkpoint.CheckpointError(f"{CHECKPOINT_FILE} lacks its step or log length")
+    try:
+        first, ends = flog.frame_bounds((out / LOG_FILE).read_bytes())
+    except flog.FlogError as e:
+        raise checkpoint.CheckpointError(f"{LOG_FILE}: {e}") from None
+    if log_bytes and first + log_bytes not in set(ends):
+        reach = ends[-1] - first if ends else 0
+        raise checkpoint.CheckpointError(
+            f"{LOG_FILE} does not hold the frames of the checkpoint at step {step} "
+            f"({log_bytes} bytes expected, {reach} intact)"
+        )
+    return state
+
+
+def _write_atomic(path: Path, text: str) -> None:
+    tmp = path.with_name(path.name + ".tmp")
+    try:
+        tmp.write_text(text)
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+
+
 def write_run_config(out: Path, cfg: RunConfig) -> None:
-    """Writes the resolved configuration as ``config.json`` into run directory ``out``."""
-    (out / CONFIG_FILE).write_text(json.dumps(to_dict(cfg), indent=2) + "\n")
+    """Writes the resolved configuration as ``config.json`` into run directory ``out`` (atomically)."""
+    _write_atomic(out / CONFIG_FILE, json.dumps(to_dict(cfg), indent=2) + "\n")
 
 
 def write_summary(out: Path, summary: dict) -> None:
-    """Writes ``summary.json`` into run directory ``out``."""
-    (out / SUMMARY_FILE).write_text(json.dumps(summary, indent=2) + "\n")
+    """Writes ``summary.json`` into run directory ``out`` (atomically)."""
+    _write_atomic(out / SUMMARY_FILE, json.dumps(summary, indent=2) + "\n")
 
 
 def load_run_config(run_dir: str | Path) -> RunConfig:

@@ -26,6 +26,10 @@ class UsageError(Exception):
     """Bad input: reported as one line on stderr with exit status 2."""
 
 
+class EnvironmentFailure(Exception):
+    """A failure of the machine, not of the input (disk full, permission): one line on stderr, exit status 1."""
+
+
 class _Parser(argparse.ArgumentParser):
     def error(self, message: str) -> None:  # one line, status 2, no usage dump
         fail(f"{self.prog}: {message}")
@@ -60,6 +64,11 @@ def main(argv: list[str] | None = None) -> int:
         return int(args.handler(args) or 0)
     except UsageError as e:
         fail(str(e))
+    except EnvironmentFailure as e:
+        fail(str(e), status=1)
+    except OSError as e:  # an environmental failure no command anticipated: still one line
+        where = f" ({e.filename})" if getattr(e, "filename", None) else ""
+        fail(f"{e.strerror or e}{where}", status=1)
     except KeyboardInterrupt:
         fail("interrupted", status=130)
     return 0

@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 import os
-import shutil
 import time
 from contextlib import contextmanager
+from dataclasses import dataclass
 from pathlib import Path
 
 from rich.console import Console
@@ -15,27 +15,94 @@ from rich.table import Table
 console = Console(highlight=False)
 
 
-def prepare_out_dir(path: Path, force: bool) -> Path:
-    """Creates an empty run directory, or raises `UsageError` naming the problem.
+@dataclass
+class OutDir:
+    """Where a run goes: ``target`` (the directory the user named) and ``work`` (where it is written).
 
-    An existing directory holding a run is refused unless ``force``.
+    ``work`` is ``target`` except when ``--force`` replaces an existing run: then it is a
+    hidden sibling that `finish` swaps into place once the run succeeded.
+    ``created`` says that this command created ``work`` (and may remove it on failure).
     """
+
+    target: Path
+    work: Path
+    created: bool
+    replaces: bool
+
+
+def prepare_out_dir(path: Path, force: bool) -> OutDir:
+    """Checks the output path and says where to write; raises `UsageError` naming the problem.
+
+    Nothing is deleted here: an empty or missing directory is used (created), a directory
+    holding a flocke run is replaced with ``force`` only, and only after the new run
+    succeeded (`finish`); a symbolic link, a file or a directory holding anything else is refused.
+    """
+    from flocke import rundir
     from flocke.cli import UsageError
 
+    if path.is_symlink():
+        raise UsageError(f"output path {str(path)!r} is a symbolic link; give the directory itself")
     if path.exists() and not path.is_dir():
         raise UsageError(f"output path {str(path)!r} exists and is not a directory")
-    if path.is_dir() and any(path.iterdir()):
-        if not force:
-            raise UsageError(f"output directory {str(path)!r} is not empty (use --force to overwrite)")
-        shutil.rmtree(path)
+    occupied = path.is_dir() and any(path.iterdir())
+    if occupied and not force:
+        raise UsageError(f"output directory {str(path)!r} is not empty (use --force to overwrite)")
+    if occupied:
+        why = rundir.not_a_run(path)
+        if why is not None:
+            raise UsageError(f"--force replaces only a flocke run directory; {str(path)!r} is not one: {why}")
+    work = rundir.sibling_temp(path, "new") if occupied else path
+    created = not work.exists()
     try:
-        path.mkdir(parents=True, exist_ok=True)
-        probe = path / ".write-test"
+        work.mkdir(parents=True, exist_ok=True)
+        probe = work / ".write-test"
         probe.write_text("")
         probe.unlink()
     except OSError as e:
+        if created:
+            rundir.remove_tree(work) if occupied else remove_if_empty(work)
         raise UsageError(f"cannot write output directory {str(path)!r}: {e.strerror or e}") from None
-    return path
+    return OutDir(path, work, created, occupied)
+
+
+def finish_out_dir(out: OutDir) -> None:
+    """Puts a successful run in place: with ``--force``, swaps the new run in for the old one."""
+    from flocke import rundir
+
+    if out.replaces:
+        rundir.swap_in(out.work, out.target)
+
+
+def discard_out_dir(out: OutDir) -> None:
+    """Removes what a failed run wrote: the hidden directory of a ``--force`` run, or a run directory this
+    command created, unless it holds a checkpoint past step 0 (then it stays, resumable)."""
+    from flocke import rundir
+
+    if out.replaces:
+        rundir.remove_tree(out.work)
+        return
+    if resumable_step(out.work) > 0:
+        return
+    if out.created:
+        rundir.remove_tree(out.work)
+    else:  # an empty directory the user made: take out our files again
+        for name in (*rundir.RUN_FILES, ".write-test"):
+            try:
+                (out.work / name).unlink()
+            except OSError:
+                pass
+
+
+def resumable_step(path: Path) -> int:
+    """The step of the run directory's intact checkpoint (0 if none)."""
+    from flocke import checkpoint
+    from flocke.train import CHECKPOINT_FILE
+
+    try:
+        step = checkpoint.load(path / CHECKPOINT_FILE).get("step", 0)
+    except (OSError, checkpoint.CheckpointError):
+        return 0
+    return step if isinstance(step, int) else 0
 
 
 def remove_if_empty(path: Path) -> None:
@@ -45,6 +112,33 @@ def remove_if_empty(path: Path) -> None:
             path.rmdir()
     except OSError:
         pass
+
+
+@contextmanager
+def hold_run_dir(path: Path, command: str):
+    """Holds the run directory's lock (`flocke.rundir.lock`); another writer is `UsageError`."""
+    from flocke import rundir
+    from flocke.cli import UsageError
+
+    try:
+        lock = rundir.RunLock(path, command).acquire()
+    except rundir.RunDirLocked as e:
+        raise UsageError(str(e)) from None
+    except OSError as e:
+        raise UsageError(f"cannot lock {str(path)!r}: {e.strerror or e}") from None
+    try:
+        yield lock
+    finally:
+        lock.release()
+
+
+def environment_error(e: OSError, doing: str, hint: str = ""):
+    """An `EnvironmentFailure` (exit 1) of one line: what failed, why, and what to do next."""
+    from flocke.cli import EnvironmentFailure
+
+    what = e.strerror or str(e)
+    where = f" writing {e.filename}" if getattr(e, "filename", None) else ""
+    return EnvironmentFailure(f"{doing} failed{where}: {what}" + (f"; {hint}" if hint else ""))
 
 
 @contextmanager

@@ -4,9 +4,19 @@ from __future__ import annotations
 
 import argparse
 import time
+from contextlib import contextmanager
 from pathlib import Path
 
-from flocke.cli._common import prepare_out_dir, print_summary, remove_if_empty, step_progress
+from flocke.cli._common import (
+    discard_out_dir,
+    environment_error,
+    finish_out_dir,
+    hold_run_dir,
+    prepare_out_dir,
+    print_summary,
+    resumable_step,
+    step_progress,
+)
 from flocke.config import ConfigError, resolve
 
 
@@ -26,7 +36,11 @@ def add_parser(sub, name: str) -> None:
     p.add_argument("--seed", type=int, help="seed of every random draw (default 0)")
     p.add_argument("--out", type=Path, help="run directory (default runs/<body>-<config><terrain>-s<seed>-<time>)")
     p.add_argument("--config-file", type=Path, help="TOML or JSON file of configuration overrides")
-    p.add_argument("--force", action="store_true", help="overwrite a non-empty output directory")
+    p.add_argument(
+        "--force",
+        action="store_true",
+        help="replace an existing run directory (once the new run has finished; anything else is refused)",
+    )
     p.set_defaults(handler=main)
 
 
@@ -64,11 +78,38 @@ def main(args: argparse.Namespace) -> int:
         except MissingExtra as e:
             raise UsageError(str(e)) from None
     out = prepare_out_dir(args.out or default_out(cfg), args.force)
+    label = f"{cfg.body.name} {cfg.config} {cfg.terrain.name}"
     try:
-        with step_progress(cfg.steps, label=f"{cfg.body.name} {cfg.config} {cfg.terrain.name}") as cb:
-            summary = train(cfg, out, progress=cb)
-    except BaseException:
-        remove_if_empty(out)
+        # the old run stays locked until the new one replaced it; a fresh directory is checked again under its lock
+        with hold_run_dir(out.target, "flocke run --force") if out.replaces else _nothing():
+            with hold_run_dir(out.work, "flocke run"):
+                left = [p.name for p in out.work.iterdir() if p.name != ".lock"]
+                if left:
+                    raise UsageError(f"output directory {str(out.work)!r} is not empty (another run started in it)")
+                with step_progress(cfg.steps, label=label) as cb:
+                    summary = train(cfg, out.work, progress=cb)
+            finish_out_dir(out)
+    except UsageError:  # another writer holds the directory: leave it alone (only our hidden copy goes)
+        if out.replaces:
+            discard_out_dir(out)
         raise
-    print_summary(summary, out)
+    except OSError as e:
+        discard_out_dir(out)
+        step = resumable_step(out.work) if not out.replaces else 0
+        hint = f"`flocke resume {out.work}` continues from step {step}" if step else "nothing of the run was kept"
+        raise environment_error(e, f"run into {out.target}", hint) from None
+    except BaseException:
+        discard_out_dir(out)
+        step = resumable_step(out.work) if not out.replaces else 0
+        if step:
+            from flocke.cli._common import console
+
+            console.print(f"interrupted; `flocke resume {out.work}` continues from step {step}", soft_wrap=True)
+        raise
+    print_summary(summary, out.target)
     return 0
+
+
+@contextmanager
+def _nothing():
+    yield None

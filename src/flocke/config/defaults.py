@@ -633,7 +633,8 @@ class LogConfig:
 
     physics_every: int = 10  # steps between creature physics snapshots (paper: 10)
     stats_every: int = 1000  # steps between training-stats frames (paper: 1,000)
-    checkpoint: bool = True  # write a brain checkpoint at the end of the run
+    checkpoint: bool = True  # write checkpoints (periodic ones and one at the end of the run)
+    checkpoint_every: int = 10_000  # steps between periodic checkpoints (0 = at the end only)
 
 
 @dataclass(frozen=True)

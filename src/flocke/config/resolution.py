@@ -148,6 +148,8 @@ def validate(cfg: RunConfig) -> RunConfig:
         raise ConfigError(f"env.auto_reset_steps must be >= 0, got {cfg.env.auto_reset_steps}")
     if cfg.log.physics_every <= 0 or cfg.log.stats_every <= 0:
         raise ConfigError("log.physics_every and log.stats_every must be positive")
+    if cfg.log.checkpoint_every < 0:
+        raise ConfigError(f"log.checkpoint_every must be >= 0 (0 = at the end only), got {cfg.log.checkpoint_every}")
     g = cfg.brain.gate
     if not 0.0 <= g.w_min < g.w_max <= 1.0:
         raise ConfigError(f"gate weights need 0 <= w_min < w_max <= 1, got {g.w_min}, {g.w_max}")
