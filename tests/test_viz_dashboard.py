@@ -246,5 +246,5 @@ def test_odd_frames_and_server_errors_are_answered(serve, tmp_path, monkeypatch)
 
     monkeypatch.setattr(Catalog, "listing", broken)
     status, d = get("/api/runs")
-    assert status == 500 and "disk gone" in d["error"]
+    assert status == 500 and "OSError" in d["error"] and "disk gone" not in d["error"]  # no text of the request
     assert get("/api/run?id=r")[0] == 200  # and the server keeps serving

@@ -80,7 +80,12 @@ def build_sweep(args: argparse.Namespace):
     if args.steps is not None:
         changes["steps"] = args.steps
     missing = sw.default_configs()[1] if "configs" not in changes and "configs" not in file_data else []
-    return dataclasses.replace(base, **changes), missing
+    sweep = dataclasses.replace(base, **changes)
+    for name, values in (("seed", sweep.seeds), ("steps", (sweep.steps,))):
+        for v in values:
+            if isinstance(v, int) and not -(2**63) <= v < 2**63:
+                raise UsageError(f"{name} {v} does not fit the sweep's store (a 64-bit integer)")
+    return sweep, missing
 
 
 def _backend(args: argparse.Namespace):

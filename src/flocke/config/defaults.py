@@ -714,6 +714,11 @@ class DashboardConfig:
     max_spikes: int = 20_000  # spikes per raster in a JSON answer (more are thinned evenly)
     poll_s: float = 2.0  # s between the page's polls of a run still being written
     live_s: float = 120.0  # s: a run without summary.json counts as running if its log changed this recently
+    points_limit: int = 4000  # most points per series a request may ask for
+    timeout_s: float = 15.0  # s a connection may stay idle or take to send a request
+    workers: int = 16  # connections served at a time (more wait in a queue of `queue` …)
+    queue: int = 64  # … and beyond that are answered 503
+    cache_mb: float = 128.0  # bytes of parsed logs and answers the server keeps (MiB)
 
 
 # The cognitive steps of B and those only C adds (paper §3.7: "Steps 1–6 and 15 run in every seed

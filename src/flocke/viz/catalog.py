@@ -22,6 +22,7 @@ from collections import OrderedDict
 from collections.abc import Callable
 from pathlib import Path, PurePosixPath
 from typing import Any
+from urllib.parse import quote
 
 import numpy as np
 
@@ -43,7 +44,26 @@ SUMMARY_KEYS = (
     "steps_per_s",
     "wall_s",
 )
-CACHE_SIZE = 512
+CACHE_SIZE = 512  # entries at most (besides the byte bound, `DashboardConfig.cache_mb`)
+MAX_ID = 1024  # characters of a run id at most; each of its components at most NAME_MAX
+NAME_MAX = 255
+
+
+def approx_size(v: Any, depth: int = 0) -> int:
+    """Rough bytes a cached value holds (numpy buffers, strings, containers), for the cache's byte bound."""
+    if isinstance(v, np.ndarray):
+        return int(v.nbytes) + 112
+    if isinstance(v, str | bytes | bytearray):
+        return len(v) + 49
+    if depth > 40:
+        return 64
+    if isinstance(v, dict):
+        return 232 + sum(approx_size(k, depth + 1) + approx_size(x, depth + 1) for k, x in v.items())
+    if isinstance(v, list | tuple):
+        return 56 + 8 * len(v) + sum(approx_size(x, depth + 1) for x in v)
+    if hasattr(v, "__dict__"):
+        return 64 + approx_size(vars(v), depth + 1)
+    return 32
 
 
 def is_run_dir(path: Path) -> bool:
@@ -127,9 +147,16 @@ class Catalog:
         self.cfg = cfg
         self._clock = clock
         self._lock = threading.Lock()
-        self._cache: OrderedDict[tuple, tuple[tuple, Any]] = OrderedDict()
+        self._cache: OrderedDict[tuple, tuple[tuple, Any, int]] = OrderedDict()
+        self._cache_bytes = 0
+        self.cache_limit = int(cfg.cache_mb * 2**20)
 
     # ------------------------------------------------------------------ cache
+    @property
+    def cache_bytes(self) -> int:
+        """Estimated bytes the cache holds (at most ``cache_limit``)."""
+        return self._cache_bytes
+
     def _cached(self, key: tuple, stamp: tuple, build: Callable[[], Any]) -> Any:
         with self._lock:
             hit = self._cache.get(key)
@@ -137,58 +164,92 @@ class Catalog:
                 self._cache.move_to_end(key)
                 return hit[1]
         value = build()
+        size = approx_size(value)
         with self._lock:
-            self._cache[key] = (stamp, value)
-            self._cache.move_to_end(key)
-            while len(self._cache) > CACHE_SIZE:
-                self._cache.popitem(last=False)
+            old = self._cache.pop(key, None)
+            if old is not None:
+                self._cache_bytes -= old[2]
+            if size > self.cache_limit:
+                return value  # larger than the whole cache: answered, not kept
+            self._cache[key] = (stamp, value, size)
+            self._cache_bytes += size
+            while len(self._cache) > CACHE_SIZE or self._cache_bytes > self.cache_limit:
+                _, (_, _, gone) = self._cache.popitem(last=False)
+                self._cache_bytes -= gone
         return value
+
+    def _own(self, path: Path) -> bool:
+        """True if ``path``'s real path lies inside the root (a symbolic link out of it is not served)."""
+        try:
+            real = os.path.realpath(path)
+        except (OSError, ValueError):
+            return False
+        root = str(self.root)
+        return real == root or real.startswith(root.rstrip(os.sep) + os.sep)
+
+    def _file(self, path: Path, name: str) -> Path:
+        """``path / name`` if it lies inside the root, else a path that does not exist."""
+        p = path / name
+        return p if self._own(p) else self.root / ".flocke-outside-root" / name
 
     # ---------------------------------------------------------------- lookup
     def run_path(self, run_id: str) -> Path | None:
         """The run directory of ``run_id``, or None if it is not a run inside the root."""
-        if not isinstance(run_id, str) or not run_id or "\x00" in run_id:
+        if not isinstance(run_id, str) or not run_id or "\x00" in run_id or len(run_id) > MAX_ID:
             return None
         parts = PurePosixPath(run_id).parts
+        if any(len(p.encode("utf-8", "surrogatepass")) > NAME_MAX for p in parts):
+            return None
         if PurePosixPath(run_id).is_absolute() or any(p.startswith(".") or p == "__pycache__" for p in parts):
             return None  # no way up, and nothing the scan leaves out (hidden directories)
-        path = (self.root / run_id).resolve()
-        if path != self.root and self.root not in path.parents:
+        try:
+            path = (self.root / run_id).resolve()
+            if path != self.root and self.root not in path.parents:
+                return None
+            return path if self._is_run(path) else None
+        except (OSError, ValueError, RuntimeError):  # a name too long for the file system, a symlink loop
             return None
-        return path if is_run_dir(path) else None
+
+    def _is_run(self, path: Path) -> bool:
+        return is_run_dir(path) and self._own(path / CONFIG_FILE) and self._own(path / LOG_FILE)
 
     def _status(self, path: Path) -> str:
-        log_st = _stamp(path / LOG_FILE)[0]
-        sum_st = _stamp(path / SUMMARY_FILE)[0]
+        log_st = _stamp(self._file(path, LOG_FILE))[0]
+        sum_st = _stamp(self._file(path, SUMMARY_FILE))[0]
         if sum_st is not None and (log_st is None or log_st[0] <= sum_st[0]):
             return "done"
         if sum_st is not None:  # log newer than the summary: copied files, or a resume under way
             summary = self._summary(path) or {}
             _, step, _ = self._latest_training(path)
-            if step <= int(summary.get("steps") or 0):
+            if step <= (_steps_of(summary) or 0):
                 return "done"
         recent = log_st is not None and self._clock() - log_st[0] / 1e9 <= self.cfg.live_s
         return "running" if recent else "stopped"
 
     def _summary(self, path: Path) -> dict | None:
-        return self._cached(("sum", path), _stamp(path / SUMMARY_FILE), lambda: _read_json(path / SUMMARY_FILE))
+        f = self._file(path, SUMMARY_FILE)
+        return self._cached(("sum", path), _stamp(f), lambda: _read_json(f))
 
     # ------------------------------------------------------------------- list
     def _latest_training(self, path: Path) -> tuple[dict, int, bool]:
+        f = self._file(path, LOG_FILE)
+
         def build():
             try:
-                log = flog.read(path / LOG_FILE, {flog.TRAINING})
+                log = flog.read(f, {flog.TRAINING})
             except (flog.FlogError, OSError):
                 return {}, False
             frames = log.of_type(flog.TRAINING)
             return (dict(frames[-1]) if frames else {}), log.truncated
 
-        latest, truncated = self._cached(("latest", path), _stamp(path / LOG_FILE), build)
-        return latest, int(latest.get("step", 0)), truncated
+        latest, truncated = self._cached(("latest", path), _stamp(f), build)
+        step = latest.get("step", 0)
+        return latest, step if isinstance(step, int) and not isinstance(step, bool) else 0, truncated
 
     def run_row(self, path: Path, sweep: str | None) -> dict:
         """One row of the run list: identity, status and key metrics."""
-        cfg = self._cached(("cfg", path), _stamp(path / CONFIG_FILE), lambda: _read_json(path / CONFIG_FILE)) or {}
+        f = self._file(path, CONFIG_FILE)
+        cfg = self._cached(("cfg", path), _stamp(f), lambda: _read_json(f)) or {}
         status = self._status(path)
         summary = self._summary(path)
         row: dict[str, Any] = {
@@ -196,13 +257,13 @@ class Catalog:
             "name": path.name if path != self.root else self.root.name,
             "sweep": sweep,
             "status": status,
-            "body": (cfg.get("body") or {}).get("name"),
+            "body": _sub(cfg, "body", "name"),
             "config": cfg.get("config"),
-            "terrain": (cfg.get("terrain") or {}).get("name"),
+            "terrain": _sub(cfg, "terrain", "name"),
             "seed": cfg.get("seed"),
             "steps_total": cfg.get("steps"),
         }
-        if summary is not None and status == "done":
+        if summary is not None and status == "done" and _steps_of(summary) is not None:
             row.update({k: summary.get(k) for k in SUMMARY_KEYS})
             row["source"] = "summary"
         else:
@@ -226,6 +287,19 @@ class Catalog:
             row["updated"] = None
         return row
 
+    def _safe_row(self, path: Path, sweep: str | None) -> dict:
+        """`run_row`, or a row naming the error: one unreadable run never blanks the list."""
+        try:
+            return self.run_row(path, sweep)
+        except Exception as e:
+            return {
+                "id": rel_id(self.root, path),
+                "name": path.name,
+                "sweep": sweep,
+                "status": "error",
+                "error": f"{type(e).__name__} reading the run",
+            }
+
     def _sweep_row(self, path: Path, rows: list[dict]) -> dict:
         done = [r for r in rows if r["status"] == "done" and isinstance(r.get("distance_m"), int | float)]
         dist = [float(r["distance_m"]) for r in done]
@@ -239,15 +313,17 @@ class Catalog:
             "distance_sd": statistics.stdev(dist) if len(dist) > 1 else None,
             "results": None,
         }
-        if (path / RESULTS_FILE).is_file():
+        store = self._file(path, RESULTS_FILE)
+        if store.is_file():
             out["results"] = self._cached(
-                ("sqlite", path), _stamp(path / RESULTS_FILE), lambda: _sqlite_tables(path / RESULTS_FILE)
+                ("sqlite", path), _stamp(store, path / (RESULTS_FILE + "-wal")), lambda: _sqlite_tables(store)
             )
         return out
 
     def listing(self) -> dict:
         """The run list and the sweep list (``/api/runs``)."""
         runs, sweeps = scan(self.root)
+        runs = [p for p in runs if self._is_run(p)]  # files linked in from outside the root are not served
         sweep_set = set(sweeps)
 
         def sweep_of(p: Path) -> str | None:
@@ -258,12 +334,15 @@ class Catalog:
                     break
             return None
 
-        rows = [self.run_row(p, sweep_of(p)) for p in runs]
+        rows = [self._safe_row(p, sweep_of(p)) for p in runs]
         sweep_rows = []
         for s in sweeps:
             sid = rel_id(self.root, s)
             members = [r for r in rows if r["sweep"] == sid or (r["sweep"] or "").startswith(f"{sid}/")]
-            sweep_rows.append(self._sweep_row(s, members))
+            try:
+                sweep_rows.append(self._sweep_row(s, members))
+            except Exception as e:  # one odd store never blanks the list
+                sweep_rows.append({"id": sid, "name": s.name, "runs": len(members), "error": type(e).__name__})
         return clean(
             {
                 "root": str(self.root),
@@ -276,13 +355,15 @@ class Catalog:
 
     # ----------------------------------------------------------------- detail
     def _series(self, path: Path) -> RunSeries | None:
+        f = self._file(path, LOG_FILE)
+
         def build():
             try:
-                return from_log(flog.read(path / LOG_FILE))
-            except (flog.FlogError, OSError):
+                return from_log(flog.read(f))
+            except Exception:  # the reader never raises on any bytes; this guards what is built from them
                 return None
 
-        return self._cached(("series", path), _stamp(path / LOG_FILE), build)
+        return self._cached(("series", path), _stamp(f), build)
 
     def run_detail(self, run_id: str, max_points: int | None = None) -> dict | None:
         """Everything the page charts for one run (``/api/run``), or None for an unknown id.
@@ -294,15 +375,15 @@ class Catalog:
         path = self.run_path(run_id)
         if path is None:
             return None
-        n = max(4, int(max_points or self.cfg.max_points))
-        stamp = _stamp(path / LOG_FILE, path / SUMMARY_FILE, path / CONFIG_FILE)
+        n = max(4, min(self.cfg.points_limit, int(max_points or self.cfg.max_points)))
+        stamp = _stamp(*(self._file(path, f) for f in (LOG_FILE, SUMMARY_FILE, CONFIG_FILE)))
         body = self._cached(("detail", path, n), stamp, lambda: self._detail(path, n, stamp))
         return {**body, "status": self._status(path)}
 
     def _detail(self, path: Path, n: int, stamp: tuple) -> dict:
         s = self._series(path)
-        cfg = _read_json(path / CONFIG_FILE) or {}
-        summary = _read_json(path / SUMMARY_FILE)
+        cfg = _read_json(self._file(path, CONFIG_FILE)) or {}
+        summary = _read_json(self._file(path, SUMMARY_FILE))
         out: dict[str, Any] = {
             "id": rel_id(self.root, path),
             "name": path.name,
@@ -312,6 +393,12 @@ class Catalog:
         }
         if s is None:
             return clean({**out, "error": "the log is not readable", "figures": [], "spikes": []})
+        try:
+            return self._detail_of(s, out, n)
+        except Exception as e:  # signals of an odd log that the figures cannot use
+            return clean({**out, "error": f"the log's signals are not usable ({type(e).__name__})", "figures": []})
+
+    def _detail_of(self, s: RunSeries, out: dict, n: int) -> dict:
         keep = ("creature", "scene", "difficulty", "terrain_seed", "config", "seed", "steps", "dt", "version")
         out.update(
             {
@@ -349,7 +436,7 @@ class Catalog:
         k = index % m
         try:
             w = spk.from_payload(s.spike_windows[k])
-        except spk.SpikeWindowError as e:
+        except (spk.SpikeWindowError, TypeError, ValueError, KeyError) as e:
             return clean({"index": k, "count": m, "error": str(e)})
         keep = spk.thin(w, self.cfg.max_spikes)
         starts, traces = spk.rate_traces(w, 0.01)
@@ -372,6 +459,16 @@ class Catalog:
                 "i": w.i[keep],
             }
         )
+
+
+def _sub(d: dict, key: str, sub: str) -> Any:
+    v = d.get(key)
+    return v.get(sub) if isinstance(v, dict) else None
+
+
+def _steps_of(summary: dict) -> int | None:
+    v = summary.get("steps")
+    return v if isinstance(v, int) and not isinstance(v, bool) else None
 
 
 def _line_json(line, n: int) -> dict:
@@ -399,8 +496,10 @@ def _figure_json(f, n: int) -> dict:
 
 def _sqlite_tables(path: Path) -> dict | None:
     """Row counts of every table of a results store (read-only; None if unreadable)."""
+    live = Path(str(path) + "-wal").exists()  # a sweep still writing: read its WAL too (its files exist)
+    uri = f"file:{quote(str(path))}?mode=ro" + ("" if live else "&immutable=1")  # immutable: creates no -wal/-shm
     try:
-        con = sqlite3.connect(f"file:{path}?mode=ro", uri=True, timeout=1.0)
+        con = sqlite3.connect(uri, uri=True, timeout=1.0)
     except sqlite3.Error:
         return None
     try:

@@ -4,7 +4,14 @@ Routes: ``/`` (the page), ``/static/<file>`` (its script and style, package data
 JSON endpoints ``/api/runs`` (the run and sweep lists), ``/api/run?id=…&points=…&since=…``
 (one run's charts, downsampled; ``since`` = the stamp the page already has, answered with
 ``{"unchanged": true}`` while the files are unchanged) and ``/api/spikes?id=…&window=…``.
-Only GET and HEAD; ids are checked to name a run directory inside the root.
+Only GET and HEAD; ids are checked to name a run directory inside the root (an id longer
+than a path component, or one naming nothing, is a plain 404 that does not echo it).
+
+Hardening: a request whose ``Host`` is not the bound loopback address or ``localhost``
+(with the port) is answered 421 — a web page elsewhere that rebinds its DNS name to
+127.0.0.1 gets nothing; connections are served by a bounded pool of worker threads
+(`DashboardConfig.workers`, a queue of `DashboardConfig.queue` behind it, 503 beyond),
+each with a timeout (`DashboardConfig.timeout_s`) for idle and half-sent requests.
 """
 
 from __future__ import annotations
@@ -12,8 +19,10 @@ from __future__ import annotations
 import ipaddress
 import json
 import socket
+import threading
+from concurrent.futures import ThreadPoolExecutor
 from http import HTTPStatus
-from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
+from http.server import BaseHTTPRequestHandler, HTTPServer
 from importlib import resources
 from urllib.parse import parse_qs, urlsplit
 
@@ -54,10 +63,28 @@ def static_files() -> dict[str, bytes]:
     return {f.name: f.read_bytes() for f in root.iterdir() if f.is_file() and not f.name.startswith(".")}
 
 
-class DashboardServer(ThreadingHTTPServer):
-    """The HTTP server; holds the catalog and the page's files."""
+def allowed_hosts(host: str, port: int) -> frozenset[str] | None:
+    """The ``Host`` header values served for a server bound to ``host``:``port`` (None = any, for a
+    non-loopback bind that was explicitly allowed)."""
+    bare = host.strip("[]")
+    try:
+        ip = ipaddress.ip_address(bare)
+    except ValueError:
+        ip = None
+    if ip is not None and not ip.is_loopback:
+        return None
+    names = {"localhost", bare.lower()}
+    if ip is not None and ip.version == 6:
+        names = {"localhost", f"[{bare.lower()}]", f"[{ip.compressed}]"}
+    out = {f"{n}:{port}" for n in names}
+    if port == 80:
+        out |= names
+    return frozenset(out)
 
-    daemon_threads = True
+
+class DashboardServer(HTTPServer):
+    """The HTTP server; holds the catalog and the page's files, serves on a bounded thread pool."""
+
     allow_reuse_address = True
 
     def __init__(self, host: str, port: int, catalog: Catalog):
@@ -74,7 +101,46 @@ class DashboardServer(ThreadingHTTPServer):
             self.address_family = socket.AF_INET
         self.catalog = catalog
         self.files = static_files()
+        cfg = catalog.cfg
+        self.timeout_s = float(cfg.timeout_s)
+        self._pool = ThreadPoolExecutor(max_workers=max(1, cfg.workers), thread_name_prefix="dashboard")
+        self._slots = threading.BoundedSemaphore(max(1, cfg.workers) + max(0, cfg.queue))
         super().__init__((host.strip("[]"), port), Handler)
+        self.hosts = allowed_hosts(host, self.server_address[1])
+
+    def process_request(self, request, client_address) -> None:
+        """Hands the connection to the pool, or answers 503 when the pool and its queue are full."""
+        if not self._slots.acquire(blocking=False):
+            try:
+                request.settimeout(1.0)
+                request.sendall(b"HTTP/1.1 503 Service Unavailable\r\nContent-Length: 0\r\nConnection: close\r\n\r\n")
+            except OSError:
+                pass
+            self.shutdown_request(request)
+            return
+        try:
+            self._pool.submit(self._serve_one, request, client_address)
+        except RuntimeError:  # the pool is shut down
+            self._slots.release()
+            self.shutdown_request(request)
+
+    def _serve_one(self, request, client_address) -> None:
+        try:
+            request.settimeout(self.timeout_s)
+            self.finish_request(request, client_address)
+        except Exception:
+            self.handle_error(request, client_address)
+        finally:
+            self.shutdown_request(request)
+            self._slots.release()
+
+    def handle_error(self, request, client_address) -> None:  # a dropped connection: nothing to print
+        return
+
+    def server_close(self) -> None:
+        """Closes the socket and stops the pool's threads."""
+        super().server_close()
+        self._pool.shutdown(wait=False, cancel_futures=True)
 
     @property
     def url(self) -> str:
@@ -113,18 +179,31 @@ class Handler(BaseHTTPRequestHandler):
     def do_HEAD(self) -> None:
         self.do_GET()
 
+    def _host_ok(self) -> bool:
+        hosts = self.server.hosts
+        if hosts is None:
+            return True
+        host = (self.headers.get("Host") or "").strip().lower()
+        if host in hosts:
+            return True
+        self.close_connection = True
+        self._error(HTTPStatus.MISDIRECTED_REQUEST, "this server answers only to its loopback address")
+        return False
+
     def do_GET(self) -> None:
-        url = urlsplit(self.path)
-        q = {k: v[-1] for k, v in parse_qs(url.query).items()}
-        path = url.path
+        if not self._host_ok():
+            return None
         try:
+            url = urlsplit(self.path)
+            q = {k: v[-1] for k, v in parse_qs(url.query).items()}
+            path = url.path
             if path in ("/", "/index.html"):
                 return self._send(200, self.server.files["index.html"], CONTENT_TYPES[".html"])
             if path.startswith("/static/"):
                 name = path[len("/static/") :]
                 body = self.server.files.get(name)
                 if body is None or name == "index.html":
-                    return self._error(HTTPStatus.NOT_FOUND, f"no static file {name!r}")
+                    return self._error(HTTPStatus.NOT_FOUND, "no such static file")
                 ext = "." + name.rsplit(".", 1)[-1]
                 return self._send(200, body, CONTENT_TYPES.get(ext, "application/octet-stream"))
             if path == "/api/runs":
@@ -133,11 +212,11 @@ class Handler(BaseHTTPRequestHandler):
                 return self._run(q)
             if path == "/api/spikes":
                 return self._spikes(q)
-            return self._error(HTTPStatus.NOT_FOUND, f"no page {path!r}")
+            return self._error(HTTPStatus.NOT_FOUND, "no such page")
         except (BrokenPipeError, ConnectionResetError):
             return None
-        except Exception as e:  # a file that changed under us, an odd log: answer, keep serving
-            return self._error(HTTPStatus.INTERNAL_SERVER_ERROR, f"{type(e).__name__}: {e}")
+        except Exception as e:  # a file that changed under us, an odd log: answer (without echoing input), keep serving
+            return self._error(HTTPStatus.INTERNAL_SERVER_ERROR, f"internal error ({type(e).__name__})")
 
     def _int(self, q: dict, key: str, default: int) -> int | None:
         try:
@@ -152,7 +231,7 @@ class Handler(BaseHTTPRequestHandler):
             return
         detail = self.server.catalog.run_detail(q.get("id", ""), points)
         if detail is None:
-            return self._error(HTTPStatus.NOT_FOUND, f"no run {q.get('id', '')!r}")
+            return self._error(HTTPStatus.NOT_FOUND, "no such run")
         if q.get("since") and q["since"] == detail.get("stamp"):
             return self._json({"unchanged": True, "stamp": detail["stamp"], "status": detail["status"]})
         return self._json(detail)
@@ -163,5 +242,5 @@ class Handler(BaseHTTPRequestHandler):
             return
         detail = self.server.catalog.spike_detail(q.get("id", ""), window)
         if detail is None:
-            return self._error(HTTPStatus.NOT_FOUND, f"no spike window {window} in run {q.get('id', '')!r}")
+            return self._error(HTTPStatus.NOT_FOUND, f"no spike window {window} in that run")
         return self._json(detail)
