@@ -57,12 +57,12 @@ _META_TYPES: dict[str, tuple[type, ...]] = {
     "version": (str,),
     "morphology": (str,),
     "difficulty": (Real,),
-    "terrain_seed": (Real,),
-    "steps": (Real,),
-    "seed": (Real,),
+    "terrain_seed": (int,),
+    "steps": (int,),
+    "seed": (int,),
     "dt": (Real,),
-    "physics_every": (Real,),
-    "stats_every": (Real,),
+    "physics_every": (int,),
+    "stats_every": (int,),
     "settings": (dict,),
 }
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
 
 from rich.console import Console
@@ -37,7 +38,8 @@ class _Parser(argparse.ArgumentParser):
 
 def fail(message: str, status: int = 2) -> None:
     """Prints ``message`` as one line on stderr and exits with ``status``."""
-    Console(stderr=True, highlight=False, soft_wrap=True).print(f"[bold red]error:[/] {escape(message)}")
+    one_line = " ".join(message.splitlines())
+    Console(stderr=True, highlight=False, soft_wrap=True).print(f"[bold red]error:[/] {escape(one_line)}")
     sys.exit(status)
 
 
@@ -71,4 +73,8 @@ def main(argv: list[str] | None = None) -> int:
         fail(f"{e.strerror or e}{where}", status=1)
     except KeyboardInterrupt:
         fail("interrupted", status=130)
+    except Exception as e:  # a bug: one line all the same; FLOCKE_DEBUG=1 shows the traceback
+        if os.environ.get("FLOCKE_DEBUG") == "1":
+            raise
+        fail(f"internal error: {type(e).__name__}: {e} (FLOCKE_DEBUG=1 shows the traceback)", status=1)
     return 0

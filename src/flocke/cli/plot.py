@@ -60,6 +60,8 @@ def main(args: argparse.Namespace) -> int:
         console.print(f"wrote {escape(str(path))}", soft_wrap=True)
     for note in result.notes:
         console.print(f"[yellow]note:[/] {escape(note)}", soft_wrap=True)
+    if log.undecodable:
+        console.print(f"[yellow]note:[/] skipped {log.undecodable} malformed frame(s) of the log")
     if log.truncated:
         console.print(
             "[yellow]note:[/] the log ends inside a frame (still being written?); plotted its complete frames"
