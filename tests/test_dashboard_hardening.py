@@ -86,7 +86,7 @@ def test_idle_and_half_sent_connections_time_out(server):
 
 
 def test_the_worker_pool_and_its_queue_are_bounded(server):
-    srv, _ = server(workers=2, queue=2, timeout_s=1.0)
+    srv, _ = server(workers=2, queue=2, timeout_s=5.0)
     port = srv.server_address[1]
     base = threading.active_count()
     held = [socket.create_connection(("127.0.0.1", port)) for _ in range(30)]
@@ -94,7 +94,7 @@ def test_the_worker_pool_and_its_queue_are_bounded(server):
     assert threading.active_count() <= base + 2
     refused = 0
     for s in held:
-        s.settimeout(0.2)
+        s.settimeout(0.05)
         try:
             if s.recv(64).startswith(b"HTTP/1.1 503"):
                 refused += 1
