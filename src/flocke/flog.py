@@ -253,22 +253,26 @@ def _is_num(v: Any) -> bool:
     return isinstance(v, Real) and not isinstance(v, bool)
 
 
-def _keys_are_strings(x: Any, depth: int = 0) -> bool:
-    if depth > 64:
-        return False
-    if isinstance(x, dict):
-        return all(isinstance(k, str) and _keys_are_strings(v, depth + 1) for k, v in x.items())
-    if isinstance(x, list):
-        return all(_keys_are_strings(v, depth + 1) for v in x)
+_NUMBER_TYPES = frozenset({int, float})
+_INT_TYPES = frozenset({int})
+
+
+def _keys_are_strings(d: dict) -> bool:
+    """String keys in the map and in the maps it holds directly (what the tools iterate and sort)."""
+    for k, v in d.items():
+        if type(k) is not str:
+            return False
+        if type(v) is dict and not all(type(k2) is str for k2 in v):
+            return False
     return True
 
 
 def _num_list(v: Any) -> bool:
-    return isinstance(v, list) and all(_is_num(x) for x in v)
+    return type(v) is list and {type(x) for x in v} <= _NUMBER_TYPES
 
 
 def _int_list(v: Any) -> bool:
-    return isinstance(v, list) and all(_is_int(x) for x in v)
+    return type(v) is list and {type(x) for x in v} <= _INT_TYPES
 
 
 def check_payload(ftype: int, payload: Any) -> str | None:
@@ -314,7 +318,8 @@ def _no_ext(code: int, data: bytes) -> Any:
 def decode_payload(ftype: int, blob: bytes) -> tuple[dict | None, str | None]:
     """(payload, None) for a well-formed frame payload, else (None, why). Never raises."""
     try:
-        payload = msgpack.unpackb(blob, raw=False, strict_map_key=False, ext_hook=_no_ext)
+        # strict map keys: only str (or bytes) keys decode, so no unhashable key can get through
+        payload = msgpack.unpackb(blob, raw=False, strict_map_key=True, ext_hook=_no_ext)
     except Exception as e:  # msgpack raises ValueError, TypeError (unhashable keys), its own errors …
         return None, f"payload does not decode ({type(e).__name__})"
     why = check_payload(ftype, payload)

@@ -86,6 +86,7 @@ class DashboardServer(HTTPServer):
     """The HTTP server; holds the catalog and the page's files, serves on a bounded thread pool."""
 
     allow_reuse_address = True
+    request_queue_size = 128  # the listen backlog; the pool's own queue decides what is served
 
     def __init__(self, host: str, port: int, catalog: Catalog):
         """Args:
