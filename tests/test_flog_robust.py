@@ -154,3 +154,14 @@ def test_fuzz_one_bad_log_never_blanks_the_dashboard_or_crashes_flocke_log(sampl
     assert rc in (0, 1, 2)
     err = capsys.readouterr().err
     assert "Traceback" not in err and len(err.strip().splitlines()) <= 1
+
+
+def test_a_report_reads_past_an_unreadable_log(tmp_path):
+    from flocke.experiments.report import training_frames
+
+    run = tmp_path / "r"
+    run.mkdir()
+    (run / "log.flog").write_bytes(b"NOT A LOG")
+    assert training_frames(run) == []
+    (run / "log.flog").write_bytes(HEADER + _good(10) + MALFORMED["string falls"])
+    assert training_frames(run) == []

@@ -59,15 +59,22 @@ def training_frames(run_dir: Path) -> list[dict]:
     path = run_dir / LOG_FILE
     if not path.is_file():
         return []
-    return flog.read(path, types={flog.TRAINING}).of_type(flog.TRAINING)
+    try:
+        return flog.read(path, types={flog.TRAINING}).of_type(flog.TRAINING)
+    except (flog.FlogError, OSError):  # one unreadable log: that run has no curves, the report goes on
+        return []
 
 
 # ------------------------------------------------------------------ plots
+def _number(v) -> bool:
+    return isinstance(v, int | float) and not isinstance(v, bool)
+
+
 def _series(cond: Condition, frames: dict[str, list[dict]], key: str) -> tuple[list[int], list[list[float]]]:
     """Steps and, per step, the values of ``key`` over the condition's seeds (steps all seeds logged)."""
     per_run = []
     for r in cond.runs:
-        pts = {f["step"]: f[key] for f in frames.get(r.name, []) if f.get(key) is not None}
+        pts = {f["step"]: f[key] for f in frames.get(r.name, []) if _number(f.get(key))}
         if pts:
             per_run.append(pts)
     if not per_run:
