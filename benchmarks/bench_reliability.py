@@ -4,18 +4,19 @@ Prints JSON:
 
 - ``checkpoint``: steps/s of a configuration-B run (Go2, flat, seed 0) with checkpoints every
   ``--every`` steps against the same run with a checkpoint at the end only (``checkpoint_every
-  = 0``), each a fresh ``flocke run`` process, wall clock and process CPU time of the
-  training loop (the summary's ``steps_per_s`` and the child's CPU seconds); plus the
-  checkpoint's size and the time one save takes (sync included).
+  = 0``), alternating, ``--repeats`` times each, in one process warmed up by a short run:
+  wall clock and process CPU time of `flocke.train.train` (the best of the repeats); plus
+  the checkpoint's size and the time one save takes (fsync included).
 - ``dashboard``: RSS of a ``flocke dashboard`` process serving a 50,000-step synthetic run,
-  before any request, after the first chart request and after ``--points`` requests with
-  distinct ``points`` values (200 … 4,000).
+  before any request, after the first chart request, every 25 requests and after
+  ``--points`` requests with distinct ``points`` values (200 … 4,000); the cache's byte
+  bound (``DashboardConfig.cache_mb``) caps the growth.
 - ``fuzz``: inputs tried and crashes found per target: the FLOG reader and the signals and
   figures built from it (byte flips, cuts, splices, zeroed runs of a real log), the
   dashboard catalog on the same mutated logs, `flocke log` on them, the checkpoint loader
   (cuts, flips, splices, garbage) and resume of a run with a damaged checkpoint.
 
-    python benchmarks/bench_reliability.py checkpoint [--steps 20000] [--every 10000]
+    python benchmarks/bench_reliability.py checkpoint [--steps 20000] [--every 10000] [--repeats 1]
     python benchmarks/bench_reliability.py dashboard [--points 200]
     python benchmarks/bench_reliability.py fuzz [--n 2000]
 """
@@ -42,45 +43,61 @@ def _env() -> dict:
     return {**os.environ, "FLOCKE_NO_PROGRESS": "1"}
 
 
-def _run(tmp: Path, name: str, steps: int, every: int) -> dict:
-    f = tmp / f"{name}.toml"
-    f.write_text(f"[log]\ncheckpoint_every = {every}\n")
+def _train(tmp: Path, name: str, steps: int, every: int) -> dict:
+    """One B run in this process; wall and CPU seconds of `flocke.train.train` (checkpoints included)."""
+    import dataclasses
+
+    from flocke.config import resolve
+    from flocke.train import train
+
+    cfg = resolve("B", None, steps=steps, seed=0)
+    cfg = dataclasses.replace(cfg, log=dataclasses.replace(cfg.log, checkpoint_every=every))
     out = tmp / name
-    cmd = [sys.executable, "-m", "flocke", "run", "--config", "B", "--seed", "0", "--steps", str(steps)]
-    t0 = os.times()
-    subprocess.run([*cmd, "--config-file", str(f), "--out", str(out)], check=True, capture_output=True, env=_env())
-    t1 = os.times()
-    s = json.loads((out / "summary.json").read_text())
+    out.mkdir()
+    w0, c0 = time.perf_counter(), time.process_time()
+    train(cfg, out)
+    wall, cpu = time.perf_counter() - w0, time.process_time() - c0
     return {
         "checkpoint_every": every,
-        "steps_per_s_wall": s["steps_per_s"],
-        "wall_s": s["wall_s"],
-        "child_cpu_s": round((t1.children_user - t0.children_user) + (t1.children_system - t0.children_system), 2),
+        "steps_per_s_wall": round(steps / wall, 1),
+        "steps_per_s_cpu": round(steps / cpu, 1),
+        "wall_s": round(wall, 2),
+        "cpu_s": round(cpu, 2),
         "checkpoint_mb": round((out / "checkpoint.msgpack").stat().st_size / 2**20, 1),
     }
 
 
-def bench_checkpoint(steps: int, every: int) -> dict:
-    """B with periodic checkpoints against B with one at the end."""
+def bench_checkpoint(steps: int, every: int, repeats: int) -> dict:
+    """B with periodic checkpoints against B with one at the end, alternating, in one warmed-up process."""
     from flocke import checkpoint
     from flocke.config import resolve
     from flocke.train import Run
 
     with tempfile.TemporaryDirectory() as d:
         tmp = Path(d)
-        off = _run(tmp, "end-only", steps, 0)
-        on = _run(tmp, "periodic", steps, every)
+        _train(tmp, "warm-up", 300, 0)  # numba and the imports, outside the measurement
+        runs: dict[str, list[dict]] = {"end_only": [], "periodic": []}
+        for k in range(repeats):
+            runs["end_only"].append(_train(tmp, f"end-only-{k}", steps, 0))
+            runs["periodic"].append(_train(tmp, f"periodic-{k}", steps, every))
         run = Run(resolve("B", None, steps=steps, seed=0), tmp)
         state = run.state_dict()
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         checkpoint.save(tmp / "one.msgpack", state)
-        save_s = time.perf_counter() - t0
+        save_wall, save_cpu = time.perf_counter() - t0, time.process_time() - c0
+    best = {k: max(v, key=lambda r: r["steps_per_s_cpu"]) for k, v in runs.items()}
+    bw = {k: max(r["steps_per_s_wall"] for r in v) for k, v in runs.items()}
     return {
         "steps": steps,
-        "end_only": off,
-        "periodic": on,
-        "overhead_wall_pct": round(100 * (off["steps_per_s_wall"] / on["steps_per_s_wall"] - 1), 2),
-        "one_save_s": round(save_s, 3),
+        "repeats": repeats,
+        "runs": runs,
+        "overhead_cpu_pct": round(
+            100 * (best["end_only"]["steps_per_s_cpu"] / best["periodic"]["steps_per_s_cpu"] - 1), 2
+        ),
+        "overhead_wall_pct": round(100 * (bw["end_only"] / bw["periodic"] - 1), 2),
+        "one_save_wall_s": round(save_wall, 3),
+        "one_save_cpu_s": round(save_cpu, 3),
+        "extra_saves": len(range(0, steps, every)) if every else 0,
     }
 
 
@@ -92,6 +109,7 @@ def _rss_mb(pid: int) -> float:
 
 def bench_dashboard(n_points: int) -> dict:
     """RSS of the dashboard process under ``n_points`` distinct ``points`` values."""
+    from flocke.config import DashboardConfig
     from vizdata import write_synthetic_run
 
     with tempfile.TemporaryDirectory() as d:
@@ -118,10 +136,13 @@ def bench_dashboard(n_points: int) -> dict:
             first = _rss_mb(p.pid)
             values = [round(200 + k * (3800 / max(1, n_points - 1))) for k in range(n_points)]
             peak = first
+            along: dict[int, float] = {}
             t0 = time.perf_counter()
-            for v in values:
+            for k, v in enumerate(values, 1):
                 urllib.request.urlopen(f"{url}/api/run?id=r50k&points={v}", timeout=60).read()
                 peak = max(peak, _rss_mb(p.pid))
+                if k % 25 == 0:
+                    along[k] = _rss_mb(p.pid)
             wall = time.perf_counter() - t0
             return {
                 "distinct_points": len(set(values)),
@@ -129,6 +150,8 @@ def bench_dashboard(n_points: int) -> dict:
                 "rss_after_first_mb": first,
                 "rss_after_all_mb": _rss_mb(p.pid),
                 "rss_peak_mb": peak,
+                "rss_mb_after_n_requests": along,
+                "cache_limit_mb": DashboardConfig().cache_mb,
                 "requests_s": round(wall, 1),
             }
         finally:
@@ -271,13 +294,14 @@ def main() -> None:
     c = sub.add_parser("checkpoint")
     c.add_argument("--steps", type=int, default=20_000)
     c.add_argument("--every", type=int, default=10_000)
+    c.add_argument("--repeats", type=int, default=1)
     d = sub.add_parser("dashboard")
     d.add_argument("--points", type=int, default=200)
     f = sub.add_parser("fuzz")
     f.add_argument("--n", type=int, default=2000)
     args = ap.parse_args()
     if args.what == "checkpoint":
-        result = bench_checkpoint(args.steps, args.every)
+        result = bench_checkpoint(args.steps, args.every, args.repeats)
     elif args.what == "dashboard":
         result = bench_dashboard(args.points)
     else:

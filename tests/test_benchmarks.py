@@ -44,3 +44,13 @@ def test_bench_brain_worker_prints_a_rate(mode, config):
     argv = [mode, config, "go2", "flat", "50", "10", "{}", str(BENCH)]
     out = subprocess.run([sys.executable, "-c", bench.WORKER, *argv], capture_output=True, text=True, check=True)
     assert '"steps_per_s"' in out.stdout.strip().splitlines()[-1]
+
+
+def test_bench_reliability_times_a_run_with_and_without_checkpoints(tmp_path):
+    bench = _module("bench_reliability")
+    r = bench._train(tmp_path, "tiny", 60, 20)
+    assert r["steps_per_s_cpu"] > 0 and r["checkpoint_every"] == 20 and r["checkpoint_mb"] > 0
+    import random
+
+    data = bytes(range(256)) * 4
+    assert any(bench._mutate(data, random.Random(k)) != data for k in range(5))

@@ -14,6 +14,7 @@ from flocke.cli._common import (
     hold_run_dir,
     prepare_out_dir,
     print_summary,
+    remove_if_empty,
     resumable_step,
     step_progress,
 )
@@ -98,10 +99,13 @@ def main(args: argparse.Namespace) -> int:
         step = resumable_step(out.work) if not out.replaces else 0
         hint = f"`flocke resume {out.work}` continues from step {step}" if step else "nothing of the run was kept"
         raise environment_error(e, f"run into {out.target}", hint) from None
-    except BaseException:
-        discard_out_dir(out)
+    except BaseException as e:  # an interrupt (or a bug): a fresh run stays, resumable from its last checkpoint
+        if out.replaces:
+            discard_out_dir(out)
+        else:
+            remove_if_empty(out.work)
         step = resumable_step(out.work) if not out.replaces else 0
-        if step:
+        if isinstance(e, KeyboardInterrupt) and (out.work / "checkpoint.msgpack").is_file():
             from flocke.cli._common import console
 
             console.print(f"interrupted; `flocke resume {out.work}` continues from step {step}", soft_wrap=True)
