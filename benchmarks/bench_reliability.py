@@ -8,16 +8,16 @@ Prints JSON:
   wall clock and process CPU time of `flocke.train.train` (the best of the repeats); plus
   the checkpoint's size and the time one save takes (fsync included).
 - ``dashboard``: RSS of a ``flocke dashboard`` process serving a 50,000-step synthetic run,
-  before any request, after the first chart request, every 25 requests and after
-  ``--points`` requests with distinct ``points`` values (200 … 4,000); the cache's byte
-  bound (``DashboardConfig.cache_mb``) caps the growth.
+  before any request, after the first chart request, and every 50 of ``--rounds`` passes
+  over ``--points`` distinct ``points`` values (200 … 4,000); the cache's byte bound
+  (``DashboardConfig.cache_mb``) caps the growth.
 - ``fuzz``: inputs tried and crashes found per target: the FLOG reader and the signals and
   figures built from it (byte flips, cuts, splices, zeroed runs of a real log), the
   dashboard catalog on the same mutated logs, `flocke log` on them, the checkpoint loader
   (cuts, flips, splices, garbage) and resume of a run with a damaged checkpoint.
 
     python benchmarks/bench_reliability.py checkpoint [--steps 20000] [--every 10000] [--repeats 1]
-    python benchmarks/bench_reliability.py dashboard [--points 200]
+    python benchmarks/bench_reliability.py dashboard [--points 200] [--rounds 2]
     python benchmarks/bench_reliability.py fuzz [--n 2000]
 """
 
@@ -107,7 +107,7 @@ def _rss_mb(pid: int) -> float:
     return round(psutil.Process(pid).memory_info().rss / 2**20, 1)
 
 
-def bench_dashboard(n_points: int) -> dict:
+def bench_dashboard(n_points: int, rounds: int) -> dict:
     """RSS of the dashboard process under ``n_points`` distinct ``points`` values."""
     from flocke.config import DashboardConfig
     from vizdata import write_synthetic_run
@@ -138,14 +138,15 @@ def bench_dashboard(n_points: int) -> dict:
             peak = first
             along: dict[int, float] = {}
             t0 = time.perf_counter()
-            for k, v in enumerate(values, 1):
+            for k, v in enumerate(values * rounds, 1):
                 urllib.request.urlopen(f"{url}/api/run?id=r50k&points={v}", timeout=60).read()
                 peak = max(peak, _rss_mb(p.pid))
-                if k % 25 == 0:
+                if k % 50 == 0:
                     along[k] = _rss_mb(p.pid)
             wall = time.perf_counter() - t0
             return {
                 "distinct_points": len(set(values)),
+                "requests": len(values) * rounds,
                 "rss_start_mb": start,
                 "rss_after_first_mb": first,
                 "rss_after_all_mb": _rss_mb(p.pid),
@@ -297,13 +298,14 @@ def main() -> None:
     c.add_argument("--repeats", type=int, default=1)
     d = sub.add_parser("dashboard")
     d.add_argument("--points", type=int, default=200)
+    d.add_argument("--rounds", type=int, default=2, help="passes over the distinct values")
     f = sub.add_parser("fuzz")
     f.add_argument("--n", type=int, default=2000)
     args = ap.parse_args()
     if args.what == "checkpoint":
         result = bench_checkpoint(args.steps, args.every, args.repeats)
     elif args.what == "dashboard":
-        result = bench_dashboard(args.points)
+        result = bench_dashboard(args.points, args.rounds)
     else:
         result = bench_fuzz(args.n)
     print(json.dumps(result, indent=2))

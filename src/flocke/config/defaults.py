@@ -718,7 +718,7 @@ class DashboardConfig:
     timeout_s: float = 15.0  # s a connection may stay idle or take to send a request
     workers: int = 16  # connections served at a time (more wait in a queue of `queue` …)
     queue: int = 64  # … and beyond that are answered 503
-    cache_mb: float = 128.0  # bytes of parsed logs and answers the server keeps (MiB)
+    cache_mb: float = 64.0  # bytes of parsed logs and answers the server keeps (MiB)
 
 
 # The cognitive steps of B and those only C adds (paper §3.7: "Steps 1–6 and 15 run in every seed
