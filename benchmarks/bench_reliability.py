@@ -13,7 +13,7 @@ Prints JSON:
   (``DashboardConfig.cache_mb``) caps the growth.
 - ``fuzz``: inputs tried and crashes found per target: the FLOG reader and the signals and
   figures built from it (byte flips, cuts, splices, zeroed runs of a real log), the
-  dashboard catalog on the same mutated logs, `flocke log` on them, the checkpoint loader
+  dashboard catalog on the same mutated logs, `flocke log` and `flocke plot` on them, the checkpoint loader
   (cuts, flips, splices, garbage) and resume of a run with a damaged checkpoint.
 
     python benchmarks/bench_reliability.py checkpoint [--steps 20000] [--every 10000] [--repeats 1]
@@ -257,6 +257,17 @@ def bench_fuzz(n: int) -> dict:
                     count("flocke log", rc in (0, 1, 2) and "Traceback" not in err.getvalue(), err.getvalue())
                 except Exception as e:
                     count("flocke log", False, repr(e))
+            if k % 20 == 0:
+                err = io.StringIO()
+                try:
+                    with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(err):
+                        try:
+                            rc = main(["plot", str(bad_run), "--out", str(tmp / "plots")])
+                        except SystemExit as e:
+                            rc = e.code
+                    count("flocke plot", rc in (0, 2) and "internal error" not in err.getvalue(), err.getvalue())
+                except Exception as e:
+                    count("flocke plot", False, repr(e))
         ck = (run / "checkpoint.msgpack").read_bytes()
         small = checkpoint.encode({"step": 1, "a": list(range(100)), "b": {"c": 2**70}})
         for k in range(n):

@@ -165,3 +165,20 @@ def test_a_report_reads_past_an_unreadable_log(tmp_path):
     assert training_frames(run) == []
     (run / "log.flog").write_bytes(HEADER + _good(10) + MALFORMED["string falls"])
     assert training_frames(run) == []
+
+
+def test_a_log_whose_metadata_asks_for_a_huge_smoothing_window_still_plots(tmp_path):
+    """A flipped ``dt`` (1e-300 s) once made the velocity mean longer than the velocity."""
+    from flocke.viz.series import moving_average
+
+    assert len(moving_average([1.0, 2.0, 3.0], 10**9)) == 3
+    meta = json.dumps({"dt": 1e-300, "physics_every": 10}).encode()
+    p = tmp_path / "m.flog"
+    p.write_bytes(b"FLOG" + flog.HEADER.pack(1, 0, len(meta)) + meta + b"".join(_good(s) for s in (10, 20, 30)))
+    for f in figures(from_log(flog.read(p))):
+        for panel in f.panels:
+            for line in panel.lines:
+                assert len(line.x) == len(line.y), (f.key, line.label)
+    meta = json.dumps({"dt": -1.0, "physics_every": 0}).encode()
+    p.write_bytes(b"FLOG" + flog.HEADER.pack(1, 0, len(meta)) + meta + _good(10))
+    assert "dt" not in flog.read(p).meta and "physics_every" not in flog.read(p).meta

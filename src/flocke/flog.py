@@ -67,6 +67,9 @@ _META_TYPES: dict[str, tuple[type, ...]] = {
 }
 
 
+_META_POSITIVE = frozenset({"dt", "physics_every", "stats_every"})
+
+
 class FlogError(ValueError):
     """The file is not a FLOG v1 log."""
 
@@ -338,6 +341,9 @@ def _clean_meta(meta: Any, log: Flog) -> dict:
             continue
         if types is not None and isinstance(v, float) and not math.isfinite(v):
             log._problem(0, f"metadata {k!r} is not finite; ignored")
+            continue
+        if k in _META_POSITIVE and not v > 0:
+            log._problem(0, f"metadata {k!r} is not positive; ignored")
             continue
         out[k] = v
     return out

@@ -194,6 +194,7 @@ def moving_average(y: np.ndarray, window: int) -> np.ndarray:
         window: samples per average (≤ 1 returns a copy).
     """
     y = np.asarray(y, dtype=float)
+    window = min(int(window), len(y))  # a longer kernel would lengthen the output ("same" keeps the longer)
     if window <= 1 or len(y) == 0:
         return y.copy()
     ok = np.isfinite(y)
