@@ -13,12 +13,13 @@ Prints JSON:
   (``DashboardConfig.cache_mb``) caps the growth.
 - ``fuzz``: inputs tried and crashes found per target: the FLOG reader and the signals and
   figures built from it (byte flips, cuts, splices, zeroed runs of a real log), the
-  dashboard catalog on the same mutated logs, `flocke log` and `flocke plot` on them, the checkpoint loader
+  dashboard catalog on the same mutated logs, `flocke log` and `flocke plot` on them
+  (and ``--replays`` times `flocke replay --still`), the checkpoint loader
   (cuts, flips, splices, garbage) and resume of a run with a damaged checkpoint.
 
     python benchmarks/bench_reliability.py checkpoint [--steps 20000] [--every 10000] [--repeats 1]
     python benchmarks/bench_reliability.py dashboard [--points 200] [--rounds 2]
-    python benchmarks/bench_reliability.py fuzz [--n 2000]
+    python benchmarks/bench_reliability.py fuzz [--n 2000] [--replays 0]
 """
 
 from __future__ import annotations
@@ -177,7 +178,7 @@ def _mutate(data: bytes, rng: random.Random) -> bytes:
     return bytes(b)
 
 
-def bench_fuzz(n: int) -> dict:
+def bench_fuzz(n: int, replays: int = 0) -> dict:
     """Inputs tried and crashes per target (a crash: any exception outside the target's documented errors)."""
     import contextlib
     import io
@@ -268,6 +269,19 @@ def bench_fuzz(n: int) -> dict:
                     count("flocke plot", rc in (0, 2) and "internal error" not in err.getvalue(), err.getvalue())
                 except Exception as e:
                     count("flocke plot", False, repr(e))
+        for _ in range(replays):  # needs OpenGL (EGL or OSMesa), like `flocke replay`
+            (bad_run / "log.flog").write_bytes(_mutate(blob, rng))
+            err = io.StringIO()
+            argv = ["replay", str(bad_run), "--still", str(tmp / "still.png"), "--width", "64", "--height", "48"]
+            try:
+                with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(err):
+                    try:
+                        rc = main([*argv, "--fast"])
+                    except SystemExit as e:
+                        rc = e.code
+                count("flocke replay --still", rc in (0, 2) and "internal error" not in err.getvalue(), err.getvalue())
+            except Exception as e:
+                count("flocke replay --still", False, repr(e))
         ck = (run / "checkpoint.msgpack").read_bytes()
         small = checkpoint.encode({"step": 1, "a": list(range(100)), "b": {"c": 2**70}})
         for k in range(n):
@@ -312,13 +326,14 @@ def main() -> None:
     d.add_argument("--rounds", type=int, default=2, help="passes over the distinct values")
     f = sub.add_parser("fuzz")
     f.add_argument("--n", type=int, default=2000)
+    f.add_argument("--replays", type=int, default=0, help="also this many `flocke replay --still` (needs OpenGL)")
     args = ap.parse_args()
     if args.what == "checkpoint":
         result = bench_checkpoint(args.steps, args.every, args.repeats)
     elif args.what == "dashboard":
         result = bench_dashboard(args.points, args.rounds)
     else:
-        result = bench_fuzz(args.n)
+        result = bench_fuzz(args.n, args.replays)
     print(json.dumps(result, indent=2))
 
 
