@@ -29,7 +29,8 @@ def uprightness(quat: np.ndarray) -> np.ndarray:
     The vectorised form of `flocke.body.env.uprightness`.
     """
     q = np.asarray(quat, dtype=float).reshape(-1, 4)
-    return np.clip(1.0 - 2.0 * (q[:, 1] ** 2 + q[:, 2] ** 2), 0.0, 1.0)
+    with np.errstate(over="ignore", invalid="ignore"):  # a damaged snapshot's huge values clip to 0
+        return np.clip(1.0 - 2.0 * (q[:, 1] ** 2 + q[:, 2] ** 2), 0.0, 1.0)
 
 
 def _flatten(frame: dict) -> tuple[dict[str, float], dict[str, str]]:
