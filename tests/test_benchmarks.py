@@ -50,3 +50,13 @@ def test_bench_instruments_measures_both_arms():
     out = _module("bench_instruments").measure("B", steps=50, repeats=1, warmup=20, credit_steps=20)
     assert out["instruments_on_steps_per_s"] > 0 and out["instruments_off_steps_per_s"] > 0
     assert out["credit_evaluation_steps"] == 40
+
+
+def test_bench_reliability_times_a_run_with_and_without_checkpoints(tmp_path):
+    bench = _module("bench_reliability")
+    r = bench._train(tmp_path, "tiny", 60, 20)
+    assert r["steps_per_s_cpu"] > 0 and r["checkpoint_every"] == 20 and r["checkpoint_mb"] > 0
+    import random
+
+    data = bytes(range(256)) * 4
+    assert any(bench._mutate(data, random.Random(k)) != data for k in range(5))

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
 
 from rich.console import Console
@@ -31,6 +32,10 @@ class UsageError(Exception):
     """Bad input: reported as one line on stderr with exit status 2."""
 
 
+class EnvironmentFailure(Exception):
+    """A failure of the machine, not of the input (disk full, permission): one line on stderr, exit status 1."""
+
+
 class _Parser(argparse.ArgumentParser):
     def error(self, message: str) -> None:  # one line, status 2, no usage dump
         fail(f"{self.prog}: {message}")
@@ -38,7 +43,8 @@ class _Parser(argparse.ArgumentParser):
 
 def fail(message: str, status: int = 2) -> None:
     """Prints ``message`` as one line on stderr and exits with ``status``."""
-    Console(stderr=True, highlight=False, soft_wrap=True).print(f"[bold red]error:[/] {escape(message)}")
+    one_line = " ".join(message.splitlines())
+    Console(stderr=True, highlight=False, soft_wrap=True).print(f"[bold red]error:[/] {escape(one_line)}")
     sys.exit(status)
 
 
@@ -65,6 +71,15 @@ def main(argv: list[str] | None = None) -> int:
         return int(args.handler(args) or 0)
     except UsageError as e:
         fail(str(e))
+    except EnvironmentFailure as e:
+        fail(str(e), status=1)
+    except OSError as e:  # an environmental failure no command anticipated: still one line
+        where = f" ({e.filename})" if getattr(e, "filename", None) else ""
+        fail(f"{e.strerror or e}{where}", status=1)
     except KeyboardInterrupt:
         fail("interrupted", status=130)
+    except Exception as e:  # a bug: one line all the same; FLOCKE_DEBUG=1 shows the traceback
+        if os.environ.get("FLOCKE_DEBUG") == "1":
+            raise
+        fail(f"internal error: {type(e).__name__}: {e} (FLOCKE_DEBUG=1 shows the traceback)", status=1)
     return 0

@@ -4,9 +4,19 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+from contextlib import nullcontext
 from pathlib import Path
 
-from flocke.cli._common import parse_sets, prepare_out_dir, print_summary, remove_tree_we_made, step_progress
+from flocke.cli._common import (
+    discard_out_dir,
+    environment_error,
+    finish_out_dir,
+    hold_run_dir,
+    parse_sets,
+    prepare_out_dir,
+    print_summary,
+    step_progress,
+)
 
 
 def add_parser(sub, name: str) -> None:
@@ -29,7 +39,11 @@ def add_parser(sub, name: str) -> None:
         metavar="KEY=VALUE",
         help="one override (repeatable), e.g. freeze.all=10000",
     )
-    p.add_argument("--force", action="store_true", help="overwrite a non-empty output directory")
+    p.add_argument(
+        "--force",
+        action="store_true",
+        help="replace an existing run directory (once the branch has finished; anything else is refused)",
+    )
     p.set_defaults(handler=main)
 
 
@@ -54,13 +68,18 @@ def main(args: argparse.Namespace) -> int:
         raise UsageError(str(e)) from None
     out = prepare_out_dir(args.out, args.force)
     try:
-        with step_progress(cfg.steps, label=f"branch of {src.name}") as cb:
-            summary = branch(src, cfg, out, progress=cb)
+        with hold_run_dir(out.target, "flocke branch --force") if out.replaces else nullcontext():
+            with step_progress(cfg.steps, label=f"branch of {src.name}") as cb:
+                summary = branch(src, cfg, out.work, progress=cb)
+            finish_out_dir(out)
     except BranchError as e:
-        remove_tree_we_made(out)
+        discard_out_dir(out)
         raise UsageError(str(e)) from None
+    except OSError as e:
+        discard_out_dir(out)
+        raise environment_error(e, f"branch into {out.target}") from None
     except BaseException:
-        remove_tree_we_made(out)
+        discard_out_dir(out)
         raise
-    print_summary(summary, out)
+    print_summary(summary, out.target)
     return 0

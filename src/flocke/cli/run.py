@@ -4,9 +4,20 @@ from __future__ import annotations
 
 import argparse
 import time
+from contextlib import contextmanager
 from pathlib import Path
 
-from flocke.cli._common import prepare_out_dir, print_summary, remove_if_empty, step_progress
+from flocke.cli._common import (
+    discard_out_dir,
+    environment_error,
+    finish_out_dir,
+    hold_run_dir,
+    prepare_out_dir,
+    print_summary,
+    remove_if_empty,
+    resumable_step,
+    step_progress,
+)
 from flocke.config import ConfigError, resolve
 
 
@@ -20,7 +31,11 @@ def add_parser(sub, name: str) -> None:
     )
     add_config_flags(p)
     p.add_argument("--out", type=Path, help="run directory (default runs/<body>-<config><terrain>-s<seed>-<time>)")
-    p.add_argument("--force", action="store_true", help="overwrite a non-empty output directory")
+    p.add_argument(
+        "--force",
+        action="store_true",
+        help="replace an existing run directory (once the new run has finished; anything else is refused)",
+    )
     p.set_defaults(handler=main)
 
 
@@ -89,11 +104,41 @@ def main(args: argparse.Namespace) -> int:
         except MissingExtra as e:
             raise UsageError(str(e)) from None
     out = prepare_out_dir(args.out or default_out(cfg), args.force)
+    label = f"{cfg.body.name} {cfg.config} {cfg.terrain.name}"
     try:
-        with step_progress(cfg.steps, label=f"{cfg.body.name} {cfg.config} {cfg.terrain.name}") as cb:
-            summary = train(cfg, out, progress=cb)
-    except BaseException:
-        remove_if_empty(out)
+        # the old run stays locked until the new one replaced it; a fresh directory is checked again under its lock
+        with hold_run_dir(out.target, "flocke run --force") if out.replaces else _nothing():
+            with hold_run_dir(out.work, "flocke run"):
+                left = [p.name for p in out.work.iterdir() if p.name != ".lock"]
+                if left:
+                    raise UsageError(f"output directory {str(out.work)!r} is not empty (another run started in it)")
+                with step_progress(cfg.steps, label=label) as cb:
+                    summary = train(cfg, out.work, progress=cb)
+            finish_out_dir(out)
+    except UsageError:  # another writer holds the directory: leave it alone (only our hidden copy goes)
+        if out.replaces:
+            discard_out_dir(out)
         raise
-    print_summary(summary, out)
+    except OSError as e:
+        discard_out_dir(out)
+        step = resumable_step(out.work) if not out.replaces else 0
+        hint = f"`flocke resume {out.work}` continues from step {step}" if step else "nothing of the run was kept"
+        raise environment_error(e, f"run into {out.target}", hint) from None
+    except BaseException as e:  # an interrupt (or a bug): a fresh run stays, resumable from its last checkpoint
+        if out.replaces:
+            discard_out_dir(out)
+        else:
+            remove_if_empty(out.work)
+        step = resumable_step(out.work) if not out.replaces else 0
+        if isinstance(e, KeyboardInterrupt) and (out.work / "checkpoint.msgpack").is_file():
+            from flocke.cli._common import console
+
+            console.print(f"interrupted; `flocke resume {out.work}` continues from step {step}", soft_wrap=True)
+        raise
+    print_summary(summary, out.target)
     return 0
+
+
+@contextmanager
+def _nothing():
+    yield None

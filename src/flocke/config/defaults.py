@@ -906,7 +906,10 @@ class LogConfig:
 
     physics_every: int = setting(10, ge=1, le=SEED_MAX, doc="steps between creature physics snapshots (paper: 10)")
     stats_every: int = setting(1000, ge=1, le=SEED_MAX, doc="steps between training-stats frames (paper: 1,000)")
-    checkpoint: bool = setting(True, doc="write a brain checkpoint at the end of the run")
+    checkpoint: bool = setting(True, doc="write checkpoints (periodic ones and one at the end of the run)")
+    checkpoint_every: int = setting(
+        10_000, ge=0, le=SEED_MAX, doc="steps between periodic checkpoints (0 = at the end only)"
+    )
 
 
 @dataclass(frozen=True)
@@ -1007,6 +1010,11 @@ class DashboardConfig:
     live_s: float = setting(
         120.0, gt=0.0, doc="s: a run without summary.json counts as running if its log changed this recently"
     )
+    points_limit: int = setting(4000, ge=4, le=10_000_000, doc="most points per series a request may ask for")
+    timeout_s: float = setting(15.0, gt=0.0, le=3600.0, doc="s a connection may stay idle or take to send a request")
+    workers: int = setting(16, ge=1, le=1024, doc="connections served at a time (more wait in a queue of `queue` …)")
+    queue: int = setting(64, ge=0, le=100_000, doc="… and beyond that are answered 503")
+    cache_mb: float = setting(64.0, gt=0.0, le=65536.0, doc="MiB of parsed logs and answers the server keeps")
 
 
 # The cognitive steps of B and those only C adds (paper §3.7: "Steps 1–6 and 15 run in every seed
