@@ -125,11 +125,6 @@ def parse_sets(items: list[str]) -> dict:
     return out
 
 
-def remove_tree_we_made(path: Path) -> None:
-    """Removes a run directory this command created and filled, after it failed."""
-    shutil.rmtree(path, ignore_errors=True)
-
-
 def remove_if_empty(path: Path) -> None:
     """Removes a directory we created if nothing was written into it."""
     try:
