@@ -303,6 +303,7 @@ def write_report(directory: str | Path, out: str | Path | None = None) -> Path:
     )
     md.append("")
     md += _provenance(data)
+    md += _differences(conds)
     md += ["## Table 3: results per condition", "", tables.table3_caption(conds), "", t3md]
     md += ["CSV: [`tables/table3.csv`](tables/table3.csv)", ""]
     md += ["## Table 4: behaviour time", ""]
@@ -323,6 +324,31 @@ def write_report(directory: str | Path, out: str | Path | None = None) -> Path:
     path = out / REPORT_FILE
     path.write_text("\n".join(md) + "\n")
     return path
+
+
+def _differences(conds: list[Condition]) -> list[str]:
+    """Footnotes: where the measured B and C differ from the paper's by construction."""
+    configs = {c.config for c in conds}
+    notes = []
+    if configs & {"B", "C", "Bff"}:
+        notes.append(
+            "Olfactory steering enters before the cerebellar pathway (`snn_input`, the fix the paper proposes in "
+            "§6.2/§7); the paper's measured v0.4.0 steered after it (`post_cerebellar`, selectable)."
+        )
+        notes.append(
+            "B's cognitive steps 1–6 and 15 run (§3.7); R-STDP learns from the critic's average-reward TD error "
+            "(docs/neural-core.md), not from the paper's discounted critic."
+        )
+    if "C" in configs:
+        notes.append(
+            "C switches on the two couplings of §6.1/§7 (dopamine → R-STDP learning rate, confidence → "
+            "exploration), which the paper names as missing from its C."
+        )
+    if "Bff" in configs:
+        notes.append("`Bff` is flocke's learning preset, not the paper's (docs/learning.md).")
+    if not notes:
+        return []
+    return ["## Where these configurations differ from the paper's", "", *[f"- {n}" for n in notes], ""]
 
 
 CONTROL_METRICS = {  # ablation name → the metrics its comparison with the un-ablated condition reports
