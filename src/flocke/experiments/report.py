@@ -336,8 +336,8 @@ def _differences(conds: list[Condition]) -> list[str]:
             "§6.2/§7); the paper's measured v0.4.0 steered after it (`post_cerebellar`, selectable)."
         )
         notes.append(
-            "B's cognitive steps 1–6 and 15 run (§3.7); R-STDP learns from the critic's average-reward TD error "
-            "(docs/neural-core.md), not from the paper's discounted critic."
+            "B's cognitive steps 1–6 and 15 run (§3.7); R-STDP's dopamine-like signal is the TD error of an "
+            "average-reward critic (the paper names an actor-critic, not its form; docs/neural-core.md)."
         )
     if "C" in configs:
         notes.append(
