@@ -320,7 +320,8 @@ class SpikingNetwork:
             P["ptr"], P["col"], P["proj"], self.p_csr, self.c_row, self._in_ptr, self._in_pre, self.p_csc,
             self.c_col, self.gain, self.w_lo, self.w_hi,
             self.x_pre, self.y_post, math.exp(-self.h / pl.tau_plus), math.exp(-self.h / pl.tau_minus),
-            self.learning, pl.a_plus, pl.a_minus, pl.eta, self.reward_sum, self.d_now, math.exp(-self.h / pl.tau_e),
+            pl.enabled and self.learning, pl.a_plus, pl.a_minus, pl.eta, self.reward_sum, self.d_now,
+            math.exp(-self.h / pl.tau_e),
             self.counts, self._spike_idx, self._rec_t, self._rec_i, self._rec_n, rec_cap,
         )  # fmt: skip
         if recording:  # sub-step within this step → sub-step within the window
@@ -337,7 +338,7 @@ class SpikingNetwork:
     def apply_reward(self, reward: float) -> None:
         """Eq. 2: Δw = η·R(t)·e for every plastic synapse, applied lazily through C(t)."""
         pl = self.plasticity
-        if not self.learning:
+        if not (pl.enabled and self.learning):
             return
         self.reward_sum += reward * self.d_now
         if self.steps % pl.renorm_every == 0:
