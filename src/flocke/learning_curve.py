@@ -54,6 +54,11 @@ class LearningCurve:
             return None
         return float(np.sum(self.blocks[a:b]) / ((b - a) * BLOCK))
 
+    def mean_of_all(self) -> float:
+        """Mean forward speed over every step added so far (0 if none)."""
+        n = len(self.blocks) * BLOCK + self._n
+        return (float(np.sum(self.blocks)) + self._sum) / n if n else 0.0
+
     def curve(self) -> list[float]:
         """Mean forward speed per complete stats window (m/s)."""
         per = max(1, self.window // BLOCK)
@@ -102,7 +107,7 @@ def _evaluate(run: Run, steps: int, relay: bool) -> float:
     start = run.curve.state_dict()
     run.curve = LearningCurve(run.cfg.log.stats_every)
     run.advance(run.step + steps, _NoLog())  # type: ignore[arg-type]
-    v = float(np.sum(run.curve.blocks) + run.curve._sum) / steps
+    v = run.curve.mean_of_all()
     run.curve.load_state_dict(start)
     return v
 

@@ -105,6 +105,13 @@ def resumable_step(path: Path) -> int:
     return step if isinstance(step, int) else 0
 
 
+def add_set_flag(p, example: str) -> None:
+    """Adds the repeatable ``--set KEY=VALUE`` override flag (read by `parse_sets`)."""
+    p.add_argument(
+        "--set", action="append", default=[], metavar="KEY=VALUE", help=f"one override (repeatable), e.g. {example}"
+    )
+
+
 def parse_sets(items: list[str]) -> dict:
     """``KEY=VALUE`` overrides as a dict of dotted keys; a value is read as TOML (``0.4``, ``true``, ``"RR"``)
     and, failing that, kept as a string. Raises `ConfigError` for an item without ``=``."""

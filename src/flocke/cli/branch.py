@@ -8,6 +8,7 @@ from contextlib import nullcontext
 from pathlib import Path
 
 from flocke.cli._common import (
+    add_set_flag,
     discard_out_dir,
     environment_error,
     finish_out_dir,
@@ -32,13 +33,7 @@ def add_parser(sub, name: str) -> None:
     p.add_argument("--out", type=Path, required=True, help="the branch's run directory (new or empty)")
     p.add_argument("--steps", type=int, required=True, help="the branch's new total number of steps")
     p.add_argument("--config-file", type=Path, help="TOML or JSON file of configuration overrides")
-    p.add_argument(
-        "--set",
-        action="append",
-        default=[],
-        metavar="KEY=VALUE",
-        help="one override (repeatable), e.g. freeze.all=10000",
-    )
+    add_set_flag(p, "freeze.all=10000")
     p.add_argument(
         "--force",
         action="store_true",

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from flocke.cli._common import console
+from flocke.cli._common import add_set_flag, console
 
 
 def _csv(text: str) -> tuple[str, ...]:
@@ -28,7 +28,7 @@ def add_parser(sub, name: str) -> None:
     r.add_argument("--rows", default="core", help="core (B's neural core) and/or full (configuration B); default core")
     r.add_argument("--perturbations", default="none,injury,payload", help="none, injury, payload (default all)")
     r.add_argument("--config", default="B", help="the brain's preset (default B: the paper's constants)")
-    r.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override for every brain run")
+    add_set_flag(r, "brain.cerebellum.ff_rate=0.01 (for every brain run)")
     r.add_argument("--steps", type=int, default=50_000, help="steps of every run (default 50000)")
     r.add_argument("--branch-at", type=int, default=10_000, help="branch step = perturbation onset (default 10000)")
     r.add_argument("--eval-window", type=int, default=10_000, help="last steps whose speed is compared (10000)")

@@ -8,6 +8,7 @@ from contextlib import contextmanager
 from pathlib import Path
 
 from flocke.cli._common import (
+    add_set_flag,
     discard_out_dir,
     environment_error,
     finish_out_dir,
@@ -52,13 +53,7 @@ def add_config_flags(p) -> None:
     p.add_argument("--steps", type=int, help="simulation steps of 5 ms (default 10000)")
     p.add_argument("--seed", type=int, help="seed of every random draw (default 0)")
     p.add_argument("--config-file", type=Path, help="TOML or JSON file of configuration overrides")
-    p.add_argument(
-        "--set",
-        action="append",
-        default=[],
-        metavar="KEY=VALUE",
-        help="one override (repeatable), e.g. perturb.injury.onset=10000 or freeze.all=0",
-    )
+    add_set_flag(p, "perturb.injury.onset=10000 or freeze.all=0")
 
 
 def resolve_flags(args: argparse.Namespace):
