@@ -41,17 +41,27 @@ class NeuronType:
 
 
 @numba.njit(cache=True, inline="always")
+def dv_dt(v, u, current):
+    """Eq. 1, membrane: dv/dt = 0.04 v² + 5 v + 140 − u + I (mV/ms)."""
+    return 0.04 * v * v + 5.0 * v + 140.0 - u + current
+
+
+@numba.njit(cache=True, inline="always")
+def du_dt(v, u, a, b):
+    """Eq. 1, recovery: du/dt = a (b v − u)."""
+    return a * (b * v - u)
+
+
+@numba.njit(cache=True, inline="always")
 def _euler(v, u, a, b, current, h):
-    dv = 0.04 * v * v + 5.0 * v + 140.0 - u + current
-    du = a * (b * v - u)
-    return v + h * dv, u + h * du
+    return v + h * dv_dt(v, u, current), u + h * du_dt(v, u, a, b)
 
 
 @numba.njit(cache=True, inline="always")
 def advance(v, u, a, b, c, d, current, h, n_fine, v_refine, dv_refine):
     """One coarse sub-step ``h`` (ms) of one neuron, refined near threshold; returns (v, u, spikes)."""
     spikes = 0
-    dv = 0.04 * v * v + 5.0 * v + 140.0 - u + current
+    dv = dv_dt(v, u, current)
     if v > v_refine or abs(dv * h) > dv_refine:
         hf = h / n_fine
         for _ in range(n_fine):

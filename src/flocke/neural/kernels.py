@@ -33,7 +33,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from flocke.neural.izhikevich import V_PEAK, advance
+from flocke.neural.izhikevich import V_PEAK, advance, du_dt, dv_dt
 
 
 @numba.njit(cache=True)
@@ -99,10 +99,10 @@ def network_step(
             y_post[i] *= decay_minus
             cur = ext[i] + isyn
             vi, ui = v[i], u[i]
-            dv = 0.04 * vi * vi + 5.0 * vi + 140.0 - ui + cur
+            dv = dv_dt(vi, ui, cur)
             refine = (vi > v_refine) | (abs(dv * h) > dv_refine)
             vn = vi + h * dv
-            un = ui + h * (a[i] * (b[i] * vi - ui))
+            un = ui + h * du_dt(vi, ui, a[i], b[i])
             flag[i] = np.uint8(1) if refine else (np.uint8(2) if vn >= V_PEAK else np.uint8(0))
             v[i] = vi if refine else vn
             u[i] = ui if refine else un
