@@ -11,8 +11,9 @@ the recorded current, one core each:
   refined near threshold) and plain 0.5 ms Euler (``flocke-euler``, the scheme of the other two);
 * **NEST** — ``izhikevich`` neurons (0.5 ms, standard Euler), ``static_synapse`` and, for the
   plastic projections, ``stdp_dopamine_synapse`` with a volume transmitter; driven in closed
-  loop (``I_e`` set before every 5 ms ``nest.Run``, as a body loop needs) and open loop (all
-  current as ``step_current_generator`` s, one ``Simulate``);
+  loop (``I_e`` set before every 5 ms ``nest.Run``, as a body loop needs; plasticity off only,
+  since setting the currents costs the same per step either way) and open loop (all current as
+  ``step_current_generator`` s, one ``Simulate``);
 * **Brian2** — the same equations as flocke's (exponential current synapses, Euler at 0.5 ms),
   the input as a ``TimedArray``; ``cpp_standalone`` where a compiler is present (the build
   and compile time is reported apart), else runtime code generation.
@@ -31,7 +32,7 @@ apart), its real-time factor, 5 ms steps per second, spikes per neuron, and its 
 with flocke's run of the same scheme (total-count ratio, Pearson r of the per-neuron counts,
 share of neurons within max(2 spikes, 10 %)).
 
-    python benchmarks/bench_simulators.py [--bio-seconds 10] [--warmup 2000] [--seed 42]
+    python benchmarks/bench_simulators.py [--bio-seconds 10] [--warmup 10000] [--seed 42]
         [--simulators flocke,nest,brian2] [--brian2-device auto|cpp_standalone|cython|numpy]
         [--set key=value ...]
 """
@@ -87,7 +88,7 @@ class Trace:
 def record_trace(seed: int, warmup: int, steps: int, overrides: dict) -> Trace:
     """Runs configuration B for ``warmup`` ticks, then records ``steps`` network steps."""
     from flocke import flog
-    from flocke.config import resolve
+    from flocke.configure import resolve
     from flocke.neural.network import Wiring
     from flocke.train import Run
 
@@ -492,7 +493,7 @@ def main(argv: list[str] | None = None) -> int:
     """Records the trace, replays it in each simulator, prints JSON."""
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--bio-seconds", type=float, default=10.0, help="biological time replayed (s)")
-    ap.add_argument("--warmup", type=int, default=2000, help="B ticks before the window")
+    ap.add_argument("--warmup", type=int, default=10_000, help="B ticks before the window")
     ap.add_argument("--seed", type=int, default=42)
     ap.add_argument("--simulators", default="flocke,nest,brian2")
     ap.add_argument("--brian2-device", default="auto", choices=("auto", "cpp_standalone", "cython", "numpy"))
@@ -552,7 +553,11 @@ def main(argv: list[str] | None = None) -> int:
 
             versions["nest"] = nest.__version__
             nest_counts = {}
-            for key, closed in (("nest-closed-loop", True), ("nest-open-loop", False)):
+            # closed loop only without plasticity: setting I_e costs the same per step either way
+            loops_nest = (
+                (("nest-closed-loop", True), ("nest-open-loop", False)) if not plastic else (("nest-open-loop", False),)
+            )
+            for key, closed in loops_nest:
                 res[key], nest_counts[key] = summarise(run_nest(trace, plastic, closed_loop=closed), trace, reference)
         if "brian2" in sims:
             import brian2
