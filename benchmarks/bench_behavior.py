@@ -32,7 +32,7 @@ import numpy as np
 
 from flocke import flog
 from flocke.brain import Brain
-from flocke.config import resolve
+from flocke.configure import resolve
 from flocke.metrics import RunMetrics
 from flocke.train import Run
 

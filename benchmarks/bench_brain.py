@@ -25,7 +25,7 @@ WORKER = textwrap.dedent(
     import json, resource, sys, tempfile, time
     from pathlib import Path
     from flocke import flog
-    from flocke.config import resolve
+    from flocke.configure import resolve
     from flocke.train import Run
 
     mode, config, body, terrain, steps, warmup, extra, bench_dir = sys.argv[1:9]

@@ -32,7 +32,7 @@ WORKER = textwrap.dedent(
     import psutil
     from flocke import flog
     from flocke.cognition.pipeline import StepProfiler
-    from flocke.config import resolve
+    from flocke.configure import resolve
     from flocke.train import Run
 
     mode, config, body, terrain, steps, warmup = sys.argv[1:7]

@@ -26,8 +26,9 @@ import mujoco
 import numpy as np
 
 from flocke import flog
-from flocke.config import resolve
-from flocke.train import Run, make_env
+from flocke.configure import resolve
+from flocke.run_contract import make_env
+from flocke.train import Run
 
 
 def bare_physics(cfg, steps: int) -> float:

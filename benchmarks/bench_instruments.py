@@ -18,7 +18,7 @@ import platform
 import time
 
 from flocke.attribution import Attribution
-from flocke.config import resolve
+from flocke.configure import resolve
 from flocke.learning_curve import LearningCurve, credit_evaluation
 from flocke.train import Run
 

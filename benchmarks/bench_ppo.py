@@ -1,6 +1,6 @@
 """One PPO baseline run on one core: wall time and steps/s at the paper's settings.
 
-Prints JSON. The run is the real thing (`flocke.train.train` with ``config = "ppo"``:
+Prints JSON. The run is the real thing (`flocke.learners.train` with ``config = "ppo"``:
 SB3 PPO, lr 3e-4, clip 0.2, minibatch 64, 2048 steps per update, torch on one thread),
 into a temporary directory; the time split is rollout + updates together, as one run.
 
@@ -15,9 +15,9 @@ import resource
 import tempfile
 import time
 
-from flocke.config import resolve
+from flocke.configure import resolve
 from flocke.experiments.runner import machine
-from flocke.train import train
+from flocke.learners import train
 
 
 def main() -> None:

@@ -5,7 +5,7 @@ Prints JSON:
 - ``checkpoint``: steps/s of a configuration-B run (Go2, flat, seed 0) with checkpoints every
   ``--every`` steps against the same run with a checkpoint at the end only (``checkpoint_every
   = 0``), alternating, ``--repeats`` times each, in one process warmed up by a short run:
-  wall clock and process CPU time of `flocke.train.train` (the best of the repeats); plus
+  wall clock and process CPU time of `flocke.learners.train` (the best of the repeats); plus
   the checkpoint's size and the time one save takes (fsync included).
 - ``dashboard``: RSS of a ``flocke dashboard`` process serving a 50,000-step synthetic run,
   before any request, after the first chart request, and every 50 of ``--rounds`` passes
@@ -45,11 +45,11 @@ def _env() -> dict:
 
 
 def _train(tmp: Path, name: str, steps: int, every: int) -> dict:
-    """One B run in this process; wall and CPU seconds of `flocke.train.train` (checkpoints included)."""
+    """One B run in this process; wall and CPU seconds of `flocke.learners.train` (checkpoints included)."""
     import dataclasses
 
-    from flocke.config import resolve
-    from flocke.train import train
+    from flocke.configure import resolve
+    from flocke.learners import train
 
     cfg = resolve("B", None, steps=steps, seed=0)
     cfg = dataclasses.replace(cfg, log=dataclasses.replace(cfg.log, checkpoint_every=every))
@@ -71,7 +71,7 @@ def _train(tmp: Path, name: str, steps: int, every: int) -> dict:
 def bench_checkpoint(steps: int, every: int, repeats: int) -> dict:
     """B with periodic checkpoints against B with one at the end, alternating, in one warmed-up process."""
     from flocke import checkpoint
-    from flocke.config import resolve
+    from flocke.configure import resolve
     from flocke.train import Run
 
     with tempfile.TemporaryDirectory() as d:

@@ -45,7 +45,7 @@ def bench_replay(tmp: Path) -> dict:
     """frames/s over the 1,000 snapshots of a 10k-step run, default quality and --fast."""
     from flocke import flog
     from flocke.config import ReplayConfig
-    from flocke.train import load_run_config
+    from flocke.run_contract import load_run_config
     from flocke.viz import gl
     from flocke.viz.replay import Replay, real_time_fps, write_video
 

@@ -157,7 +157,7 @@ def test_a_log_still_being_written_is_opened(tmp_path):
 
 
 def _store(tmp_path):
-    from flocke.config import resolve
+    from flocke.configure import resolve
     from flocke.experiments.store import Store
     from flocke.experiments.sweep import RunSpec, config_key
 

@@ -385,7 +385,8 @@ def test_steering_signal_turns_toward_the_remembered_scent_and_fades_without_con
 
 def _brain(mode: str, morphology: Morphology) -> Brain:
     """Configuration A's brain (no SNN in the motor path) with the behavior layer switched on."""
-    from flocke.config import override, resolve
+    from flocke.config import override
+    from flocke.configure import resolve
 
     cfg = override(resolve("A").brain, {"behavior.enabled": True, "behavior.steering.mode": mode})
     return Brain(cfg, morphology, DT, 0)

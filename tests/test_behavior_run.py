@@ -9,9 +9,10 @@ import pytest
 
 from flocke import flog
 from flocke.behavior import BEHAVIORS
-from flocke.config import ConfigError, resolve
+from flocke.config import ConfigError
+from flocke.configure import resolve
+from flocke.learners import train
 from flocke.metrics import STIMULUS_WINDOW, RunMetrics
-from flocke.train import train
 
 ON = {"brain.behavior.enabled": True, "env.sensory.enabled": True}
 

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from flocke.config import resolve
+from flocke.configure import resolve
 from flocke.train import Run
 
 BENCH = Path(__file__).resolve().parent.parent / "benchmarks"

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from flocke.config import resolve
+from flocke.configure import resolve
 from flocke.train import Run
 
 

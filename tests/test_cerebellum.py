@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from flocke.config import CerebellumConfig, resolve
+from flocke.config import CerebellumConfig
+from flocke.configure import resolve
 from flocke.neural.cerebellum import Cerebellum, ForwardModel
 from flocke.train import Run
 

@@ -37,8 +37,8 @@ from flocke.config import (
     SynaptogenesisConfig,
     WorkspaceConfig,
     WorldModelConfig,
-    resolve,
 )
+from flocke.configure import resolve
 from flocke.train import Run
 
 DT = 0.005

@@ -6,7 +6,8 @@ import json
 
 import pytest
 
-from flocke.config import PRESETS, ConfigError, RunConfig, from_dict, override, resolve, to_dict
+from flocke.config import PRESETS, ConfigError, RunConfig, override, to_dict
+from flocke.configure import from_dict, resolve
 
 
 def test_defaults_resolve_and_round_trip_through_json():

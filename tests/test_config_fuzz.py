@@ -19,7 +19,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from flocke.cli import main
-from flocke.config import ConfigError, RunConfig, from_dict, resolve, schema, to_dict
+from flocke.config import ConfigError, RunConfig, schema, to_dict
+from flocke.configure import from_dict, resolve
 from flocke.experiments import sweep as sw
 
 REPO = Path(__file__).resolve().parents[1]

@@ -15,22 +15,12 @@ from pathlib import Path
 
 import pytest
 
+from flocke.body.registry import CONFIG_DEFAULTS
 from flocke.cli import main
-from flocke.config import (
-    NETWORK_MEMORY_LIMIT,
-    PRESETS,
-    ConfigError,
-    RunConfig,
-    from_dict,
-    network_estimate,
-    override,
-    resolve,
-    schema,
-    to_dict,
-    validate,
-)
+from flocke.config import PRESETS, ConfigError, RunConfig, override, schema, to_dict
 from flocke.config import defaults as d
 from flocke.config.reference import DOC_COMMAND, TOOL_SECTIONS, entries, markdown, toml_text
+from flocke.configure import NETWORK_MEMORY_LIMIT, from_dict, network_estimate, registered, resolve, validate
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -75,10 +65,11 @@ def test_choices_follow_the_registries():
     from flocke.body.registry import body_names
     from flocke.body.terrain import terrain_names
 
-    specs = schema.field_specs
-    assert specs(d.BodyConfig)["name"].allowed_values() == tuple(body_names())
-    assert specs(d.TerrainConfig)["name"].allowed_values() == tuple(terrain_names())
-    assert specs(d.RunConfig)["config"].allowed_values() == tuple(d.config_names())
+    assert registered() == {"body.name": body_names(), "terrain.name": terrain_names()}
+    assert schema.field_specs(d.RunConfig)["config"].allowed_values() == tuple(d.config_names())
+    for key, value in (("body.name", "cat"), ("terrain.name", "ice")):
+        with pytest.raises(ConfigError, match=rf"{key}: '{value}' is not one of "):
+            resolve("B", **{key: value})
 
 
 def test_schema_metadata_does_not_change_the_serialised_configuration():
@@ -93,7 +84,7 @@ API_CASES = {
     "negative seed": ({"seed": -3}, "seed: -3 is not an integer in [0, 2^63−1]"),
     "seed beyond 64 bits": ({"seed": 2**64}, "seed: 18446744073709551616 is not an integer in [0, 2^63−1]"),
     "body as a string": ({"body": "go2"}, "body: 'go2' is not a table of settings"),
-    "body name as a list": ({"body": {"name": ["go2"]}}, "body.name: ['go2'] is not one of bommel | go2"),
+    "body name as a list": ({"body": {"name": ["go2"]}}, "body.name: ['go2'] is not a string"),
     "huge init noise": ({"env.init_noise": 1e308}, "env.init_noise: 1e+308 is not a finite number in [0, 3.14159]"),
     "eta nan": ({"brain.rstdp.eta": math.nan}, "brain.rstdp.eta: nan is not a finite number in [0, 1]"),
     "eta negative": ({"brain.rstdp.eta": -0.5}, "brain.rstdp.eta: -0.5 is not a finite number in [0, 1]"),
@@ -257,7 +248,7 @@ def _flocke(*args, cwd=None):
 CLI_FILES = {
     "seed = -3": (b"seed = -3\n", "seed: -3 is not an integer in [0, 2^63\u22121]"),
     "body as a string": (b'body = "go2"\n', "body: 'go2' is not a table of settings"),
-    "body name as a list": (b'[body]\nname = ["go2"]\n', "body.name: ['go2'] is not one of bommel | go2"),
+    "body name as a list": (b'[body]\nname = ["go2"]\n', "body.name: ['go2'] is not a string"),
     "non-UTF-8 bytes": (b"seed = 1\n\xff\xfe\x00x\n", "is not UTF-8 text (byte 0xff at offset 9)"),
     "huge init noise": (
         b"[env]\ninit_noise = 1e308\n",
@@ -431,7 +422,9 @@ def test_config_list_names_every_setting_with_default_type_range_and_doc(capsys)
 
 def test_the_configuration_reference_is_up_to_date():
     page = REPO / "docs" / "configuration.md"
-    assert page.read_text(encoding="utf-8") == markdown(), f"docs/configuration.md is out of date: run `{DOC_COMMAND}`"
+    assert page.read_text(encoding="utf-8") == markdown(CONFIG_DEFAULTS, registered()), (
+        f"docs/configuration.md is out of date: run `{DOC_COMMAND}`"
+    )
     for s in schema.settings(RunConfig()):
         assert f"`{s.key.rpartition('.')[2]}`" in page.read_text(encoding="utf-8")
 

@@ -9,13 +9,14 @@ import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
 
-import flocke  # noqa: F401  (registers the environments)
+import flocke.envs
 from flocke.body.env import OBS, QuadrupedEnv, uprightness
 
 ENV_IDS = sorted(i for i in gym.registry if i.startswith("flocke/"))
 
 
 def test_every_body_and_terrain_is_registered():
+    assert set(flocke.envs.ENV_IDS) == set(ENV_IDS)
     assert {"flocke/Go2-flat-v0", "flocke/Go2-hilly-v0", "flocke/Bommel-flat-v0", "flocke/Bommel-hilly-v0"} <= set(
         ENV_IDS
     )
@@ -141,3 +142,26 @@ def test_state_round_trip_continues_identically():
     env2.set_state(state)
     again = [env2.step(a)[0] for _ in range(50)]
     np.testing.assert_array_equal(np.array(ref), np.array(again))
+
+
+def test_the_configuration_loads_neither_gymnasium_nor_mujoco():
+    import subprocess
+    import sys
+
+    heavy = "('gymnasium', 'mujoco', 'flocke.body')"
+    code = f"import sys, flocke.config; print(sorted(m for m in {heavy} if m in sys.modules))"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "[]"
+
+
+def test_import_flocke_after_gymnasium_registers_the_ids_and_a_module_prefixed_id_needs_no_import():
+    import subprocess
+    import sys
+
+    code = (
+        "import gymnasium as gym, flocke; assert 'flocke/Go2-flat-v0' in gym.registry; "
+        "import importlib, sys; [sys.modules.pop(m) for m in list(sys.modules) if m.startswith('flocke')]; "
+        "gym.registry.clear(); e = gym.make('flocke.envs:flocke/Bommel-flat-v0'); print(type(e.unwrapped).__name__)"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "QuadrupedEnv"

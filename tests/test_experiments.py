@@ -15,12 +15,12 @@ import pytest
 
 import _sweep_helpers
 from flocke import flog
-from flocke.config import from_dict
+from flocke.configure import from_dict
 from flocke.experiments.backends import LocalBackend
 from flocke.experiments.runner import SweepBusy, _Lock, run_sweep
 from flocke.experiments.store import Store
 from flocke.experiments.sweep import Sweep
-from flocke.train import train
+from flocke.learners import train
 
 TIMING = ("wall_s", "steps_per_s")
 

@@ -10,9 +10,10 @@ import numpy as np
 import pytest
 
 from flocke.attribution import Attribution
-from flocke.config import resolve
+from flocke.configure import resolve
 from flocke.experiments.paired import by_seed, metric_value, paired
-from flocke.train import Run, branch, train
+from flocke.learners import train
+from flocke.train import Run, branch
 
 CORE = {"brain.behavior.enabled": False, "env.sensory.enabled": False, "brain.cognition.drives.enabled": False}
 

@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from flocke.config import RSTDPConfig, SNNConfig, resolve
+from flocke.config import RSTDPConfig, SNNConfig
+from flocke.configure import resolve
 from flocke.neural.network import PROJECTIONS, SpikingNetwork, draw_wiring, layout
 from flocke.train import Run
 

@@ -11,8 +11,8 @@ pytest.importorskip("stable_baselines3")
 
 from flocke import checkpoint, flog
 from flocke.cli import main
-from flocke.config import resolve
-from flocke.train import train
+from flocke.configure import resolve
+from flocke.learners import train
 
 
 def _ppo(tmp_path, name, steps, **flags):

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from flocke.config import PRESETS, ConfigError, resolve
+from flocke.config import PRESETS, ConfigError
+from flocke.configure import resolve
 from flocke.experiments import sweep as sw
 from flocke.experiments.estimates import CostModel, InFlight, Timed, eta_seconds, order_longest_first
 

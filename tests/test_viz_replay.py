@@ -9,8 +9,9 @@ import numpy as np
 import pytest
 
 from flocke import flog
-from flocke.config import ReplayConfig, resolve
-from flocke.train import make_env
+from flocke.config import ReplayConfig
+from flocke.configure import resolve
+from flocke.run_contract import make_env
 from flocke.viz import gl, scene
 from flocke.viz.replay import overlay_text, real_time_fps
 from flocke.viz.series import from_log
@@ -156,7 +157,7 @@ def test_backend_choice_respects_the_environment():
 
 def test_scent_sources_stand_in_the_replay(b_runs, backend):
     from flocke.config import ReplayConfig
-    from flocke.train import load_run_config
+    from flocke.run_contract import load_run_config
     from flocke.viz.replay import Replay
 
     log = flog.read(b_runs[0] / "log.flog")

@@ -10,7 +10,8 @@ import sys
 from pathlib import Path
 
 from flocke import flog
-from flocke.config import resolve, to_dict
+from flocke.config import to_dict
+from flocke.configure import resolve
 
 BEHAVIORS = ("walk", "explore", "rest")
 FALL_STEP = 2500  # the synthetic body tips over here …

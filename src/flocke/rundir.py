@@ -80,7 +80,7 @@ class RunLock:
     """An exclusive lock on one run directory (see the module docstring).
 
     Reentrant within a process: taking the lock of a directory this process already holds
-    (e.g. `flocke.train.train` inside a command that locked the directory) nests.
+    (e.g. `flocke.learners.train` inside a command that locked the directory) nests.
     """
 
     def __init__(self, path: str | Path, command: str):

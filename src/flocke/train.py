@@ -1,178 +1,43 @@
-"""One run: environment + brain + metrics + FLOG log, resumable from a checkpoint.
+"""The brain's run: environment + brain + metrics + FLOG log, resumable from a checkpoint, and branches.
 
-The same loop serves every configuration; what differs is the brain the preset composes.
-The PPO baseline (``config = "ppo"``) has its own learner loop (`flocke.experiments.ppo`)
-but writes the same run directory with the frame and summary definitions of this module.
+The same loop serves configurations A, B and C; what differs is the brain the preset
+composes. What a run directory holds and how its files are written is `flocke.run_contract`;
+the PPO baseline is a second learner beside this one (`flocke.experiments.ppo`), and
+`flocke.learners.train` picks between them.
 """
 
 from __future__ import annotations
 
-import dataclasses
-import hashlib
-import json
-import os
 import shutil
 import time
 from collections import Counter, deque
-from collections.abc import Callable
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from flocke import __version__, checkpoint, flog, rundir
-from flocke.body.env import QuadrupedEnv
 from flocke.body.perturb import Perturbations
 from flocke.brain import Brain
-from flocke.config import BASELINES, FREEZABLE, RunConfig, from_dict, to_dict
+from flocke.config import BASELINES, FREEZABLE, RunConfig
 from flocke.learning_curve import LearningCurve, credit_evaluation
 from flocke.metrics import RunMetrics
-
-CONFIG_FILE = rundir.CONFIG_FILE
-LOG_FILE = rundir.LOG_FILE
-SUMMARY_FILE = rundir.SUMMARY_FILE
-CHECKPOINT_FILE = rundir.CHECKPOINT_FILE
-PROGRESS_EVERY = 250  # steps between progress callbacks
-
-ProgressFn = Callable[[int, dict], None]
-
-
-def make_env(cfg: RunConfig) -> QuadrupedEnv:
-    """The environment a run configuration describes."""
-    e, p = cfg.env, cfg.perturb.payload
-    return QuadrupedEnv(
-        body=cfg.body.name,
-        terrain=cfg.terrain.name,
-        difficulty=cfg.terrain.difficulty,
-        genome_seed=cfg.body.genome_seed,
-        terrain_seed=cfg.terrain.seed,
-        auto_reset_steps=e.auto_reset_steps,
-        pd_scale_standing=e.pd_scale_standing,
-        pd_scale_fallen=e.pd_scale_fallen,
-        init_noise=e.init_noise,
-        sensory=e.sensory,
-        payload_offset=(p.offset_x, p.offset_y, p.offset_z) if p.onset is not None else None,
-    )
-
-
-def log_meta(cfg: RunConfig, env: QuadrupedEnv) -> dict:
-    """FLOG header metadata (the original keys plus the resolved configuration)."""
-    return {
-        "creature": cfg.body.name,
-        "scene": cfg.terrain.name,
-        "difficulty": env.terrain.difficulty,
-        "terrain_seed": env.terrain.seed,
-        "steps": cfg.steps,
-        "seed": cfg.seed,
-        "config": cfg.config,
-        "version": __version__,
-        "dt": env.dt,
-        "physics_every": cfg.log.physics_every,
-        "stats_every": cfg.log.stats_every,
-        "morphology": env.morphology.description,
-        "settings": to_dict(cfg),
-    }
-
-
-@dataclass
-class StatsWindow:
-    """Sums over the current training-stats window (mean reward and forward velocity)."""
-
-    reward: float = 0.0
-    v_forward: float = 0.0
-    n: int = 0
-
-    def add(self, reward: float, v: float) -> None:
-        """Adds one step's reward and forward velocity (m/s)."""
-        self.reward += reward
-        self.v_forward += v
-        self.n += 1
-
-    def take(self) -> tuple[float, float]:
-        """(mean reward, mean forward velocity) of the window, which then starts afresh."""
-        n = max(1, self.n)
-        out = (self.reward / n, self.v_forward / n)
-        self.reward = self.v_forward = 0.0
-        self.n = 0
-        return out
-
-
-def physics_frame(env: QuadrupedEnv, step: int, info: dict, behavior: str | None = None) -> dict:
-    """A FLOG creature-physics frame of the environment's current state.
-
-    Args:
-        env: the environment (its MuJoCo data is read).
-        step: the run's step count.
-        info: the ``info`` of that step.
-        behavior: the brain's current behavior (None: a controller without one, e.g. PPO).
-    """
-    d = env.data
-    frame = {
-        "step": step,
-        "x": info["x"],
-        "y": info["y"],
-        "heading": info["heading"],
-        "speed": info["v_forward"],
-        "pos": d.qpos.tolist(),
-        "vel": d.qvel.tolist(),
-        "com": d.subtree_com[env.world.trunk_id].tolist(),
-        "tau": info["joint_torque"].tolist(),
-    }
-    if behavior is not None:
-        frame["behavior"] = behavior
-    if "scent_xy" in info:  # the sensory world: where the current scent source is, for replays
-        frame["scent"] = list(info["scent_xy"])
-        frame["found"] = info["scents_found"]
-    return frame
-
-
-def metrics_frame(metrics: RunMetrics, window: StatsWindow, step: int, info: dict) -> dict:
-    """The part of a FLOG training frame every controller shares (metrics and window means).
-
-    Args:
-        metrics: the run's metrics so far.
-        window: the current stats window (emptied by this call).
-        step: the run's step count.
-        info: the ``info`` of that step.
-    """
-    reward, vel = window.take()
-    frame = {
-        "step": step,
-        "distance": metrics.distance,
-        "max_distance": metrics.max_distance,
-        "falls": metrics.falls,
-        "reward": reward,
-        "upright": info["upright"],
-        "is_fallen": info["is_fallen"],
-        "vel_mps": vel,
-        "resets": info["resets"],
-    }
-    if "smell" in info:  # the sensory world
-        frame["scents_found"] = metrics.scents_found
-        frame["smell_strength"] = info["smell"]
-    return frame
-
-
-def summary_head(cfg: RunConfig, env: QuadrupedEnv, steps: int, wall_s: float, steps_run: int) -> dict:
-    """The identifying and timing fields that open every run's summary.
-
-    Args:
-        cfg: the run's configuration.
-        env: its environment (for the terrain's resolved difficulty).
-        steps: total steps of the run.
-        wall_s: wall time of this invocation's loop (s).
-        steps_run: steps this invocation ran (less than ``steps`` after a resume).
-    """
-    return {
-        "body": cfg.body.name,
-        "config": cfg.config,
-        "terrain": cfg.terrain.name,
-        "difficulty": env.terrain.difficulty,
-        "seed": cfg.seed,
-        "steps": steps,
-        "wall_s": round(wall_s, 3),
-        "steps_per_s": round(steps_run / wall_s, 1) if wall_s > 0 else None,
-    }
+from flocke.run_contract import (
+    CHECKPOINT_FILE,
+    CONFIG_FILE,
+    LOG_FILE,
+    PROGRESS_EVERY,
+    ProgressFn,
+    StatsWindow,
+    config_hash,
+    load_run_config,
+    log_meta,
+    make_env,
+    metrics_frame,
+    physics_frame,
+    summary_head,
+    write_run_config,
+    write_summary,
+)
 
 
 class Run:
@@ -346,14 +211,14 @@ class Run:
         return out
 
 
-def train(
+def train_brain(
     cfg: RunConfig,
     out: str | Path,
     progress: ProgressFn | None = None,
     resume: bool = False,
     _branch: dict | None = None,
 ) -> dict:
-    """Runs (or resumes) a run into directory ``out``; returns its summary.
+    """Runs (or resumes) the brain's run into directory ``out``; returns its summary.
 
     The run holds the directory's lock (`flocke.rundir.lock`) while it writes. With
     ``log.checkpoint`` on and ``log.checkpoint_every`` > 0 it writes a checkpoint at step 0
@@ -375,11 +240,6 @@ def train(
         flocke.rundir.RunDirLocked: another process writes ``out``.
         OSError: writing failed (disk full, permission); the log ends on its last synced frame.
     """
-    if cfg.config in BASELINES:  # the PPO baseline: its own learner, the same run directory
-        from flocke.experiments.ppo import train_ppo
-
-        with rundir.lock(out, "flocke train ppo"):
-            return train_ppo(cfg, out, progress, resume)
     out = Path(out)
     with rundir.lock(out, "flocke resume" if resume else "flocke run"):
         run = Run(cfg, out)
@@ -470,14 +330,8 @@ def branch(source: str | Path, cfg: RunConfig, out: str | Path, progress: Progre
         shutil.copyfile(ckpt, out / CHECKPOINT_FILE)
         shutil.copyfile(source / LOG_FILE, out / LOG_FILE)
         write_run_config(out, cfg)
-        summary = train(cfg, out, progress, resume=True, _branch={"run": str(source), "step": done})
+        summary = train_brain(cfg, out, progress, resume=True, _branch={"run": str(source), "step": done})
     return summary
-
-
-def config_hash(cfg: RunConfig) -> str:
-    """SHA-256 of the configuration a checkpoint belongs to (every setting except the total of steps)."""
-    blob = json.dumps(to_dict(dataclasses.replace(cfg, steps=0)), sort_keys=True, separators=(",", ":"))
-    return hashlib.sha256(blob.encode()).hexdigest()
 
 
 def save_checkpoint(run: Run, log: flog.FlogWriter) -> None:
@@ -524,28 +378,3 @@ def read_checkpoint(out: str | Path, cfg: RunConfig, same_config: bool = True) -
             f"({log_bytes} bytes expected, {reach} intact)"
         )
     return state
-
-
-def _write_atomic(path: Path, text: str) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    try:
-        tmp.write_text(text)
-        os.replace(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
-
-
-def write_run_config(out: Path, cfg: RunConfig) -> None:
-    """Writes the resolved configuration as ``config.json`` into run directory ``out`` (atomically)."""
-    _write_atomic(out / CONFIG_FILE, json.dumps(to_dict(cfg), indent=2) + "\n")
-
-
-def write_summary(out: Path, summary: dict) -> None:
-    """Writes ``summary.json`` into run directory ``out`` (atomically)."""
-    _write_atomic(out / SUMMARY_FILE, json.dumps(summary, indent=2) + "\n")
-
-
-def load_run_config(run_dir: str | Path) -> RunConfig:
-    """The resolved configuration stored in a run directory."""
-    return from_dict(json.loads((Path(run_dir) / CONFIG_FILE).read_text()))

@@ -8,7 +8,8 @@ from pathlib import Path
 from typing import Any
 
 from flocke.analysis.rundata import RunData, open_run
-from flocke.config import RunConfig, resolve, validate
+from flocke.config import RunConfig
+from flocke.configure import resolve, validate
 
 
 def _out_dir(path: Path, force: bool) -> Path:
@@ -52,7 +53,7 @@ def run(
             were given together with a `RunConfig`.
         flocke.extras.MissingExtra: the PPO baseline without the ``ppo`` extra.
     """
-    from flocke.train import train
+    from flocke.learners import train
 
     if isinstance(config, RunConfig):
         if overrides or config_file is not None:

@@ -40,6 +40,7 @@ import numpy as np
 from flocke import __version__
 from flocke.analysis.rundata import RunData
 from flocke.extras import require
+from flocke.rundir import CONFIG_FILE
 
 KIND_NAMES = {"E": "excitatory", "I": "inhibitory"}
 
@@ -76,7 +77,7 @@ def _merged(intervals: list[tuple[float, float]]) -> list[list[float]]:
 
 def _start_time(run: RunData) -> _dt.datetime:
     """The run's start: the creation time of its config.json (UTC), to the second."""
-    st = (run.path / "config.json").stat()
+    st = (run.path / CONFIG_FILE).stat()
     return _dt.datetime.fromtimestamp(int(st.st_mtime), tz=_dt.UTC)
 
 

@@ -17,6 +17,7 @@ import numpy as np
 from flocke import flog
 from flocke.analysis.events import Event, ScentSource, derive_events, physics_labels, scent_sources
 from flocke.extras import require
+from flocke.rundir import CONFIG_FILE, LOG_FILE, SUMMARY_FILE
 from flocke.viz.series import RunSeries, from_log
 
 if TYPE_CHECKING:
@@ -24,7 +25,6 @@ if TYPE_CHECKING:
 
     from flocke.config import RunConfig
 
-CONFIG_FILE, LOG_FILE, SUMMARY_FILE = "config.json", "log.flog", "summary.json"
 FREE_JOINT_QPOS, FREE_JOINT_QVEL = 7, 6  # the trunk's free joint opens qpos (x y z, quaternion) and qvel
 
 
@@ -103,7 +103,7 @@ class RunData:
     @cached_property
     def config(self) -> RunConfig:
         """The resolved configuration (`flocke.config.RunConfig`) from ``config.json``."""
-        from flocke.config import from_dict
+        from flocke.configure import from_dict
 
         return from_dict(self.settings)
 

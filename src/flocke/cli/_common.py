@@ -96,7 +96,7 @@ def discard_out_dir(out: OutDir) -> None:
 def resumable_step(path: Path) -> int:
     """The step of the run directory's intact checkpoint (0 if none)."""
     from flocke import checkpoint
-    from flocke.train import CHECKPOINT_FILE
+    from flocke.run_contract import CHECKPOINT_FILE
 
     try:
         step = checkpoint.load(path / CHECKPOINT_FILE).get("step", 0)
@@ -234,7 +234,7 @@ def print_summary(summary: dict, out: Path) -> None:
 def require_run_dir(path: Path) -> Path:
     """``path`` if it is a run directory (holding config.json and log.flog), else `UsageError`."""
     from flocke.cli import UsageError
-    from flocke.train import CONFIG_FILE, LOG_FILE
+    from flocke.run_contract import CONFIG_FILE, LOG_FILE
 
     if not path.exists():
         raise UsageError(f"no such run directory {str(path)!r}")
@@ -250,7 +250,7 @@ def read_run_log(path: Path, types: set[int] | None = None):
     """The run directory's parsed log (`flocke.flog.read`), or `UsageError` if it is not readable."""
     from flocke import flog
     from flocke.cli import UsageError
-    from flocke.train import LOG_FILE
+    from flocke.run_contract import LOG_FILE
 
     try:
         return flog.read(path / LOG_FILE, types)

@@ -45,8 +45,10 @@ def add_parser(sub, name: str) -> None:
 def main(args: argparse.Namespace) -> int:
     """Validates source, overrides and output, then continues the run into the branch."""
     from flocke.cli import UsageError
-    from flocke.config import ConfigError, load_config_file, override, validate
-    from flocke.train import CHECKPOINT_FILE, BranchError, branch, load_run_config
+    from flocke.config import ConfigError, load_config_file, override
+    from flocke.configure import validate
+    from flocke.run_contract import CHECKPOINT_FILE, load_run_config
+    from flocke.train import BranchError, branch
 
     src = args.source
     if not (src / CHECKPOINT_FILE).is_file():

@@ -7,6 +7,8 @@ import json
 import sys
 from pathlib import Path
 
+from flocke.rundir import CONFIG_FILE
+
 
 def add_parser(sub, name: str) -> None:
     """Registers ``flocke config show`` and ``flocke config list``."""
@@ -44,9 +46,10 @@ _RUN_FLAGS = ("config", "body", "terrain", "difficulty", "steps", "seed", "confi
 def _run_config(run_dir: Path):
     """The validated configuration of run directory ``run_dir``; `UsageError` naming any problem."""
     from flocke.cli import UsageError
-    from flocke.config import ConfigError, from_dict
+    from flocke.config import ConfigError
+    from flocke.configure import from_dict
 
-    path = run_dir / "config.json"
+    path = run_dir / CONFIG_FILE
     if not run_dir.is_dir():
         raise UsageError(f"no such run directory {str(run_dir)!r}")
     if not path.is_file():
@@ -82,15 +85,17 @@ def show_main(args: argparse.Namespace) -> int:
 
 def list_main(args: argparse.Namespace) -> int:
     """Prints every setting (under ``prefix``), or the markdown reference."""
+    from flocke.body.registry import CONFIG_DEFAULTS
     from flocke.cli import UsageError
     from flocke.config.reference import listing, markdown
+    from flocke.configure import registered
 
     if args.markdown:
         if args.prefix:
             raise UsageError("--markdown prints the whole reference; it takes no key")
-        sys.stdout.write(markdown())
+        sys.stdout.write(markdown(CONFIG_DEFAULTS, registered()))
         return 0
-    text = listing(args.prefix)
+    text = listing(args.prefix, registered())
     if not text:
         raise UsageError(f"no setting under {args.prefix!r} (see `flocke config list`)")
     sys.stdout.write(text)

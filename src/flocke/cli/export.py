@@ -9,6 +9,7 @@ from pathlib import Path
 from rich.markup import escape
 
 from flocke.cli._common import console, require_run_dir
+from flocke.rundir import CONFIG_FILE, LOG_FILE
 
 
 def add_parser(sub, name: str) -> None:
@@ -21,7 +22,7 @@ def add_parser(sub, name: str) -> None:
         "velocities and torques, behaviors, scent sources, falls and other events as time intervals, and "
         "the resolved configuration as JSON in the file's notes.",
     )
-    p.add_argument("run_dir", type=Path, metavar="RUN_DIR", help="a run directory (config.json + log.flog)")
+    p.add_argument("run_dir", type=Path, metavar="RUN_DIR", help=f"a run directory ({CONFIG_FILE} + {LOG_FILE})")
     p.add_argument("--nwb", type=Path, required=True, metavar="FILE", help="the .nwb file to write")
     p.add_argument("--force", action="store_true", help="overwrite FILE if it exists")
     p.set_defaults(handler=main)
@@ -55,7 +56,7 @@ def main(args: argparse.Namespace) -> int:
     try:
         run = RunData(run_dir)
     except flog.FlogError as e:
-        raise UsageError(f"{run_dir / 'log.flog'}: {e}") from None
+        raise UsageError(f"{run_dir / LOG_FILE}: {e}") from None
     except (OSError, ValueError) as e:
         raise UsageError(f"cannot read {str(run_dir)!r}: {e}") from None
     t0 = time.perf_counter()

@@ -10,6 +10,7 @@ from rich.markup import escape
 from rich.table import Table
 
 from flocke.cli._common import console
+from flocke.rundir import LOG_FILE
 
 
 def add_parser(sub, name: str) -> None:
@@ -29,7 +30,7 @@ def main(args: argparse.Namespace) -> int:
     from flocke import flog
     from flocke.cli import UsageError
 
-    path = args.file / "log.flog" if args.file.is_dir() else args.file
+    path = args.file / LOG_FILE if args.file.is_dir() else args.file
     if not path.is_file():
         raise UsageError(f"no such log file {str(path)!r}")
     try:

@@ -12,6 +12,7 @@ from rich.markup import escape
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 
 from flocke.cli._common import console, read_run_log, require_run_dir
+from flocke.rundir import CONFIG_FILE, LOG_FILE
 
 MAX_SIZE = 4096
 
@@ -25,7 +26,7 @@ def add_parser(sub, name: str) -> None:
         "MuJoCo's offscreen renderer (tracking camera, overlay of step, distance, behavior, w_CPG and "
         "falls) and encode an H.264 MP4. Works headless (EGL or OSMesa).",
     )
-    p.add_argument("run_dir", type=Path, metavar="RUN_DIR", help="a run directory (config.json + log.flog)")
+    p.add_argument("run_dir", type=Path, metavar="RUN_DIR", help=f"a run directory ({CONFIG_FILE} + {LOG_FILE})")
     p.add_argument("--out", type=Path, help="the .mp4 to write (default RUN_DIR/replay.mp4, unless --still alone)")
     p.add_argument("--fps", type=float, help="frames per second (default 20: real time at --every 1)")
     p.add_argument("--width", type=int, help="frame width in pixels, even (default 960)")
@@ -78,7 +79,7 @@ def main(args: argparse.Namespace) -> int:
     """Validates the input, builds the replay, writes the video and/or the still."""
     from flocke.cli import UsageError
     from flocke.config import ConfigError
-    from flocke.train import load_run_config
+    from flocke.run_contract import load_run_config
     from flocke.viz import gl
     from flocke.viz.extras import MissingExtra, require_imageio
     from flocke.viz.replay import Replay, ReplayError, real_time_fps, write_still, write_video
@@ -99,7 +100,7 @@ def main(args: argparse.Namespace) -> int:
     try:
         cfg = load_run_config(run_dir)
     except (ConfigError, ValueError) as e:
-        raise UsageError(f"{run_dir / 'config.json'}: {e}") from None
+        raise UsageError(f"{run_dir / CONFIG_FILE}: {e}") from None
     log = read_run_log(run_dir)
     try:
         backend = gl.choose_backend()

@@ -28,8 +28,11 @@ def main(args: argparse.Namespace) -> int:
     from flocke.checkpoint import CheckpointError
     from flocke.cli import UsageError
     from flocke.cli._common import require_run_dir
-    from flocke.config import ConfigError, validate
-    from flocke.train import CHECKPOINT_FILE, SUMMARY_FILE, load_run_config, read_checkpoint, train
+    from flocke.config import ConfigError
+    from flocke.configure import validate
+    from flocke.learners import train
+    from flocke.run_contract import CHECKPOINT_FILE, SUMMARY_FILE, load_run_config
+    from flocke.train import read_checkpoint
 
     run_dir = require_run_dir(args.run_dir)
     if not (run_dir / CHECKPOINT_FILE).is_file():

@@ -19,7 +19,9 @@ from flocke.cli._common import (
     resumable_step,
     step_progress,
 )
-from flocke.config import ConfigError, resolve
+from flocke.config import ConfigError
+from flocke.configure import resolve
+from flocke.rundir import CHECKPOINT_FILE
 
 
 def add_parser(sub, name: str) -> None:
@@ -87,7 +89,7 @@ def default_out(cfg) -> Path:
 def main(args: argparse.Namespace) -> int:
     """Validates the input, prepares the directory, trains, prints the summary."""
     from flocke.cli import UsageError
-    from flocke.train import train
+    from flocke.learners import train
 
     cfg = resolve_flags(args)
     if cfg.config == "ppo":
@@ -125,7 +127,7 @@ def main(args: argparse.Namespace) -> int:
         else:
             remove_if_empty(out.work)
         step = resumable_step(out.work) if not out.replaces else 0
-        if isinstance(e, KeyboardInterrupt) and (out.work / "checkpoint.msgpack").is_file():
+        if isinstance(e, KeyboardInterrupt) and (out.work / CHECKPOINT_FILE).is_file():
             from flocke.cli._common import console
 
             console.print(f"interrupted; `flocke resume {out.work}` continues from step {step}", soft_wrap=True)

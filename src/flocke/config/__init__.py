@@ -1,7 +1,8 @@
 """Every configurable number of a run, with its default, in one place (`defaults`), each declared
-with its allowed values and doc (`schema`), and how a run's configuration is resolved and checked
-(`resolution`). Import from here:
-``from flocke.config import resolve, RunConfig``.
+with its allowed values and doc (`schema`), and how configurations are merged and checked without
+a body (`resolution`). This package imports nothing else of flocke; resolving a run's
+configuration against its body is `flocke.configure`:
+``from flocke.configure import resolve`` and ``from flocke.config import RunConfig``.
 """
 
 from flocke.config.defaults import (
@@ -67,16 +68,11 @@ from flocke.config.defaults import (
     config_names,
 )
 from flocke.config.resolution import (
-    NETWORK_MEMORY_LIMIT,
     STEERING_MODES,
-    NetworkEstimate,
-    from_dict,
+    check,
     load_config_file,
-    network_estimate,
     override,
-    resolve,
     to_dict,
-    validate,
 )
 from flocke.config.schema import Setting, Spec, setting, settings
 
@@ -85,7 +81,6 @@ __all__ = [
     "COGNITION_B",
     "COGNITION_C",
     "FREEZABLE",
-    "NETWORK_MEMORY_LIMIT",
     "POPULATION_NAMES",
     "PRESETS",
     "STEERING_MODES",
@@ -120,7 +115,6 @@ __all__ = [
     "LogConfig",
     "MemoryConfig",
     "MetacognitionConfig",
-    "NetworkEstimate",
     "NeuromodulationConfig",
     "PCIConfig",
     "PPOConfig",
@@ -144,15 +138,12 @@ __all__ = [
     "VestibularConfig",
     "WorkspaceConfig",
     "WorldModelConfig",
+    "check",
     "config_changes",
     "config_names",
-    "from_dict",
     "load_config_file",
-    "network_estimate",
     "override",
-    "resolve",
     "setting",
     "settings",
     "to_dict",
-    "validate",
 ]

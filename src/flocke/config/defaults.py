@@ -6,7 +6,7 @@ Each setting is declared once, with its default, its allowed values and a one-li
 how to add one: docs/configuration.md). Configurations A, B and C (paper §4.2) are data:
 `PRESETS` maps each letter to overrides of these defaults; `BASELINES` names the
 non-biological controllers (``ppo``, paper §4.3), which run on the same environment with the
-same metrics. How a run's configuration is resolved from them is `flocke.config.resolution`.
+same metrics. How a run's configuration is resolved from them is `flocke.configure`.
 """
 
 from __future__ import annotations
@@ -22,18 +22,6 @@ STEERING_MODES = ("snn_input", "post_cerebellar")
 X264_PRESETS = ("ultrafast", "superfast", "veryfast", "faster", "fast", "medium", "slow", "slower", "veryslow")
 
 
-def _body_names() -> list[str]:
-    from flocke.body.registry import body_names
-
-    return body_names()
-
-
-def _terrain_names() -> list[str]:
-    from flocke.body.terrain import terrain_names
-
-    return terrain_names()
-
-
 def _config_names() -> list[str]:
     return config_names()
 
@@ -43,7 +31,8 @@ def _config_names() -> list[str]:
 class BodyConfig:
     """Which body to simulate."""
 
-    name: str = setting("go2", choices=_body_names, doc="registered body")
+    # the registered names are the body layer's (`flocke.configure.REGISTERED` checks them)
+    name: str = setting("go2", doc="registered body")
     genome_seed: int | None = setting(
         None, ge=0, le=SEED_MAX, doc="procedural bodies: genome draw (None = default genome)"
     )
@@ -53,7 +42,7 @@ class BodyConfig:
 class TerrainConfig:
     """Which ground to walk on."""
 
-    name: str = setting("flat", choices=_terrain_names, doc="registered terrain")
+    name: str = setting("flat", doc="registered terrain")
     difficulty: float | None = setting(
         None, ge=0.0, le=1.0, doc="relief, 0 = flat (None = terrain default: flat 0.0, hilly 0.3)"
     )
@@ -192,7 +181,7 @@ class SNNConfig:
     """The Izhikevich spiking network (paper §3.9.1, §3.9.6); see docs/neural-core.md.
 
     The population sizes are bounded together by the memory the network needs
-    (`flocke.config.resolution.network_estimate`), checked before anything is allocated.
+    (`flocke.configure.network_estimate`), checked before anything is allocated.
     """
 
     driven: bool = setting(True, doc="False: present but silent (configuration A: no input, no reward)")
@@ -1063,7 +1052,7 @@ PRESETS: dict[str, dict[str, Any]] = {
 # made learning after an injury worse than freezing). The forward model still learns (Eq. 3).
 PRESETS["Bff"] = {**PRESETS["B"], "brain.cerebellum.feedforward": True, "brain.cerebellum.dcn_gain": 0.0}
 
-# Baselines: controllers other than the brain, run by `flocke.train.train` on the same
+# Baselines: controllers other than the brain, run by `flocke.learners.train` on the same
 # environment and measured by the same metrics (the PPO baseline, paper §4.3).
 BASELINES: dict[str, dict[str, Any]] = {
     "ppo": {},

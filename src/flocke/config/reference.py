@@ -8,6 +8,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import typing
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 from flocke.config import schema
@@ -66,7 +67,7 @@ def compact_allowed(tp: Any, spec: schema.Spec | None) -> str:
 
 # --------------------------------------------------------------------------- config show
 def toml_text(cfg: Any) -> str:
-    """A config dataclass as TOML that `flocke.config.resolve` reads back to the same configuration
+    """A config dataclass as TOML that `flocke.configure.resolve` reads back to the same configuration
     (a None value, which TOML cannot hold, is a comment: leaving it out keeps the default)."""
     lines: list[str] = []
 
@@ -108,10 +109,23 @@ def _matches(key: str, prefix: str) -> bool:
     return not prefix or key == prefix or key.startswith(prefix.rstrip(".") + ".")
 
 
-def listing(prefix: str = "") -> str:
-    """One line per setting: key, type, default, allowed values, doc (``flocke config list``)."""
+def _spec(s: schema.Setting, registered: Mapping[str, Sequence[str]]) -> schema.Spec | None:
+    """The setting's spec, with the names a registry above the configuration allows (``registered``)."""
+    if s.key in registered:
+        return dataclasses.replace(s.spec or schema.Spec(s.doc), choices=tuple(registered[s.key]))
+    return s.spec
+
+
+def listing(prefix: str = "", registered: Mapping[str, Sequence[str]] | None = None) -> str:
+    """One line per setting: key, type, default, allowed values, doc (``flocke config list``).
+
+    Args:
+        prefix: only the settings whose key starts with it.
+        registered: allowed names of the settings that name a registered thing (`flocke.configure.REGISTERED`).
+    """
+    registered = registered or {}
     rows = [
-        (s.key, schema.type_name(s.type), value_text(s.default), compact_allowed(s.type, s.spec), s.doc)
+        (s.key, schema.type_name(s.type), value_text(s.default), compact_allowed(s.type, _spec(s, registered)), s.doc)
         for s in entries(prefix)
         if isinstance(s, schema.Setting)
     ]
@@ -156,7 +170,7 @@ settings (gate weights, hysteresis thresholds, spawn distances, the cognitive st
 dependencies) and the spiking network's size: its populations and expected synapses are
 computed from its layout, and a network whose estimated memory exceeds 8 GiB is refused before
 anything is allocated. The same checks serve `flocke run`, `flocke resume`, `flocke ablate`
-(sweep files and their overrides) and the Python API (`flocke.config.resolve`, `from_dict`,
+(sweep files and their overrides) and the Python API (`flocke.configure.resolve`, `from_dict`,
 `override`, `validate`). A bad value is reported as one line that names the key, the value and
 what is allowed, e.g.
 
@@ -181,7 +195,7 @@ would break a division), not from the values tried so far. The declaration lives
 metadata, so it changes neither the default nor `config.json`. A new section is a frozen
 dataclass whose leaf fields are all declared with `setting(…)`, added as a field of its parent
 with `field(default_factory=…)`. Relations between settings belong in
-`flocke.config.resolution.validate`. The test suite fails for a field without a declaration and
+`flocke.configure.validate`. The test suite fails for a field without a declaration and
 when this page is out of date: regenerate it with `{DOC_COMMAND}`.
 
 The `plot`, `replay` and `dashboard` sections are the defaults of those commands (set by their
@@ -189,13 +203,17 @@ flags), not part of a run's configuration.
 """
 
 
-def markdown() -> str:
-    """docs/configuration.md: the preamble, a table per section, the presets and body defaults."""
-    from flocke.body.registry import CONFIG_DEFAULTS
+def markdown(body_defaults: dict[str, dict], registered: Mapping[str, Sequence[str]] | None = None) -> str:
+    """docs/configuration.md: the preamble, a table per section, the presets and body defaults.
 
+    Args:
+        body_defaults: each body's configuration defaults (`flocke.body.registry.CONFIG_DEFAULTS`).
+        registered: allowed names of the settings that name a registered thing (`flocke.configure.REGISTERED`).
+    """
+    registered = registered or {}
     out = [PREAMBLE]
     top = [s for s in schema.walk(RunConfig()) if isinstance(s, schema.Setting) and "." not in s.key]
-    out.append(_table("The run", "", top))
+    out.append(_table("The run", "", top, registered))
     sections: list[tuple[schema.Section, list[schema.Setting]]] = []
     for e in entries():
         if isinstance(e, schema.Section):
@@ -203,16 +221,16 @@ def markdown() -> str:
         elif sections and e.key.rpartition(".")[0] == sections[-1][0].key:
             sections[-1][1].append(e)
     for sec, rows in sections:
-        out.append(_table(f"`{sec.key}`", sec.doc, rows))
+        out.append(_table(f"`{sec.key}`", sec.doc, rows, registered))
     out.append("## Presets and body defaults\n")
     out.append("Overrides of the defaults above, by dotted key (paper §4.2; `ppo` is the PPO baseline, §4.3).\n")
     bullets = [_overrides(f"`--config {name}`", changes) for name, changes in [*PRESETS.items(), *BASELINES.items()]]
-    bullets += [_overrides(f"`--body {name}`", changes) for name, changes in CONFIG_DEFAULTS.items()]
+    bullets += [_overrides(f"`--body {name}`", changes) for name, changes in body_defaults.items()]
     out.append("\n".join(bullets))
     return "\n".join(out).rstrip("\n") + "\n"
 
 
-def _table(title: str, doc: str, rows: list[schema.Setting]) -> str:
+def _table(title: str, doc: str, rows: list[schema.Setting], registered: Mapping[str, Sequence[str]]) -> str:
     lines = [f"## {title}\n"]
     if doc:
         lines.append(f"{doc}\n")
@@ -225,7 +243,7 @@ def _table(title: str, doc: str, rows: list[schema.Setting]) -> str:
                 f"`{name}`",
                 schema.type_name(s.type),
                 f"`{value_text(s.default)}`",
-                compact_allowed(s.type, s.spec),
+                compact_allowed(s.type, _spec(s, registered)),
                 s.doc,
             )
             lines.append("| " + " | ".join(_cell(c) for c in cells) + " |")

@@ -1,9 +1,9 @@
-"""Resolving a run's configuration and checking it.
+"""Reading, merging and checking configurations without any body: overrides, config files,
+plain dicts, and the checks of values and of the relations between them.
 
-defaults (`flocke.config.defaults`) → the body's defaults
-(`flocke.body.registry.CONFIG_DEFAULTS`) → preset → config file (TOML or JSON) →
-command-line flags; the result is validated (every bad value named) and written to the run
-directory as ``config.json``.
+What needs a body to resolve or check (its defaults, its terrain, its joints, the network it
+sizes) is `flocke.configure`, above the body and the network, so that this package imports
+nothing else of flocke.
 """
 
 from __future__ import annotations
@@ -25,12 +25,9 @@ from flocke.config.defaults import (
     ConfigError,
     RunConfig,
     SensoryConfig,
-    SNNConfig,
-    config_changes,
 )
 
-__all__ = ["STEERING_MODES", "from_dict", "load_config_file", "network_estimate", "override", "resolve", "to_dict",
-           "validate"]  # fmt: skip
+__all__ = ["STEERING_MODES", "check", "dotted", "load_config_file", "override", "to_dict"]
 
 
 def to_dict(cfg: Any) -> dict:
@@ -131,18 +128,12 @@ def load_config_file(path: str | Path) -> dict[str, Any]:
     return data
 
 
-def validate(cfg: RunConfig) -> RunConfig:
-    """Checks every value against its setting's schema, then the relations between settings and the
-    memory the network needs; raises `ConfigError` naming the first bad one."""
-    from flocke.body.terrain import make_terrain
-
+def check(cfg: RunConfig) -> RunConfig:
+    """Checks every value against its setting's schema and the relations between settings that need no
+    body (`flocke.configure.validate` adds those that do); raises `ConfigError` naming the first bad one."""
     if not isinstance(cfg, RunConfig):
         raise ConfigError(f"expected a RunConfig, got {schema.show(cfg)}")
     schema.check_tree(cfg)
-    try:
-        make_terrain(cfg.terrain.name, cfg.terrain.difficulty, 0)
-    except ValueError as e:
-        raise ConfigError(f"terrain.difficulty: {e}") from None
     g = cfg.brain.gate
     if not g.w_min < g.w_max:
         raise ConfigError(f"brain.gate needs w_min < w_max, got {g.w_min}, {g.w_max}")
@@ -158,107 +149,10 @@ def validate(cfg: RunConfig) -> RunConfig:
         if getattr(pl, f"{name}_exit") > getattr(pl, f"{name}_enter"):
             raise ConfigError(f"brain.behavior.planner.{name}_exit must not exceed {name}_enter (hysteresis)")
     _validate_cognition(cfg.brain)
-    _validate_learning(cfg)
     p = cfg.ppo
     if p.batch_size > p.n_steps:
         raise ConfigError(f"ppo.batch_size ({p.batch_size}) must not exceed ppo.n_steps ({p.n_steps})")
-    _validate_network(cfg)
     return cfg
-
-
-# the largest network a configuration may ask for: its estimated peak memory (`network_estimate`)
-NETWORK_MEMORY_LIMIT = 8 * 2**30
-# bytes per synapse while the wiring is drawn and compiled (indices, weights, CSR and CSC copies, traces)
-_BYTES_PER_SYNAPSE = 100
-# bytes per neuron of state (membrane, recovery, current, traces, noise, counts)
-_BYTES_PER_NEURON = 200
-# bytes per population pair of the largest projection while it is drawn (a float64 matrix and its mask)
-_BYTES_PER_PAIR = 10
-_SIZE_KEYS = ("neurons_per_channel", "hidden_ratio", "actor_pool", "critic_neurons", "purkinje_pool", "dcn_pool",
-              "inhibitory_fraction", "connectivity", "spike_window_steps")  # fmt: skip
-
-
-@dataclasses.dataclass(frozen=True)
-class NetworkEstimate:
-    """What a configuration's spiking network will hold, computed from its layout before anything is built.
-
-    Attributes:
-        populations: neurons per population (`flocke.neural.network.layout` order).
-        neurons: all neurons.
-        synapses: the expected number of synapses (connectivity × connected pairs).
-        bytes: estimated peak memory while the network is built and run.
-    """
-
-    populations: dict[str, int]
-    neurons: int
-    synapses: int
-    bytes: int
-
-
-def network_estimate(cfg: RunConfig) -> NetworkEstimate:
-    """The size of ``cfg``'s spiking network: its layout for the body's sensor channels and joints
-    (without building the body), the expected synapses and the peak memory they need."""
-    from flocke.body.sensory import SensoryObservation
-    from flocke.neural.encoding import PROPRIO_CHANNELS
-    from flocke.neural.network import PROJECTIONS, layout
-
-    brain = cfg.brain
-    steer = brain.behavior.enabled and brain.behavior.steering.mode == "snn_input"
-    n_channels = len(PROPRIO_CHANNELS) + (SensoryObservation.size if cfg.env.sensory.enabled else 0) + int(steer)
-    n_joints = _N_JOINTS
-    pops = {p.name: p.size for p in layout(brain.snn, n_channels, n_joints)}
-    synapses, largest = 0.0, 0
-    for pr in PROJECTIONS:
-        pairs = pops[pr.pre] * pops[pr.post]
-        largest = max(largest, pairs)
-        synapses += brain.snn.connectivity * (pairs / (2 * n_joints) if pr.topographic else pairs)
-    neurons = sum(pops.values())
-    spikes = brain.snn.spike_window_steps * neurons * 4  # the spike recording buffer (two int32 per spike, ½ per step)
-    total = int(synapses) * _BYTES_PER_SYNAPSE + neurons * _BYTES_PER_NEURON + largest * _BYTES_PER_PAIR + spikes
-    return NetworkEstimate(pops, neurons, int(synapses), total)
-
-
-_N_JOINTS = 12  # every registered body is a quadruped with 12 actuated joints (the encoder's q0…q11)
-
-
-def _validate_network(cfg: RunConfig) -> None:
-    """Every population non-empty and the whole network within `NETWORK_MEMORY_LIMIT`."""
-    est = network_estimate(cfg)
-    s, base = cfg.brain.snn, SNNConfig()
-    grown = max(_SIZE_KEYS, key=lambda k: getattr(s, k) / getattr(base, k))
-    empty = [name for name, n in est.populations.items() if n < 1]
-    if empty:
-        raise ConfigError(
-            f"brain.snn: population {empty[0]} would be empty with these sizes "
-            f"({', '.join(f'{k} = {getattr(s, k)}' for k in _SIZE_KEYS if getattr(s, k) != getattr(base, k))})"
-        )
-    if est.bytes > NETWORK_MEMORY_LIMIT:
-        raise ConfigError(
-            f"brain.snn.{grown}: {schema.show(getattr(s, grown))} makes a network of about "
-            f"{_count(est.neurons)} neurons and {_count(est.synapses)} synapses that would need "
-            f"about {_gib(est.bytes)} of memory "
-            f"(the limit is {_gib(NETWORK_MEMORY_LIMIT)})"
-        )
-
-
-def _count(n: int) -> str:
-    return f"{n:,}" if n < 10**12 else f"{n:.1e}"
-
-
-def _gib(n: float) -> str:
-    if n >= 2**70:
-        return f"{n / 2**30:.1e} GiB"
-    return f"{n / 2**30:,.1f} GiB" if n >= 2**30 else f"{n / 2**20:,.0f} MiB"
-
-
-def _validate_learning(cfg: RunConfig) -> None:
-    """What the schema's ranges cannot say about the learning instruments: the injured joints exist."""
-    from flocke.body.morphology import joints_named
-
-    try:
-        joints_named(cfg.perturb.injury.joints)
-    except ValueError as e:
-        raise ConfigError(f"perturb.injury.joints: {e}") from None
 
 
 def _validate_cognition(brain: BrainConfig) -> None:
@@ -304,39 +198,12 @@ def _validate_sensory(s: SensoryConfig) -> None:
         )
 
 
-def resolve(config: str | None = None, file: str | Path | None = None, **flags: Any) -> RunConfig:
-    """Defaults → body defaults → preset → config file → flags, validated.
-
-    Args:
-        config: preset letter or baseline name (None = the file's or the default).
-        file: optional TOML/JSON file of overrides.
-        **flags: dotted-key overrides from the command line (None values are ignored).
-    """
-    file_changes = load_config_file(file) if file is not None else {}
-    letter = config or file_changes.get("config") or RunConfig().config
-    preset = config_changes(letter)
-    from flocke.body.registry import CONFIG_DEFAULTS
-
-    body = flags.get("body.name") or _dotted(file_changes, "body.name") or RunConfig().body.name
-    cfg = override(RunConfig(), CONFIG_DEFAULTS.get(body, {}) if isinstance(body, str) else {})
-    cfg = override(cfg, preset)
-    cfg = override(cfg, file_changes)
-    cfg = override(cfg, {k: v for k, v in flags.items() if v is not None})
-    cfg = dataclasses.replace(cfg, config=letter)
-    return validate(cfg)
-
-
-def _dotted(changes: dict[str, Any], key: str) -> Any:
+def dotted(changes: dict[str, Any], key: str) -> Any:
     """The value ``changes`` gives dotted ``key`` (nested or dotted), or None; never raises."""
     head, _, rest = key.partition(".")
     for k, v in changes.items():
         if k == key:
             return v
         if k == head and isinstance(v, dict) and rest:
-            return _dotted(v, rest)
+            return dotted(v, rest)
     return None
-
-
-def from_dict(data: dict) -> RunConfig:
-    """Rebuilds a `RunConfig` from `to_dict` output (e.g. a run's ``config.json``), validated."""
-    return validate(override(RunConfig(), data))

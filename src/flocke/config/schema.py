@@ -12,7 +12,7 @@ an integer's step. The type comes from the annotation (``int``, ``float``, ``boo
 metadata, so it changes neither the dataclass's value nor `dataclasses.asdict`.
 
 `coerce` checks one value against its field (used by `flocke.config.override` for every value it
-sets), `check_tree` every value of a config dataclass (used by `flocke.config.validate`), and
+sets), `check_tree` every value of a config dataclass (used by `flocke.config.check`), and
 `settings` lists every setting (``flocke config list``, docs/configuration.md).
 """
 

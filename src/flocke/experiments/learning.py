@@ -31,8 +31,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from flocke import flog
-from flocke.config import ConfigError, RunConfig, override, resolve
+from flocke.config import ConfigError, RunConfig, override
+from flocke.configure import resolve
 from flocke.experiments.worker import THREAD_ENV
+from flocke.rundir import LOG_FILE, SUMMARY_FILE
 
 PERTURBATIONS = {
     "none": {},
@@ -124,7 +126,7 @@ def brain_config(design: Design, row: str, seed: int, steps: int, extra: dict | 
     """The brain's configuration for a row (preset, row switches, the design's overrides)."""
     cfg = resolve(design.config, None, seed=seed, steps=steps)
     cfg = override(cfg, {**ROWS[row], **design.overrides, **(extra or {})})
-    from flocke.config import validate
+    from flocke.configure import validate
 
     return validate(cfg)
 
@@ -138,7 +140,7 @@ def _perturb(design: Design, p: str) -> dict:
 def window_mean(run_dir: Path, key: str, start: int, stop: int) -> float | None:
     """Mean of a training-frame field over frames with start < step <= stop (None if none)."""
     vals = []
-    for f in flog.read(run_dir / "log.flog", {flog.TRAINING}).of_type(flog.TRAINING):
+    for f in flog.read(run_dir / LOG_FILE, {flog.TRAINING}).of_type(flog.TRAINING):
         if start < f.get("step", -1) <= stop and isinstance(f.get(key), int | float):
             vals.append(float(f[key]))
     return sum(vals) / len(vals) if vals else None
@@ -159,7 +161,7 @@ def job_config(design: Design, job: Job, root: Path) -> RunConfig:
         raise ConfigError(f"{plastic} has no command gain over the evaluation window")
     cfg = resolve("A", None, seed=job.seed, steps=design.steps)
     w_max = cfg.brain.gate.w_max
-    from flocke.config import validate
+    from flocke.configure import validate
 
     logs = {k: v for k, v in design.overrides.items() if k.startswith("log.")}  # the same log windows as the brain
     return validate(override(cfg, {**pert, **logs, "brain.cpg.gain": round(gain / w_max, 6)}))
@@ -167,11 +169,12 @@ def job_config(design: Design, job: Job, root: Path) -> RunConfig:
 
 def run_job(design: Design, job: Job, root: str) -> str:
     """Runs one job into its directory (a worker process's entry point); returns the path."""
-    from flocke.train import branch, train
+    from flocke.learners import train
+    from flocke.train import branch
 
     root_p = Path(root)
     out = root_p / job.path
-    if (out / "summary.json").is_file():
+    if (out / SUMMARY_FILE).is_file():
         return job.path
     if out.exists():
         shutil.rmtree(out)  # an interrupted attempt
@@ -184,9 +187,9 @@ def run_job(design: Design, job: Job, root: str) -> str:
         branch(root_p / job.needs()[0].path, cfg, tmp)
     else:
         train(cfg, tmp)
-    s = json.loads((tmp / "summary.json").read_text())
+    s = json.loads((tmp / SUMMARY_FILE).read_text())
     s.update({"experiment_row": job.row, "perturbation": job.perturbation, "arm": job.arm or job.kind})
-    (tmp / "summary.json").write_text(json.dumps(s, indent=2) + "\n")
+    (tmp / SUMMARY_FILE).write_text(json.dumps(s, indent=2) + "\n")
     tmp.rename(out)
     return job.path
 
@@ -210,7 +213,7 @@ def run(design: Design, root: str | Path, workers: int = 2, progress=None) -> fl
             raise ConfigError(f"{root} holds another design ({record}); use a new directory")
     else:
         record.write_text(json.dumps(stored, indent=2) + "\n")
-    todo = [j for j in jobs(design) if not (root / j.path / "summary.json").is_file()]
+    todo = [j for j in jobs(design) if not (root / j.path / SUMMARY_FILE).is_file()]
     done = {j for j in jobs(design) if j not in todo}
     total = len(jobs(design))
     t0 = time.perf_counter()

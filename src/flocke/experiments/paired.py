@@ -21,6 +21,8 @@ from typing import Any
 
 import numpy as np
 
+from flocke.rundir import SUMMARY_FILE
+
 SPEED = re.compile(r"^speed@(\d+)-(\d+)$")
 N_BOOT = 10_000
 
@@ -97,7 +99,7 @@ def metric_value(summary: dict, metric: str) -> float | None:
 def load_summaries(directory: str | Path) -> list[dict]:
     """Every run summary under ``directory`` (its own ``summary.json`` and those below it)."""
     out = []
-    for p in sorted(Path(directory).rglob("summary.json")):
+    for p in sorted(Path(directory).rglob(SUMMARY_FILE)):
         try:
             s = json.loads(p.read_text())
         except (OSError, ValueError):

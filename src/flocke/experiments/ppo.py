@@ -2,7 +2,7 @@
 
 Read top to bottom:
 
-1. The environment is `flocke.train.make_env(cfg)` — the very body, terrain, observation
+1. The environment is `flocke.run_contract.make_env(cfg)` — the very body, terrain, observation
    (35 numbers), action (12 normalised joint targets) and reward R_ext the brain gets.
    There is no curriculum, no domain randomisation, no observation normalisation and no
    reward shaping.
@@ -40,7 +40,7 @@ from flocke.body.env import QuadrupedEnv
 from flocke.config import ConfigError, RunConfig
 from flocke.extras import require
 from flocke.metrics import RunMetrics
-from flocke.train import (
+from flocke.run_contract import (
     CHECKPOINT_FILE,
     LOG_FILE,
     PROGRESS_EVERY,
@@ -69,7 +69,7 @@ class LoggedLife(gym.Wrapper):
 
     def __init__(self, env: QuadrupedEnv, cfg: RunConfig, log: flog.FlogWriter):
         """Args:
-        env: the run's environment (`flocke.train.make_env`).
+        env: the run's environment (`flocke.run_contract.make_env`).
         cfg: the run's configuration (log intervals).
         log: the open FLOG writer of the run directory.
         """

@@ -17,7 +17,7 @@ from flocke.experiments import claims, tables
 from flocke.experiments.store import RunRow, Store
 from flocke.experiments.tables import Condition, Result
 from flocke.extras import require
-from flocke.train import LOG_FILE
+from flocke.run_contract import LOG_FILE
 
 PLOTS_DIR = "plots"
 TABLES_DIR = "tables"

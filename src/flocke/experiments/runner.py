@@ -30,12 +30,13 @@ from importlib import metadata
 from pathlib import Path
 
 from flocke import __version__
-from flocke.config import ConfigError, from_dict, to_dict
+from flocke.config import ConfigError, to_dict
+from flocke.configure import from_dict
 from flocke.experiments.backends import Job, LocalBackend
 from flocke.experiments.estimates import CostModel, InFlight, Timed, eta_seconds, order_longest_first
 from flocke.experiments.store import STORE_FILE, Store
 from flocke.experiments.sweep import RunSpec, Sweep, config_key
-from flocke.train import CONFIG_FILE, SUMMARY_FILE
+from flocke.run_contract import CONFIG_FILE, SUMMARY_FILE
 
 TMP_DIR = ".tmp"
 LOCK_FILE = ".lock"

@@ -31,16 +31,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from flocke.config import (
-    ConfigError,
-    RunConfig,
-    config_names,
-    load_config_file,
-    override,
-    resolve,
-    to_dict,
-    validate,
-)
+from flocke.config import ConfigError, RunConfig, config_names, load_config_file, override, to_dict
+from flocke.configure import resolve, validate
 
 PAPER_SEEDS = (7, 42, 55, 123, 256, 314, 808, 999, 1337, 2025)  # paper §4.2
 PAPER_CONFIGS = ("A", "B", "C", "ppo")

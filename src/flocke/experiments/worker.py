@@ -20,8 +20,9 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from flocke.config import from_dict
-from flocke.train import ProgressFn, train
+from flocke.configure import from_dict
+from flocke.learners import train
+from flocke.run_contract import ProgressFn
 
 THREAD_ENV = {
     "OMP_NUM_THREADS": "1",

@@ -28,12 +28,13 @@ import numpy as np
 
 from flocke import flog
 from flocke.config import DashboardConfig
+from flocke.rundir import CONFIG_FILE, LOG_FILE, SUMMARY_FILE
 from flocke.viz import spikes as spk
 from flocke.viz.figures import figures
 from flocke.viz.series import RunSeries, downsample, from_log
 from flocke.viz.trajectory import thin_indices, trajectory
 
-CONFIG_FILE, LOG_FILE, SUMMARY_FILE, RESULTS_FILE = "config.json", "log.flog", "summary.json", "results.sqlite"
+RESULTS_FILE = "results.sqlite"
 SUMMARY_KEYS = (
     "steps",
     "distance_m",

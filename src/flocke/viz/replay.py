@@ -83,7 +83,7 @@ class Replay:
         Raises:
             ReplayError: the log has no physics snapshots, or they do not fit the body.
         """
-        from flocke.train import make_env
+        from flocke.run_contract import make_env
 
         self.series = from_log(log)
         s = self.series
