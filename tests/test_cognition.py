@@ -57,8 +57,27 @@ class _Recorder(Step):
     def __init__(self, number, log):
         self.number, self.name, self.log = number, STEP_NAMES[number - 1], log
 
+    @classmethod
+    def build(cls, ctx):
+        return None
+
     def run(self, state):
         self.log.append(self.number)
+
+
+def test_every_row_of_the_step_table_declares_its_step_whole():
+    import dataclasses
+
+    from flocke.cognition.loop import step_class
+    from flocke.config import COGNITIVE_STEPS, CognitionConfig
+
+    assert [s.number for s in COGNITIVE_STEPS] == list(range(1, 16))
+    fields = {f.name: f.type for f in dataclasses.fields(CognitionConfig)}
+    assert list(fields)[:15] == list(STEP_NAMES)
+    for spec in COGNITIVE_STEPS:
+        assert fields[spec.name] is spec.config
+        assert issubclass(step_class(spec), Step) and "build" in vars(step_class(spec))
+        assert set(spec.needs) <= set(STEP_NAMES) and spec.preset in ("B", "C")
 
 
 def test_pipeline_runs_steps_in_paper_order_with_the_substrate_between_7_and_8():

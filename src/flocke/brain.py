@@ -100,8 +100,6 @@ class Brain:
         self.behavior = "walk"
         self.m_cpg = np.zeros(12)
         self._noise: np.ndarray | None = None  # babbling noise of this tick
-        self._obs = np.zeros(0)
-        self._reward = 0.0
         self.m_pre = np.zeros(12)  # pre-cerebellar command
         self.m_desc = np.zeros(12)  # descending command after Δm_CB (the cerebellum's efference copy)
         self.m_out = np.zeros(12)  # final descending command (before the spinal reflexes)
@@ -109,8 +107,22 @@ class Brain:
         self._sum_w = 0.0
         self._n = 0
         self.cognition = (
-            CognitiveLoop(cfg.cognition, self, morphology) if wanted(cfg.cognition, self.neural.driven) else None
+            CognitiveLoop(
+                cfg.cognition,
+                rng=self.rngs["cognition"],
+                dt=dt,
+                neural=self.neural,
+                vestibular=self.vestibular,
+                morphology=morphology,
+                behavior_layer=self.behavior_layer,
+                cerebellum=self.cerebellum,
+                commands=self._commands,
+                substrate=self.substrate,
+            )
+            if wanted(cfg.cognition, self.neural.driven)
+            else None
         )
+        self._defers_learning = self.cognition is not None and self.cognition.defers_learning
         n_roles = len(JOINT_ROLES)
         gait = [j for j in range(morphology.n_joints) if JOINT_ROLES[j % n_roles] in GAIT_ROLES]
         self.attribution = Attribution(gait, morphology.n_joints)
@@ -182,11 +194,10 @@ class Brain:
         loop = self.cognition
         if bl is not None and (loop is None or not loop.drives_in_loop):  # else cognitive step 6 steps it
             bl.step(info, self.vestibular.upright, babbling_active=babbling)
-        self._obs, self._reward = obs, reward
         if loop is not None:  # steps 1–7, the substrate, steps 8–15
             loop.tick(obs, info, reward, q_n, babbling, self.action)
         else:
-            self.substrate(None)
+            self.substrate(None, obs, reward)
         m_actor = self.neural.m_actor
         if self.relay_only and self.has_actor:  # the residual cut: the actor's output is its relay of the CPG
             m_actor = self.attribution.relay(self.m_cpg)
@@ -239,11 +250,18 @@ class Brain:
         info = {**info, **BLIND_PERCEPTS}
         return obs, info
 
-    def substrate(self, state: CognitiveState | None) -> None:
+    def _commands(self) -> tuple:
+        """This tick's (sensory code, m_CPG, ŝ_q, m_desc): what the dream records of a tick."""
+        cb = self.cerebellum
+        return self.neural.encoder.x, self.m_cpg, cb.predicted_joints if cb else None, self.m_desc if cb else None
+
+    def substrate(self, state: CognitiveState | None, obs: np.ndarray, reward: float) -> None:
         """CPG, babbling noise and the network's 5 ms step (between cognitive steps 7 and 8).
 
         Args:
-            state: the loop's state (its exploration scale, broadcast, learning mode) or None.
+            state: the loop's state (its exploration scale, broadcast) or None.
+            obs: this tick's observation.
+            reward: R_ext of the transition that led here.
         """
         if self.behavior_layer is not None:  # the behavior set the CPG's modulation for this tick
             self.cpg.amplitude_scale *= self.babbling.amplitude_scale
@@ -257,16 +275,15 @@ class Brain:
                 noise = noise * state.exploration_scale
             if state.broadcasting:
                 broadcast = state.broadcast
-            learn = not self.cognition.defers_learning
+            learn = not self._defers_learning
         self._noise = noise
         cb = self.cerebellum
-        obs = self._obs
         self.neural.step(
             obs,
             self.cpg.phase,
             self._extra_senses(obs),
             self.m_cpg,
-            self._reward,
+            reward,
             cb.predicted_joints if cb is not None else None,
             self.m_desc if cb is not None else None,
             broadcast=broadcast,

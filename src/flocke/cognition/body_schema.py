@@ -18,7 +18,7 @@ import math
 import numpy as np
 
 from flocke.cognition.kernels import schema_update
-from flocke.cognition.pipeline import Step
+from flocke.cognition.pipeline import Step, StepContext
 from flocke.cognition.state import CognitiveState
 from flocke.config import BodySchemaConfig
 
@@ -28,7 +28,10 @@ TILT, SAG, AIRBORNE = 1 << 12, 1 << 13, 1 << 14
 class BodySchema(Step):
     """Per-joint statistics of the efference-copy error and the posture checks."""
 
-    number, name = 2, "body_schema"
+    @classmethod
+    def build(cls, ctx: StepContext) -> BodySchema:
+        """Step 2, body schema, for this brain (`Step.build`)."""
+        return cls(ctx.cfg.body_schema, ctx.dt, ctx.morphology.n_joints)
 
     def __init__(self, cfg: BodySchemaConfig, dt: float, n_joints: int = 12):
         """Args:

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import math
 
-from flocke.cognition.pipeline import Step
+from flocke.cognition.pipeline import Step, StepContext
 from flocke.cognition.state import CognitiveState
 from flocke.config import ConsistencyConfig
 
@@ -27,7 +27,10 @@ PREDICTION_BODY, PREDICTION_MEMORY, BODY_MEMORY = 1, 2, 4
 class Consistency(Step):
     """Pairwise disagreement of the three evidences."""
 
-    number, name = 9, "consistency"
+    @classmethod
+    def build(cls, ctx: StepContext) -> Consistency:
+        """Step 9, consistency, for this brain (`Step.build`)."""
+        return cls(ctx.cfg.consistency, ctx.dt)
 
     def __init__(self, cfg: ConsistencyConfig, dt: float):
         """Args:

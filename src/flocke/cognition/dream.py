@@ -27,7 +27,7 @@ import numpy as np
 
 from flocke.cognition.kernels import dream_stdp
 from flocke.cognition.memory import EpisodicMemory
-from flocke.cognition.pipeline import Step
+from flocke.cognition.pipeline import Step, StepContext
 from flocke.cognition.state import CognitiveState
 from flocke.cognition.substrate import offline, plastic_rows
 from flocke.config import DreamConfig
@@ -54,7 +54,12 @@ def suffix_rewards(rewards: np.ndarray, decay: float) -> np.ndarray:
 class DreamMode(Step):
     """Records replay material every tick and dreams every ``interval`` ticks."""
 
-    number, name = 14, "dream"
+    @classmethod
+    def build(cls, ctx: StepContext) -> DreamMode:
+        """Step 14, dream mode, for this brain (`Step.build`)."""
+        return cls(
+            ctx.cfg.dream, ctx.neural, ctx.built["memory"], ctx.commands, ctx.cerebellum is not None, ctx.rngs["dream"]
+        )
 
     def __init__(
         self,

@@ -10,14 +10,19 @@ unbiased, and the loop sees no drives.
 from __future__ import annotations
 
 from flocke.behavior import BehaviorLayer
-from flocke.cognition.pipeline import Step
+from flocke.cognition.pipeline import Step, StepContext
 from flocke.cognition.state import CognitiveState
 
 
 class DrivesStep(Step):
     """Steps the behavior layer inside the loop and publishes its drives."""
 
-    number, name = 6, "drives"
+    @classmethod
+    def build(cls, ctx: StepContext) -> DrivesStep | None:
+        """Step 6, drives, for this brain (`Step.build`)."""
+        if ctx.behavior_layer is None:
+            return None
+        return cls(ctx.behavior_layer, biased="memory" in ctx.enabled)
 
     def __init__(self, layer: BehaviorLayer, biased: bool):
         """Args:

@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import math
 
-from flocke.cognition.pipeline import Step
+from flocke.cognition.pipeline import Step, StepContext
 from flocke.cognition.state import EMOTIONS, CognitiveState
 from flocke.config import EmotionsConfig
 
@@ -44,7 +44,10 @@ def dominant_emotion(valence: float, arousal: float, cfg: EmotionsConfig) -> str
 class Emotions(Step):
     """Valence–arousal dynamics and the somatic markers."""
 
-    number, name = 4, "emotions"
+    @classmethod
+    def build(cls, ctx: StepContext) -> Emotions:
+        """Step 4, emotions, for this brain (`Step.build`)."""
+        return cls(ctx.cfg.emotions, ctx.dt, ctx.cfg.neuromodulation.serotonin_base)
 
     def __init__(self, cfg: EmotionsConfig, dt: float, serotonin_base: float):
         """Args:

@@ -19,7 +19,7 @@ from __future__ import annotations
 import numpy as np
 
 from flocke.cognition.kernels import hebbian_rows
-from flocke.cognition.pipeline import Step
+from flocke.cognition.pipeline import Step, StepContext
 from flocke.cognition.state import CognitiveState
 from flocke.cognition.substrate import plastic_rows
 from flocke.cognition.synaptogenesis import Astrocytes, SpikeWindow
@@ -30,7 +30,12 @@ from flocke.neural.network import SpikingNetwork
 class HebbianLearning(Step):
     """Sampled, event-driven coincidence learning."""
 
-    number, name = 13, "hebbian"
+    @classmethod
+    def build(cls, ctx: StepContext) -> HebbianLearning:
+        """Step 13, Hebbian learning, for this brain (`Step.build`)."""
+        synapto = ctx.built.get("synaptogenesis")
+        astro = synapto.astrocytes if synapto is not None else None
+        return cls(ctx.cfg.hebbian, ctx.neural.net, ctx.window, astro, ctx.rngs["hebbian"])
 
     def __init__(
         self,

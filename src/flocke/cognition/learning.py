@@ -12,7 +12,7 @@ step, with η unscaled.
 
 from __future__ import annotations
 
-from flocke.cognition.pipeline import Step
+from flocke.cognition.pipeline import Step, StepContext
 from flocke.cognition.state import CognitiveState
 from flocke.neural import NeuralCore
 
@@ -20,7 +20,10 @@ from flocke.neural import NeuralCore
 class RSTDPLearning(Step):
     """Critic TD error on R, R-STDP with the (optionally dopamine-scaled) learning rate."""
 
-    number, name = 11, "rstdp"
+    @classmethod
+    def build(cls, ctx: StepContext) -> RSTDPLearning:
+        """Step 11, R-STDP learning, for this brain (`Step.build`)."""
+        return cls(ctx.neural, ctx.cfg.couplings.dopamine_learning_rate)
 
     def __init__(self, neural: NeuralCore, dopamine_coupling: bool):
         """Args:

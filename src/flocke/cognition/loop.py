@@ -9,37 +9,28 @@ switching one step off for an ablation leaves the others' draws unchanged.
 
 from __future__ import annotations
 
+import importlib
 import time
 from collections.abc import Callable
 from typing import TYPE_CHECKING
 
 import numpy as np
 
-from flocke.cognition.body_schema import BodySchema
-from flocke.cognition.consistency import Consistency
-from flocke.cognition.dream import DreamMode, row_size
-from flocke.cognition.drives import DrivesStep
-from flocke.cognition.emotions import Emotions
-from flocke.cognition.hebbian import HebbianLearning
-from flocke.cognition.learning import RSTDPLearning
-from flocke.cognition.memory import EpisodicMemory
-from flocke.cognition.metacognition import Metacognition
-from flocke.cognition.neuromodulation import Neuromodulation
+from flocke.cognition.dream import row_size
 from flocke.cognition.pci import PCIProbe
-from flocke.cognition.pipeline import STEP_NAMES, Pipeline, Step
-from flocke.cognition.reward import CombinedReward
-from flocke.cognition.sense import Sense
+from flocke.cognition.pipeline import Pipeline, Step, StepContext
 from flocke.cognition.state import N_CONTENT, CognitiveState
 from flocke.cognition.substrate import NoiseScale
-from flocke.cognition.synaptogenesis import SpikeWindow, Synaptogenesis
+from flocke.cognition.synaptogenesis import SpikeWindow
 from flocke.cognition.telemetry import Telemetry
-from flocke.cognition.workspace import GlobalWorkspace
-from flocke.cognition.world_model import WorldModel
-from flocke.config import CognitionConfig
+from flocke.config import COGNITIVE_STEPS, STEP_NAMES, CognitionConfig, CognitiveStepSpec
 
 if TYPE_CHECKING:
+    from flocke.behavior import BehaviorLayer
     from flocke.body.morphology import Morphology
-    from flocke.brain import Brain
+    from flocke.neural import NeuralCore
+    from flocke.neural.cerebellum import Cerebellum
+    from flocke.spinal.vestibular import Vestibular
 
 CHILD_STREAMS = ("world_model", "pci", "synaptogenesis", "hebbian", "dream")
 
@@ -47,6 +38,12 @@ CHILD_STREAMS = ("world_model", "pci", "synaptogenesis", "hebbian", "dream")
 def enabled_steps(cfg: CognitionConfig) -> list[str]:
     """Names of the steps a configuration switches on, in paper order."""
     return [name for name in STEP_NAMES if getattr(cfg, name).enabled]
+
+
+def step_class(spec: CognitiveStepSpec) -> type[Step]:
+    """The class a row of `COGNITIVE_STEPS` names (``"module:Class"``)."""
+    module, _, name = spec.step.partition(":")
+    return getattr(importlib.import_module(module), name)
 
 
 def wanted(cfg: CognitionConfig, network_driven: bool) -> bool:
@@ -57,89 +54,66 @@ def wanted(cfg: CognitionConfig, network_driven: bool) -> bool:
 class CognitiveLoop:
     """The per-tick state, the pipeline of enabled steps, the PCI probe and the telemetry."""
 
-    def __init__(self, cfg: CognitionConfig, brain: Brain, morphology: Morphology):
-        """Args:
-        cfg: the loop's configuration.
-        brain: the brain it belongs to (its layers, generators and motor path).
-        morphology: the body (standing height, v_max).
+    def __init__(
+        self,
+        cfg: CognitionConfig,
+        *,
+        rng: np.random.Generator,
+        dt: float,
+        neural: NeuralCore,
+        vestibular: Vestibular,
+        morphology: Morphology,
+        behavior_layer: BehaviorLayer | None,
+        cerebellum: Cerebellum | None,
+        commands: Callable[[], tuple],
+        substrate: Callable[[CognitiveState, np.ndarray, float], None],
+    ):
+        """Builds the enabled steps from their rows in `COGNITIVE_STEPS`, in paper order.
+
+        Args:
+            cfg: the loop's configuration.
+            rng: the brain's ``cognition`` generator (the steps' generators are spawned from it).
+            dt: control period (s).
+            neural: the neural core.
+            vestibular: the vestibular system.
+            morphology: the body (standing height, v_max, joints).
+            behavior_layer: the behavior layer, or None.
+            cerebellum: the cerebellum, or None.
+            commands: this tick's (sensory code, m_CPG, ŝ_q, m_desc), for the dream's record.
+            substrate: the brain's network step, run between step 7 and step 8 with the state,
+                the observation and R_ext.
         """
         self.cfg = cfg
-        on = set(enabled_steps(cfg))
-        rngs = dict(zip(CHILD_STREAMS, brain.rngs["cognition"].spawn(len(CHILD_STREAMS)), strict=True))
+        on = frozenset(enabled_steps(cfg))
+        rngs = dict(zip(CHILD_STREAMS, rng.spawn(len(CHILD_STREAMS)), strict=True))
         self.rngs = rngs
-        neural, net, nm = brain.neural, brain.neural.net, cfg.neuromodulation
-        driven = neural.driven
-        ws = cfg.workspace
-        n_broadcast = 2 * N_CONTENT * ws.broadcast_pool if "workspace" in on else 0
+        net, nm = neural.net, cfg.neuromodulation
+        n_broadcast = 2 * N_CONTENT * cfg.workspace.broadcast_pool if "workspace" in on else 0
         st = CognitiveState(n_broadcast)
         st.da, st.serotonin, st.ne, st.ach = nm.da_base, nm.serotonin_base, nm.ne_base, nm.ach_base
         self.state = st
-        dt = brain.dt
-        bl = brain.behavior_layer
-        steps: list[Step] = []
-        wm = None
-        if "sense" in on:
-            steps.append(Sense(brain.vestibular, morphology.standing_height, morphology.v_max))
-        if "body_schema" in on:
-            steps.append(BodySchema(cfg.body_schema, dt))
-        if "world_model" in on:
-            wm = WorldModel(cfg.world_model, dt, rngs["world_model"], nm.ach_base)
-            steps.append(wm)
-        if "emotions" in on:
-            steps.append(Emotions(cfg.emotions, dt, nm.serotonin_base))
-        memory = None
-        if "memory" in on:
-            seq = cfg.dream.seq_len if "dream" in on else 0
-            memory = EpisodicMemory(
-                cfg.memory, lambda: bl.planner.behavior if bl is not None else "walk", seq,
-                row_size(neural.encoder.n_channels, neural.m_actor.shape[0]) if seq else 0,
-            )  # fmt: skip
-            steps.append(memory)
-        self.drives_in_loop = "drives" in on and bl is not None
-        if self.drives_in_loop:
-            steps.append(DrivesStep(bl, biased="memory" in on))
-        if "workspace" in on:
-            steps.append(GlobalWorkspace(ws, dt, nm.ach_base))
-        self.probe = PCIProbe(cfg.pci, net, rngs["pci"]) if cfg.pci.enabled and driven else None
-        if "metacognition" in on:
-            steps.append(Metacognition(cfg.metacognition, dt, self.probe))
-        if "consistency" in on:
-            steps.append(Consistency(cfg.consistency, dt))
-        if "combined_reward" in on:
-            steps.append(CombinedReward(cfg.combined_reward, nm, wm))
+        self.drives_in_loop = "drives" in on and behavior_layer is not None
         self.defers_learning = "rstdp" in on
-        if self.defers_learning:
-            steps.append(RSTDPLearning(neural, cfg.couplings.dopamine_learning_rate))
-        self.window = (
-            SpikeWindow(net.n, cfg.synaptogenesis.window_ticks) if {"synaptogenesis", "hebbian"} & on else None
-        )
-        synapto = None
-        if "synaptogenesis" in on:
-            pops = net.populations
-            neurons = np.concatenate([np.arange(pops[p].start, pops[p].stop) for p in cfg.synaptogenesis.populations])
-            synapto = Synaptogenesis(cfg.synaptogenesis, self.window, neurons, dt, rngs["synaptogenesis"])
-            steps.append(synapto)
-        if "hebbian" in on:
-            astro = synapto.astrocytes if synapto is not None else None
-            steps.append(HebbianLearning(cfg.hebbian, net, self.window, astro, rngs["hebbian"]))
-        if "dream" in on:
-            cb = brain.cerebellum
-            steps.append(
-                DreamMode(
-                    cfg.dream, neural, memory,
-                    lambda: (neural.encoder.x, brain.m_cpg, cb.predicted_joints if cb else None,
-                             brain.m_desc if cb else None),
-                    cb is not None, rngs["dream"],
-                )
-            )  # fmt: skip
-        if "neuromodulation" in on:
-            steps.append(
-                Neuromodulation(nm, cfg.couplings, dt, cfg.couplings.confidence_exploration and "metacognition" in on)
-            )
+        self.probe = PCIProbe(cfg.pci, net, rngs["pci"]) if cfg.pci.enabled and neural.driven else None
+        shares_window = {"synaptogenesis", "hebbian"} & on
+        self.window = SpikeWindow(net.n, cfg.synaptogenesis.window_ticks) if shares_window else None
+        dream_row = row_size(neural.encoder.n_channels, neural.m_actor.shape[0]) if "dream" in on else 0
+        ctx = StepContext(cfg, on, dt, rngs, neural, vestibular, morphology, behavior_layer, cerebellum, commands,
+                          dream_row, self.probe, self.window)  # fmt: skip
+        steps: list[Step] = []
+        for spec in COGNITIVE_STEPS:
+            if spec.name not in on:
+                continue
+            step = step_class(spec).build(ctx)
+            if step is None:
+                continue
+            step.number, step.name = spec.number, spec.name
+            ctx.built[spec.name] = step
+            steps.append(step)
         self.pipeline = Pipeline(steps)
-        self.noise = NoiseScale(net) if "neuromodulation" in on and driven else None
+        self.noise = NoiseScale(net) if "neuromodulation" in on and neural.driven else None
         self.telemetry = Telemetry(self.pipeline.names)
-        self._substrate: Callable[[CognitiveState], None] = brain.substrate
+        self._substrate = substrate
         self.neural = neural
 
     # ---------------------------------------------------------------- per tick
@@ -172,7 +146,7 @@ class CognitiveLoop:
         t0 = time.perf_counter_ns() if prof is not None else 0
         if self.noise is not None:
             self.noise.apply(st.exploration_scale)
-        self._substrate(st)
+        self._substrate(st, st.obs, st.reward_ext)
         if prof is not None:
             t1 = time.perf_counter_ns()
             prof.add("network", t1 - t0)

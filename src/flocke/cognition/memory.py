@@ -23,7 +23,7 @@ import numba
 import numpy as np
 
 from flocke.behavior.planner import BEHAVIORS
-from flocke.cognition.pipeline import Step
+from flocke.cognition.pipeline import Step, StepContext
 from flocke.cognition.state import N_CONTENT, CognitiveState
 from flocke.config import MemoryConfig
 
@@ -44,7 +44,13 @@ def _context(s, survival, exploration, comfort, social, key, key_sum):
 class EpisodicMemory(Step):
     """The episode ring, its retrieval, and the replay sequences it keeps for dreams."""
 
-    number, name = 5, "memory"
+    @classmethod
+    def build(cls, ctx: StepContext) -> EpisodicMemory:
+        """Step 5, episodic memory, for this brain (`Step.build`)."""
+        bl = ctx.behavior_layer
+        seq = ctx.cfg.dream.seq_len if "dream" in ctx.enabled else 0
+        return cls(ctx.cfg.memory, lambda: bl.planner.behavior if bl is not None else "walk", seq,
+                   ctx.dream_row if seq else 0)  # fmt: skip
 
     def __init__(self, cfg: MemoryConfig, current_behavior, seq_len: int = 0, row_size: int = 0):
         """Args:

@@ -18,7 +18,7 @@ from __future__ import annotations
 import math
 
 from flocke.cognition.pci import PCIProbe
-from flocke.cognition.pipeline import Step
+from flocke.cognition.pipeline import Step, StepContext
 from flocke.cognition.state import CognitiveState
 from flocke.config import MetacognitionConfig
 
@@ -28,7 +28,10 @@ EPS = 1e-12
 class Metacognition(Step):
     """Self-assessment from the error signals of the other steps."""
 
-    number, name = 8, "metacognition"
+    @classmethod
+    def build(cls, ctx: StepContext) -> Metacognition:
+        """Step 8, metacognition, for this brain (`Step.build`)."""
+        return cls(ctx.cfg.metacognition, ctx.dt, ctx.probe)
 
     def __init__(self, cfg: MetacognitionConfig, dt: float, probe: PCIProbe | None):
         """Args:

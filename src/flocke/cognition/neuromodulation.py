@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import math
 
-from flocke.cognition.pipeline import Step
+from flocke.cognition.pipeline import Step, StepContext
 from flocke.cognition.state import CognitiveState
 from flocke.config import CouplingsConfig, NeuromodulationConfig
 
@@ -37,7 +37,16 @@ def _unit(x: float) -> float:
 class Neuromodulation(Step):
     """The four neuromodulator levels and the factors they set for the next tick."""
 
-    number, name = 15, "neuromodulation"
+    @classmethod
+    def build(cls, ctx: StepContext) -> Neuromodulation:
+        """Step 15, neuromodulation, for this brain (`Step.build`)."""
+        c = ctx.cfg
+        return cls(
+            c.neuromodulation,
+            c.couplings,
+            ctx.dt,
+            c.couplings.confidence_exploration and "metacognition" in ctx.enabled,
+        )
 
     def __init__(self, cfg: NeuromodulationConfig, couplings: CouplingsConfig, dt: float, confidence_gate: bool):
         """Args:

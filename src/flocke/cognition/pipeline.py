@@ -20,39 +20,79 @@ from __future__ import annotations
 import time
 from abc import ABC, abstractmethod
 from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
 
 from flocke.cognition.state import CognitiveState
+from flocke.config import STEP_NAMES, CognitionConfig
 
-STEP_NAMES = (
-    "sense",
-    "body_schema",
-    "world_model",
-    "emotions",
-    "memory",
-    "drives",
-    "workspace",
-    "metacognition",
-    "consistency",
-    "combined_reward",
-    "rstdp",
-    "synaptogenesis",
-    "hebbian",
-    "dream",
-    "neuromodulation",
-)
+if TYPE_CHECKING:
+    from flocke.behavior import BehaviorLayer
+    from flocke.body.morphology import Morphology
+    from flocke.neural import NeuralCore
+    from flocke.neural.cerebellum import Cerebellum
+    from flocke.spinal.vestibular import Vestibular
+
+__all__ = ["STEP_NAMES", "SUBSTRATE_AFTER", "Pipeline", "Step", "StepContext", "StepProfiler"]
+
 SUBSTRATE_AFTER = 7  # the network steps after step 7 (the broadcast is its input) and before step 8
+
+
+@dataclass
+class StepContext:
+    """What the loop hands a step when it builds it (`Step.build`): the brain's parts a step may hold.
+
+    Attributes:
+        cfg: the loop's configuration.
+        enabled: the names of the steps switched on.
+        dt: control period (s).
+        rngs: one generator per step that draws (`flocke.cognition.loop.CHILD_STREAMS`).
+        neural: the neural core (the spiking network, its encoder, actor and critic).
+        vestibular: the vestibular system (its uprightness).
+        morphology: the body.
+        behavior_layer: drives, planner, executor and steering, or None.
+        cerebellum: the cerebellum, or None.
+        commands: this tick's (sensory code, m_CPG, ŝ_q, m_desc) for the dream's record.
+        dream_row: numbers per tick the dream replays (0 without the dream).
+        probe: the PCI probe, or None.
+        window: the spike window steps 12 and 13 share, or None.
+        built: the steps built so far, by name (a step may hold an earlier one).
+    """
+
+    cfg: CognitionConfig
+    enabled: frozenset[str]
+    dt: float
+    rngs: dict[str, np.random.Generator]
+    neural: NeuralCore
+    vestibular: Vestibular
+    morphology: Morphology
+    behavior_layer: BehaviorLayer | None
+    cerebellum: Cerebellum | None
+    commands: Callable[[], tuple]
+    dream_row: int = 0
+    probe: Any = None
+    window: Any = None
+    built: dict[str, Step] = field(default_factory=dict)
 
 
 class Step(ABC):
     """One unit of the loop: reads and writes the per-tick state.
 
-    Subclasses set ``number`` (1–15, paper §3.7) and ``name`` (`STEP_NAMES`) and implement
-    `run`; stateful steps also implement `state_dict` / `load_state_dict`.
+    A step is declared by its row in `flocke.config.COGNITIVE_STEPS` (number, name, settings,
+    class); the loop builds it with `build` and sets its ``number`` and ``name`` from the row.
+    Subclasses implement `build` and `run`; stateful steps also `state_dict` / `load_state_dict`.
     """
 
-    number = 0
-    name = ""
+    number = 0  # 1–15 (paper §3.7), set from the step's row
+    name = ""  # its row's name
     frozen = False  # a learning step's learnt state stays bit-identical while it still runs (freeze switches)
+
+    @classmethod
+    @abstractmethod
+    def build(cls, ctx: StepContext) -> Step | None:
+        """The step for this brain (None: it has nothing to act on here, e.g. drives without a behavior layer)."""
 
     @abstractmethod
     def run(self, state: CognitiveState) -> None:

@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from flocke.cognition.pipeline import Step
+from flocke.cognition.pipeline import Step, StepContext
 from flocke.cognition.state import N_JOINTS, N_STATE, CognitiveState
 from flocke.cognition.world_model import WorldModel
 from flocke.config import CombinedRewardConfig, NeuromodulationConfig
@@ -31,7 +31,10 @@ LAMBDA_MAX = 0.3  # §3.9.5: λ ∈ [0, 0.3] per component
 class CombinedReward(Step):
     """R_int from curiosity, empowerment, drive satisfaction and valence."""
 
-    number, name = 10, "combined_reward"
+    @classmethod
+    def build(cls, ctx: StepContext) -> CombinedReward:
+        """Step 10, combined reward, for this brain (`Step.build`)."""
+        return cls(ctx.cfg.combined_reward, ctx.cfg.neuromodulation, ctx.built.get("world_model"))
 
     def __init__(self, cfg: CombinedRewardConfig, mods: NeuromodulationConfig, world_model: WorldModel | None):
         """Args:

@@ -14,7 +14,7 @@ from __future__ import annotations
 import numba
 
 from flocke.body.env import OBS
-from flocke.cognition.pipeline import Step
+from flocke.cognition.pipeline import Step, StepContext
 from flocke.cognition.state import CognitiveState
 
 
@@ -39,7 +39,10 @@ def _fill(obs, contact, roll, pitch, upright, h0, v_inv, v_forward, smell, sound
 class Sense(Step):
     """Parses observation and ``info`` into s(t) and the scalar senses of the state."""
 
-    number, name = 1, "sense"
+    @classmethod
+    def build(cls, ctx: StepContext) -> Sense:
+        """Step 1, sense, for this brain (`Step.build`)."""
+        return cls(ctx.vestibular, ctx.morphology.standing_height, ctx.morphology.v_max)
 
     def __init__(self, vestibular, standing_height: float, v_max: float):
         """Args:

@@ -33,7 +33,7 @@ import math
 import numpy as np
 
 from flocke.cognition.kernels import astrocyte_update
-from flocke.cognition.pipeline import Step
+from flocke.cognition.pipeline import Step, StepContext
 from flocke.cognition.state import CognitiveState
 from flocke.config import SynaptogenesisConfig
 
@@ -93,7 +93,12 @@ class Astrocytes:
 class Synaptogenesis(Step):
     """Concept nodes (centroids) in a bounded knowledge graph, and the astrocyte field."""
 
-    number, name = 12, "synaptogenesis"
+    @classmethod
+    def build(cls, ctx: StepContext) -> Synaptogenesis:
+        """Step 12, synaptogenesis, for this brain (`Step.build`)."""
+        pops = ctx.neural.net.populations
+        neurons = np.concatenate([np.arange(pops[p].start, pops[p].stop) for p in ctx.cfg.synaptogenesis.populations])
+        return cls(ctx.cfg.synaptogenesis, ctx.window, neurons, ctx.dt, ctx.rngs["synaptogenesis"])
 
     def __init__(
         self, cfg: SynaptogenesisConfig, window: SpikeWindow, neurons: np.ndarray, dt: float, rng: np.random.Generator

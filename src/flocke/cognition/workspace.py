@@ -35,7 +35,7 @@ import math
 import numba
 import numpy as np
 
-from flocke.cognition.pipeline import Step
+from flocke.cognition.pipeline import Step, StepContext
 from flocke.cognition.state import MODULES, N_CONTENT, N_STATE, CognitiveState
 from flocke.config import WorkspaceConfig
 from flocke.neural.encoding import push_pull
@@ -123,7 +123,10 @@ def _content(winner, s, action, motor_index, predicted, error, err_ms, recalled,
 class GlobalWorkspace(Step):
     """Module competition, the winner's content, and its broadcast currents."""
 
-    number, name = 7, "workspace"
+    @classmethod
+    def build(cls, ctx: StepContext) -> GlobalWorkspace:
+        """Step 7, global workspace, for this brain (`Step.build`)."""
+        return cls(ctx.cfg.workspace, ctx.dt, ctx.cfg.neuromodulation.ach_base)
 
     def __init__(self, cfg: WorkspaceConfig, dt: float, ach_base: float):
         """Args:

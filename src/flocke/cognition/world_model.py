@@ -19,7 +19,7 @@ import math
 import numpy as np
 
 from flocke.cognition.kernels import action_jacobian, world_model_tick
-from flocke.cognition.pipeline import Step
+from flocke.cognition.pipeline import Step, StepContext
 from flocke.cognition.state import N_JOINTS, N_STATE, CognitiveState
 from flocke.config import WorldModelConfig
 
@@ -29,7 +29,10 @@ ACH_RANGE = (0.25, 2.0)  # acetylcholine's factor on the learning rate stays in 
 class WorldModel(Step):
     """16+12 → hidden → 16 MLP, trained by one SGD step per tick."""
 
-    number, name = 3, "world_model"
+    @classmethod
+    def build(cls, ctx: StepContext) -> WorldModel:
+        """Step 3, world model, for this brain (`Step.build`)."""
+        return cls(ctx.cfg.world_model, ctx.dt, ctx.rngs["world_model"], ctx.cfg.neuromodulation.ach_base)
 
     def __init__(self, cfg: WorldModelConfig, dt: float, rng: np.random.Generator, ach_base: float):
         """Args:

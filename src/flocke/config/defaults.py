@@ -11,6 +11,7 @@ same metrics. How a run's configuration is resolved from them is `flocke.configu
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 from typing import Any
@@ -760,26 +761,70 @@ class CouplingsConfig:
 
 
 @dataclass(frozen=True)
-class CognitionConfig:
-    """The 15-step cognitive loop (paper §3.7); each step switched by its section's ``enabled``."""
+class CognitiveStepSpec:
+    """One row of the cognitive loop's table (paper §3.7): all that declares a step.
 
-    sense: SenseConfig = field(default_factory=SenseConfig)
-    body_schema: BodySchemaConfig = field(default_factory=BodySchemaConfig)
-    world_model: WorldModelConfig = field(default_factory=WorldModelConfig)
-    emotions: EmotionsConfig = field(default_factory=EmotionsConfig)
-    memory: MemoryConfig = field(default_factory=MemoryConfig)
-    drives: DrivesStepConfig = field(default_factory=DrivesStepConfig)
-    workspace: WorkspaceConfig = field(default_factory=WorkspaceConfig)
-    metacognition: MetacognitionConfig = field(default_factory=MetacognitionConfig)
-    consistency: ConsistencyConfig = field(default_factory=ConsistencyConfig)
-    combined_reward: CombinedRewardConfig = field(default_factory=CombinedRewardConfig)
-    rstdp: LearningStepConfig = field(default_factory=LearningStepConfig)
-    synaptogenesis: SynaptogenesisConfig = field(default_factory=SynaptogenesisConfig)
-    hebbian: HebbianConfig = field(default_factory=HebbianConfig)
-    dream: DreamConfig = field(default_factory=DreamConfig)
-    neuromodulation: NeuromodulationConfig = field(default_factory=NeuromodulationConfig)
-    pci: PCIConfig = field(default_factory=PCIConfig)
-    couplings: CouplingsConfig = field(default_factory=CouplingsConfig)
+    Attributes:
+        number: its place in the loop (1–15; the network steps between 7 and 8).
+        name: its settings' section, ``brain.cognition.<name>``.
+        config: that section's dataclass.
+        step: ``"module:Class"`` of the step in the cognition layer (the class builds itself
+            from what the loop hands it, ``Step.build``).
+        preset: ``"B"``: on in B and C; ``"C"``: on in C only.
+        needs: the steps it needs switched on.
+        needs_network: it reads or changes the spiking network (needs ``brain.snn.driven``).
+    """
+
+    number: int
+    name: str
+    config: type
+    step: str
+    preset: str
+    needs: tuple[str, ...] = ()
+    needs_network: bool = False
+
+
+# paper §3.7: "Steps 1–6 and 15 run in every seed and configuration. Steps 7–14 are active only in
+# the full-system (C) configuration".
+COGNITIVE_STEPS: tuple[CognitiveStepSpec, ...] = (
+    CognitiveStepSpec(1, "sense", SenseConfig, "flocke.cognition.sense:Sense", "B"),
+    CognitiveStepSpec(2, "body_schema", BodySchemaConfig, "flocke.cognition.body_schema:BodySchema", "B", ("sense",)),
+    CognitiveStepSpec(3, "world_model", WorldModelConfig, "flocke.cognition.world_model:WorldModel", "B", ("sense",)),
+    CognitiveStepSpec(4, "emotions", EmotionsConfig, "flocke.cognition.emotions:Emotions", "B", ("sense",)),
+    CognitiveStepSpec(5, "memory", MemoryConfig, "flocke.cognition.memory:EpisodicMemory", "B", ("sense",)),
+    CognitiveStepSpec(6, "drives", DrivesStepConfig, "flocke.cognition.drives:DrivesStep", "B"),
+    CognitiveStepSpec(
+        7, "workspace", WorkspaceConfig, "flocke.cognition.workspace:GlobalWorkspace", "C", ("sense",), True
+    ),
+    CognitiveStepSpec(8, "metacognition", MetacognitionConfig, "flocke.cognition.metacognition:Metacognition", "C"),
+    CognitiveStepSpec(9, "consistency", ConsistencyConfig, "flocke.cognition.consistency:Consistency", "C"),
+    CognitiveStepSpec(10, "combined_reward", CombinedRewardConfig, "flocke.cognition.reward:CombinedReward", "C"),
+    CognitiveStepSpec(11, "rstdp", LearningStepConfig, "flocke.cognition.learning:RSTDPLearning", "C", (), True),
+    CognitiveStepSpec(
+        12, "synaptogenesis", SynaptogenesisConfig, "flocke.cognition.synaptogenesis:Synaptogenesis", "C", (), True
+    ),
+    CognitiveStepSpec(13, "hebbian", HebbianConfig, "flocke.cognition.hebbian:HebbianLearning", "C", (), True),
+    CognitiveStepSpec(14, "dream", DreamConfig, "flocke.cognition.dream:DreamMode", "C", ("memory",), True),
+    CognitiveStepSpec(
+        15, "neuromodulation", NeuromodulationConfig, "flocke.cognition.neuromodulation:Neuromodulation", "B"
+    ),
+)
+STEP_NAMES = tuple(s.name for s in COGNITIVE_STEPS)
+# The cognitive steps of B and those only C adds
+COGNITION_B = tuple(s.name for s in COGNITIVE_STEPS if s.preset == "B")
+COGNITION_C = tuple(s.name for s in COGNITIVE_STEPS if s.preset == "C")
+
+# The 15-step cognitive loop's settings: a section per row of `COGNITIVE_STEPS`, in its order, then
+# the PCI probe and the couplings.
+CognitionConfig = dataclasses.make_dataclass(
+    "CognitionConfig",
+    [(s.name, s.config, field(default_factory=s.config)) for s in COGNITIVE_STEPS]
+    + [("pci", PCIConfig, field(default_factory=PCIConfig)),
+       ("couplings", CouplingsConfig, field(default_factory=CouplingsConfig))],
+    frozen=True,
+    namespace={"__doc__": "The 15-step cognitive loop (paper §3.7); each step switched by its section's ``enabled``."},
+)  # fmt: skip
+CognitionConfig.__module__ = __name__
 
 
 # --------------------------------------------------------------------------- brain
@@ -1005,12 +1050,6 @@ class DashboardConfig:
     queue: int = setting(64, ge=0, le=100_000, doc="… and beyond that are answered 503")
     cache_mb: float = setting(64.0, gt=0.0, le=65536.0, doc="MiB of parsed logs and answers the server keeps")
 
-
-# The cognitive steps of B and those only C adds (paper §3.7: "Steps 1–6 and 15 run in every seed
-# and configuration. Steps 7–14 are active only in the full-system (C) configuration").
-COGNITION_B = ("sense", "body_schema", "world_model", "emotions", "memory", "drives", "neuromodulation")
-COGNITION_C = ("workspace", "metacognition", "consistency", "combined_reward", "rstdp", "synaptogenesis",
-               "hebbian", "dream")  # fmt: skip
 
 # Configurations as data (paper §4.2): overrides of the defaults above, by dotted key.
 # A: CPG + reflexes + vestibular; the SNN is present but silent (no input, no reward), no

@@ -18,8 +18,7 @@ from typing import Any
 
 from flocke.config import schema
 from flocke.config.defaults import (
-    COGNITION_B,
-    COGNITION_C,
+    COGNITIVE_STEPS,
     STEERING_MODES,
     BrainConfig,
     ConfigError,
@@ -156,26 +155,19 @@ def check(cfg: RunConfig) -> RunConfig:
 
 
 def _validate_cognition(brain: BrainConfig) -> None:
-    """Dependencies between the cognitive steps and between their sizes (ranges are the schema's)."""
+    """Dependencies between the cognitive steps (`COGNITIVE_STEPS`) and their sizes (ranges are the schema's)."""
     c = brain.cognition
-    on = {name for name in COGNITION_B + COGNITION_C if getattr(c, name).enabled}
-    needs = {
-        "body_schema": "sense",
-        "world_model": "sense",
-        "emotions": "sense",
-        "memory": "sense",
-        "workspace": "sense",
-        "dream": "memory",
-    }
-    for step, required in needs.items():
-        if step in on and required not in on:
-            raise ConfigError(f"brain.cognition.{step} needs brain.cognition.{required}.enabled")
+    on = {s.name for s in COGNITIVE_STEPS if getattr(c, s.name).enabled}
+    for s in COGNITIVE_STEPS:
+        for required in s.needs:
+            if s.name in on and required not in on:
+                raise ConfigError(f"brain.cognition.{s.name} needs brain.cognition.{required}.enabled")
     if "drives" in on and not brain.behavior.enabled:
         raise ConfigError(
             "brain.cognition.drives needs brain.behavior.enabled (it steps the behavior layer); "
             "to run without the behavior layer set brain.cognition.drives.enabled = false as well"
         )
-    network_steps = on & {"workspace", "rstdp", "synaptogenesis", "hebbian", "dream"}
+    network_steps = on & {s.name for s in COGNITIVE_STEPS if s.needs_network}
     if network_steps and not brain.snn.driven:
         raise ConfigError(f"brain.cognition.{sorted(network_steps)[0]} needs a driven network (brain.snn.driven)")
     if c.dream.seq_len > c.memory.episode_ticks:
