@@ -97,10 +97,13 @@ def kill_and_resume(tmp: Path, straight: Path, target: int, resume_kill: int | N
     killed = rc == -signal.SIGKILL
     resume = [sys.executable, "-m", "flocke", "resume", str(out)]
     resumes = 0
+    finished = False
     if killed and resume_kill is not None:
-        start_and_kill(resume, out / "log.flog", reached + resume_kill)
+        # under load the resume may finish before the poller sees its kill step: then it simply ran to the end
+        _, rc_resume = start_and_kill(resume, out / "log.flog", reached + resume_kill)
         resumes += 1
-    if killed:
+        finished = rc_resume == 0
+    if killed and not finished:
         r = subprocess.run(resume, capture_output=True, text=True, env=_env())
         resumes += 1
         if r.returncode != 0:
