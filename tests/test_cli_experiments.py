@@ -30,6 +30,7 @@ BAD = {
     "address without ray": (["--address", "auto"], "--backend ray"),
     "no workers": (["--workers", "0"], "--workers"),
     "unknown backend": (["--backend", "slurm"], "slurm"),
+    "controls without a learner": (["--configs", "A,ppo", "--controls"], "--controls"),
 }
 
 
@@ -83,3 +84,17 @@ def test_ablate_without_a_ray_cluster_exits_2(tmp_path, capsys, monkeypatch):
     out = tmp_path / "o"
     err = _usage_error(capsys, ["ablate", "--backend", "ray", "--address", "auto", "--out", str(out)])
     assert "cannot connect to Ray at auto" in err and not out.exists()
+
+
+def test_ablate_controls_pairs_blind_and_frozen_with_their_condition(tmp_path, capsys):
+    from flocke.experiments.report import write_report
+
+    out = tmp_path / "sweep"
+    argv = ["ablate", "--configs", "A,B", "--seed-list", "7,42", "--terrains", "flat", "--steps", "300"]
+    assert main([*argv, "--controls", "--workers", "2", "--out", str(out)]) == 0
+    names = sorted(p.name.rsplit("-s", 1)[0] for p in out.iterdir() if p.is_dir())
+    assert names == sorted(
+        ["go2-A-flat"] * 2 + ["go2-B-flat"] * 2 + ["go2-B-flat-blind"] * 2 + ["go2-B-flat-frozen"] * 2
+    )
+    md = write_report(out, tmp_path / "report").read_text()
+    assert "## Controls" in md and "B1 / blind vs B1 | scents_found" in md and "B1 / frozen vs B1 | distance_m" in md

@@ -35,7 +35,19 @@ def add_parser(sub, name: str) -> None:
     p.add_argument("--backend", choices=("local", "ray"), default="local", help="local process pool or Ray")
     p.add_argument("--address", help="Ray cluster address (auto, host:port, ray://…); needs --backend ray")
     p.add_argument("--report", type=Path, help="also write the report (report.md, tables, plots) into this directory")
+    p.add_argument(
+        "--controls",
+        action="store_true",
+        help="add the standard controls of every learning configuration (B, C, Bff): blind (smell and sound cut "
+        "at the brain's input) and frozen (every plastic element frozen from step 0); the report pairs each "
+        "with its condition",
+    )
     p.set_defaults(handler=main)
+
+
+# the standard controls (docs/learning.md); the gain-matched A needs B's measured gain per seed: `flocke learn`
+CONTROLS = {"blind": {"brain.blind": True}, "frozen": {"freeze.all": 0}}
+LEARNING_CONFIGS = ("B", "C", "Bff")
 
 
 def _list(value: str | None, flag: str) -> tuple[str, ...] | None:
@@ -81,6 +93,15 @@ def build_sweep(args: argparse.Namespace):
         changes["steps"] = args.steps
     missing = sw.default_configs()[1] if "configs" not in changes and "configs" not in file_data else []
     sweep = dataclasses.replace(base, **changes)
+    if getattr(args, "controls", False):
+        learners = [c for c in sweep.configs if c in LEARNING_CONFIGS]
+        if not learners:
+            raise UsageError(f"--controls needs a learning configuration ({', '.join(LEARNING_CONFIGS)}) in the sweep")
+        taken = {a.name for a in sweep.ablations} & set(CONTROLS)
+        if taken:
+            raise UsageError(f"--controls: the sweep already has an ablation named {sorted(taken)[0]!r}")
+        extra = tuple(sw.Ablation.make(name, ov, learners) for name, ov in CONTROLS.items())
+        sweep = dataclasses.replace(sweep, ablations=sweep.ablations + extra)
     for name, values in (("seed", sweep.seeds), ("steps", (sweep.steps,))):
         for v in values:
             if isinstance(v, int) and not -(2**63) <= v < 2**63:
@@ -127,6 +148,8 @@ def command_line(args: argparse.Namespace, sweep, out: Path) -> str:
     parts += ["--body", ",".join(sweep.bodies), "--configs", ",".join(sweep.configs)]
     parts += ["--terrains", ",".join(sweep.terrains), "--seed-list", ",".join(map(str, sweep.seeds))]
     parts += ["--steps", str(sweep.steps), "--out", str(out), "--backend", args.backend]
+    if getattr(args, "controls", False):
+        parts.append("--controls")
     if args.workers:
         parts += ["--workers", str(args.workers)]
     if args.address:
