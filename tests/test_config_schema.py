@@ -26,7 +26,9 @@ REPO = Path(__file__).resolve().parents[1]
 
 
 def _config_classes() -> list[type]:
-    return [c for c in vars(d).values() if isinstance(c, type) and dataclasses.is_dataclass(c)]
+    return [
+        c for c in vars(d).values() if isinstance(c, type) and dataclasses.is_dataclass(c) and c.__module__ == d.__name__
+    ]
 
 
 # --------------------------------------------------------------------------- every setting is declared

@@ -23,7 +23,6 @@ from flocke.config.defaults import (
     BrainConfig,
     CerebellumConfig,
     CognitionConfig,
-    CognitiveStepSpec,
     CombinedRewardConfig,
     ConfigError,
     ConsistencyConfig,
@@ -78,6 +77,7 @@ from flocke.config.resolution import (
     to_dict,
 )
 from flocke.config.schema import Setting, Spec, setting, settings
+from flocke.config.steps import CognitiveStepSpec
 
 __all__ = [
     "BASELINES",

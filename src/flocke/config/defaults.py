@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from flocke.config.schema import ConfigError, setting
+from flocke.config.steps import CognitiveStepSpec
 
 SEED_MAX = 2**63 - 1  # seeds and step counts are stored as signed 64-bit integers (SQLite, FLOG)
 STEERING_MODES = ("snn_input", "post_cerebellar")
@@ -758,30 +759,6 @@ class CouplingsConfig:
         False, doc="exploration noise × (floor + (1 − floor)·confidence) (needs step 8)"
     )
     confidence_floor: float = setting(0.3, ge=0.0, le=1.0, doc="floor of the confidence factor on exploration noise")
-
-
-@dataclass(frozen=True)
-class CognitiveStepSpec:
-    """One row of the cognitive loop's table (paper §3.7): all that declares a step.
-
-    Attributes:
-        number: its place in the loop (1–15; the network steps between 7 and 8).
-        name: its settings' section, ``brain.cognition.<name>``.
-        config: that section's dataclass.
-        step: ``"module:Class"`` of the step in the cognition layer (the class builds itself
-            from what the loop hands it, ``Step.build``).
-        preset: ``"B"``: on in B and C; ``"C"``: on in C only.
-        needs: the steps it needs switched on.
-        needs_network: it reads or changes the spiking network (needs ``brain.snn.driven``).
-    """
-
-    number: int
-    name: str
-    config: type
-    step: str
-    preset: str
-    needs: tuple[str, ...] = ()
-    needs_network: bool = False
 
 
 # paper §3.7: "Steps 1–6 and 15 run in every seed and configuration. Steps 7–14 are active only in
