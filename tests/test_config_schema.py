@@ -26,9 +26,8 @@ REPO = Path(__file__).resolve().parents[1]
 
 
 def _config_classes() -> list[type]:
-    return [
-        c for c in vars(d).values() if isinstance(c, type) and dataclasses.is_dataclass(c) and c.__module__ == d.__name__
-    ]
+    own = [c for c in vars(d).values() if isinstance(c, type) and c.__module__ == d.__name__]
+    return [c for c in own if dataclasses.is_dataclass(c)]
 
 
 # --------------------------------------------------------------------------- every setting is declared
