@@ -19,6 +19,20 @@ def test_design_is_validated():
         Design(seeds=(1,), steps=100, branch_at=100).validate()
 
 
+def test_the_gain_of_a_window_where_the_cpg_stood_still_does_not_move_the_matched_gain(tmp_path):
+    from flocke.experiments.learning import window_median
+
+    log = flog.FlogWriter(tmp_path / "log.flog", {"t": 1})
+    gains = [1.2, -215.6, 1.1, 1.3, 18.3, 1.2, float("nan"), 1.25]
+    for k, g in enumerate(gains):
+        log.write(flog.TRAINING, k * 5.0, {"step": 1000 * (k + 1), "command_gain": g})
+    log.write(flog.TRAINING, 50.0, {"step": 9000})  # a window without the field
+    log.close()
+    assert window_median(tmp_path, "command_gain", 0, 10_000) == pytest.approx(1.2)  # the mean would be -27
+    assert window_median(tmp_path, "command_gain", 1000, 4000) == pytest.approx(1.1)
+    assert window_median(tmp_path, "command_gain", 20_000, 30_000) is None
+
+
 def test_jobs_form_a_graph_with_pretraining_first():
     js = jobs(Design(seeds=(1, 2), perturbations=("none", "injury")))
     assert len(js) == 2 + 2 * 2 * 2 + 2 * 2

@@ -22,9 +22,11 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import math
 import multiprocessing
 import os
 import shutil
+import statistics
 import time
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import dataclass, field
@@ -137,13 +139,17 @@ def _perturb(design: Design, p: str) -> dict:
     return {**PERTURBATIONS[p], f"perturb.{p}.onset": design.branch_at}
 
 
-def window_mean(run_dir: Path, key: str, start: int, stop: int) -> float | None:
-    """Mean of a training-frame field over frames with start < step <= stop (None if none)."""
+def window_median(run_dir: Path, key: str, start: int, stop: int) -> float | None:
+    """Median of a training-frame field over frames with start < step <= stop (None if none).
+
+    The median, not the mean: a window in which the CPG barely moves (full B standing or
+    sniffing) has a command gain of ±10², ±10³ (a slope over almost no variance).
+    """
     vals = []
     for f in flog.read(run_dir / LOG_FILE, {flog.TRAINING}).of_type(flog.TRAINING):
-        if start < f.get("step", -1) <= stop and isinstance(f.get(key), int | float):
+        if start < f.get("step", -1) <= stop and isinstance(f.get(key), int | float) and math.isfinite(f[key]):
             vals.append(float(f[key]))
-    return sum(vals) / len(vals) if vals else None
+    return float(statistics.median(vals)) if vals else None
 
 
 def job_config(design: Design, job: Job, root: Path) -> RunConfig:
@@ -156,7 +162,7 @@ def job_config(design: Design, job: Job, root: Path) -> RunConfig:
         extra = {**pert, **(frozen if job.arm == "frozen" else {"attribution.credit_steps": design.credit_steps})}
         return brain_config(design, job.row, job.seed, design.steps, extra)
     plastic = root / Job("branch", job.row, job.seed, job.perturbation, "plastic").path
-    gain = window_mean(plastic, "command_gain", design.steps - design.eval_window, design.steps)
+    gain = window_median(plastic, "command_gain", design.steps - design.eval_window, design.steps)
     if gain is None:
         raise ConfigError(f"{plastic} has no command gain over the evaluation window")
     cfg = resolve("A", None, seed=job.seed, steps=design.steps)
