@@ -10,6 +10,7 @@ import pytest
 
 from flocke.config import RSTDPConfig, SNNConfig
 from flocke.neural.network import Population, SpikingNetwork, Wiring
+from flocke.neural.reference import rstdp_dense
 
 DT = 5.0
 
@@ -38,29 +39,6 @@ def _net(wiring, rng, **plasticity) -> SpikingNetwork:
     return SpikingNetwork(cfg, dataclasses.replace(RSTDPConfig(), **plasticity), wiring, rng, DT)
 
 
-def _dense_reference(wiring, w0, spikes, rewards, cfg: RSTDPConfig, n_sub: int) -> np.ndarray:
-    """Traces and e_ij per sub-step, Δw = η·R·e per control step, all synapses every step."""
-    h = DT / n_sub
-    n = max(p.stop for p in wiring.populations)
-    x, y = np.zeros(n), np.zeros(n)
-    e = np.zeros(w0.size)
-    w = w0.astype(np.float64).copy()
-    pre, post = wiring.pre, wiring.post
-    dp, dm, de = math.exp(-h / cfg.tau_plus), math.exp(-h / cfg.tau_minus), math.exp(-h / cfg.tau_e)
-    for step, r in enumerate(rewards):
-        for k in range(n_sub):
-            x *= dp
-            y *= dm
-            e *= de
-            sp = spikes[step][k]
-            e -= cfg.a_minus * y[post] * sp[pre]
-            e += cfg.a_plus * x[pre] * sp[post]
-            x[sp] += 1.0
-            y[sp] += 1.0
-        w += cfg.eta * r * e
-    return w
-
-
 def test_event_driven_rstdp_equals_the_dense_rule():
     rng = np.random.default_rng(1)
     wiring = _wiring(40, 0.5, rng)
@@ -79,14 +57,9 @@ def test_event_driven_rstdp_equals_the_dense_rule():
     for t, i in zip(rec["t_substep"], rec["i"], strict=True):
         spikes[t // n_sub][t % n_sub][i] = True
     assert sum(s.sum() for step in spikes for s in step) > 500  # the test exercises many pairs
-    ref = _dense_reference(
-        dataclasses.replace(wiring, pre=wiring.pre[order], post=wiring.post[order]),
-        w0,
-        spikes,
-        rewards,
-        net.plasticity,
-        n_sub,
-    )
+    pl = net.plasticity
+    ref = rstdp_dense(wiring.pre[order], wiring.post[order], w0, spikes, rewards, pl.tau_plus, pl.tau_minus,
+                      pl.tau_e, pl.a_plus, pl.a_minus, pl.eta, DT, n_sub)  # fmt: skip
     got = net.plastic_weights().astype(np.float64)
     assert np.abs(got - w0).max() > 1e-4  # weights did move
     np.testing.assert_allclose(got, ref, rtol=1e-4, atol=1e-6)

@@ -1,0 +1,115 @@
+"""Plain NumPy references of the neural layer's compiled kernels (Eq. 1–3), for the tests.
+
+* Eq. 1 — `izhikevich_substep`: one refined sub-step of every neuron, the scheme of
+  `flocke.neural.izhikevich.advance` and of the network kernel's neuron pass;
+* Eq. 2 — `rstdp_dense`: traces and e_ij of every synapse at every sub-step, Δw = η·R·e at every
+  control step, no deferral (the rule `flocke.neural.kernels.network_step` computes lazily);
+* Eq. 3 — `forward_prediction`, `climbing_fibre_update`, `cerebellar_state`, `dcn_correction`:
+  the forward model's readout, its LMS update, its state vector and the deep nuclei's
+  correction (`flocke.neural.cerebellum`).
+
+Each is written as array expressions on copies; they are slow and never run in a tick.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from flocke.neural.izhikevich import V_PEAK
+
+
+def _euler(v, u, a, b, current, h):
+    dv = 0.04 * v * v + 5.0 * v + 140.0 - u + current  # Eq. 1
+    return v + h * dv, u + h * (a * (b * v - u))
+
+
+def izhikevich_substep(v, u, a, b, c, d, current, h, n_fine, v_refine, dv_refine):
+    """Eq. 1, one coarse sub-step ``h`` of every neuron, refined to ``n_fine`` micro-steps where
+    v > ``v_refine`` or the coarse step would move v by more than ``dv_refine``.
+
+    Returns (v, u, spikes per neuron in this sub-step).
+    """
+    v, u = np.asarray(v, float).copy(), np.asarray(u, float).copy()
+    a, b, c, d = (np.broadcast_to(np.asarray(x, float), v.shape) for x in (a, b, c, d))
+    current = np.broadcast_to(np.asarray(current, float), v.shape)
+    spikes = np.zeros(v.shape, dtype=np.int64)
+    refine = (v > v_refine) | (np.abs((0.04 * v * v + 5.0 * v + 140.0 - u + current) * h) > dv_refine)
+    coarse = ~refine
+    vn, un = _euler(v[coarse], u[coarse], a[coarse], b[coarse], current[coarse], h)
+    fired = vn >= V_PEAK
+    vn[fired], un[fired] = c[coarse][fired], un[fired] + d[coarse][fired]
+    v[coarse], u[coarse] = vn, un
+    spikes[coarse] += fired
+    idx = np.flatnonzero(refine)
+    vr, ur = v[idx], u[idx]
+    for _ in range(n_fine):
+        vr, ur = _euler(vr, ur, a[idx], b[idx], current[idx], h / n_fine)
+        fired = vr >= V_PEAK
+        vr, ur = np.where(fired, c[idx], vr), np.where(fired, ur + d[idx], ur)
+        spikes[idx] += fired
+    v[idx], u[idx] = vr, ur
+    return v, u, spikes
+
+
+def rstdp_dense(pre, post, w0, spikes, rewards, tau_plus, tau_minus, tau_e, a_plus, a_minus, eta, dt, n_sub):
+    """Eq. 2 without any deferral: the plastic weights after ``len(rewards)`` control steps.
+
+    Args:
+        pre, post: neurons of every plastic synapse.
+        w0: their weights at the start.
+        spikes: per control step, per sub-step, a boolean array of the neurons that spiked.
+        rewards: R(t) applied after each control step.
+        tau_plus, tau_minus, tau_e: trace and eligibility time constants (ms).
+        a_plus, a_minus, eta: STDP amplitudes and learning rate.
+        dt: control step (ms); n_sub: sub-steps per control step.
+
+    Per sub-step the traces x (pre, τ+) and y (post, τ−) and every e_ij decay; a presynaptic
+    spike adds −A−·y_j to e_ij, a postsynaptic spike +A+·x_i, then the traces jump; after each
+    control step w += η·R·e. Weight bounds are not applied (the caller's bounds are wide).
+    """
+    h = dt / n_sub
+    n = int(max(pre.max(initial=0), post.max(initial=0))) + 1
+    x, y = np.zeros(n), np.zeros(n)
+    e = np.zeros(w0.size)
+    w = np.asarray(w0, dtype=np.float64).copy()
+    dp, dm, de = math.exp(-h / tau_plus), math.exp(-h / tau_minus), math.exp(-h / tau_e)
+    for step, r in enumerate(rewards):
+        for k in range(n_sub):
+            x *= dp
+            y *= dm
+            e *= de
+            sp = spikes[step][k][:n]
+            e -= a_minus * y[post] * sp[pre]
+            e += a_plus * x[pre] * sp[post]
+            x[sp] += 1.0
+            y[sp] += 1.0
+        w += eta * r * e
+    return w
+
+
+def forward_prediction(W, m, s):
+    """Eq. 3, the forward model's readout: ŝ = W·[m; s]."""
+    return W @ np.concatenate([m, s])
+
+
+def climbing_fibre_update(W, err, u, alpha):
+    """Eq. 3, the climbing-fibre (LMS) update: W + α·err·uᵀ."""
+    return W + alpha * np.outer(err, u)
+
+
+def cerebellar_state(obs, stand, inv_scale, imu_scale, rate_scale, quat_at=24):
+    """The forward model's state s(t): normalised joint angles, then roll, pitch, roll and pitch rate (scaled)."""
+    n = stand.shape[0]
+    w, x, y, z = obs[quat_at : quat_at + 4]
+    roll = math.asin(float(np.clip(2.0 * (y * z + w * x), -1.0, 1.0)))
+    pitch = math.asin(float(np.clip(-2.0 * (x * z - w * y), -1.0, 1.0)))
+    rates = obs[quat_at + 4 : quat_at + 6]
+    return np.concatenate([(obs[:n] - stand) * inv_scale, [imu_scale * roll, imu_scale * pitch], rate_scale * rates])
+
+
+def dcn_correction(command, predicted, gain, limit, gate):
+    """The deep nuclei's correction gate·clip(gain·(m − ŝ_q), ±limit) and its mean magnitude."""
+    out = gate * np.clip(gain * (command - predicted), -limit, limit)
+    return out, float(np.abs(out).mean())
