@@ -113,3 +113,44 @@ def dcn_correction(command, predicted, gain, limit, gate):
     """The deep nuclei's correction gate·clip(gain·(m − ŝ_q), ±limit) and its mean magnitude."""
     out = gate * np.clip(gain * (command - predicted), -limit, limit)
     return out, float(np.abs(out).mean())
+
+
+def population_code(x, centres, inv_two_sigma2, peak):
+    """Gaussian tuning curves: per channel c (clipped to ±1) and centre μ_j, peak·exp(−(x_c − μ_j)²/(2σ²))."""
+    xc = np.clip(x, -1.0, 1.0)
+    return (peak * np.exp(-((xc[:, None] - centres[None, :]) ** 2) * inv_two_sigma2)).ravel()
+
+
+def push_pull(command, gain, pool):
+    """Per entry j, ``pool`` neurons at gain·max(0, c_j), then ``pool`` at gain·max(0, −c_j)."""
+    pos, neg = gain * np.maximum(0.0, command), gain * np.maximum(0.0, -command)
+    return np.stack([np.repeat(pos[:, None], pool, axis=1), np.repeat(neg[:, None], pool, axis=1)], axis=1).ravel()
+
+
+def filter_pools(counts, pool, hz, alpha, rates):
+    """Pool rates low-passed: r_p ← r_p + α·(Σ counts of pool p · hz − r_p)."""
+    n = counts[: rates.size * pool].reshape(rates.size, pool).sum(axis=1)
+    return rates + alpha * (n * hz - rates)
+
+
+def push_minus_pull(rates, scale):
+    """The actor's decoding: clip((r_push − r_pull)/scale, ±1) per joint."""
+    return np.clip((rates[0::2] - rates[1::2]) / scale, -1.0, 1.0)
+
+
+def td_step(r, prev_r, w, b, value, reward, gamma, lr, started):
+    """The critic's TD(0) step on the linear readout V = w·r + b (normalised by 1 + ‖r_prev‖²).
+
+    Returns (δ, b, V(t), w, prev_r): δ = reward + γ·V(t) − V(t−1) with V(t) by the old weights;
+    then w += lr·δ·r_prev/(1 + ‖r_prev‖²), b += lr·δ, and V(t) by the new ones.
+    """
+    v = b + w @ r
+    delta = 0.0
+    w = w.copy()
+    if started:
+        delta = reward + gamma * v - value
+        step = lr * delta
+        w = w + (step / (1.0 + prev_r @ prev_r)) * prev_r
+        b = b + step
+        v = b + w @ r
+    return delta, b, v, w, r.copy()
