@@ -137,3 +137,74 @@ def test_dream_stdp(seed, n, density, pair):
     K.dream_stdp(spikers, counts, x_pre, y_post, ptr, col, proj, w, w_lo, w_hi, in_ptr, in_pre, ltp, 0.02, 0.03, pair)
     for got, want in zip((w, ltp, x_pre, y_post), ref, strict=True):
         np.testing.assert_allclose(got, want, **CLOSE)
+
+
+@settings(max_examples=60, deadline=None)
+@given(SEEDS)
+def test_sense_and_memory_context(seed):
+    from flocke.cognition.memory import _context
+    from flocke.cognition.sense import _fill
+
+    rng = np.random.default_rng(seed)
+    obs, contact = rng.normal(0, 1, 35), rng.normal(0, 1, 4)
+    args = (obs, contact, 0.1, -0.2, 0.9, 0.3, 1 / 1.5, 0.4, 0.6, 0.2)
+    out = np.zeros(16)
+    _fill(*args, out)
+    np.testing.assert_allclose(out, R.sense(*args), **CLOSE)
+    s, key_sum = rng.normal(0, 1, 16), rng.normal(0, 1, 12)
+    key_ref, sum_ref = R.memory_context(s, 0.1, 0.2, 0.3, 0.4, key_sum)
+    key = np.zeros(12)
+    _context(s, 0.1, 0.2, 0.3, 0.4, key, key_sum)
+    np.testing.assert_allclose(key, key_ref, **CLOSE)
+    np.testing.assert_allclose(key_sum, sum_ref, **CLOSE)
+
+
+@settings(max_examples=80, deadline=None)
+@given(SEEDS, st.booleans(), st.integers(-1, 4), st.integers(0, 4))
+def test_workspace_kernels(seed, started, incumbent, winner):
+    from flocke.cognition import workspace as ws
+
+    rng = np.random.default_rng(seed)
+    s, s_mean = rng.normal(0, 1, 16), rng.normal(0, 1, 16)
+    action, action_prev = rng.normal(0, 1, 12), rng.normal(0, 1, 12)
+    predicted, error, err_ms = rng.normal(0, 1, 16), rng.normal(0, 1, 16), rng.uniform(0.1, 1, 16)
+    raw_ref, mean_ref, ms_ref = R.workspace_raw_salience(s, s_mean, 0.1, action, action_prev, predicted, error,
+                                                         err_ms, 0.05)  # fmt: skip
+    raw = np.zeros(5)
+    ws._raw_salience(s, s_mean, 0.1, action, action_prev, predicted, error, err_ms, 0.05, raw)
+    np.testing.assert_allclose(raw[:4], raw_ref, **CLOSE)
+    np.testing.assert_allclose(s_mean, mean_ref, **CLOSE)
+    np.testing.assert_allclose(err_ms, ms_ref, **CLOSE)
+    modulation, mods = rng.normal(0, 0.5, (5, 4)), rng.uniform(0, 1, 4)
+    gains = np.zeros(5)
+    ws._gains(modulation, mods, 1.2, 0.7, gains)
+    np.testing.assert_allclose(gains, R.workspace_gains(modulation, mods, 1.2, 0.7), **CLOSE)
+    raw5, mean, var = rng.uniform(0, 3, 5), rng.normal(0, 1, 5), rng.uniform(0.1, 2, 5)
+    want = R.workspace_compete(raw5, mean, var, 0.01, started, gains, incumbent, 0.5)
+    score = np.zeros(5)
+    assert ws._compete(raw5, mean, var, 0.01, started, gains, incumbent, 0.5, score) == want[0]
+    for got, ref in zip((score, mean, var), want[1:], strict=True):
+        np.testing.assert_allclose(got, ref, **CLOSE)
+    motor_index, recalled = rng.choice(12, 8, replace=False), rng.normal(0, 2, 8)
+    out = np.zeros(8)
+    ws._content(winner, s, action, motor_index, predicted, error, err_ms, recalled, out)
+    np.testing.assert_allclose(out, R.workspace_content(winner, s, action, motor_index, predicted, error, err_ms,
+                                                        recalled), **CLOSE)  # fmt: skip
+
+
+@settings(max_examples=60, deadline=None)
+@given(SEEDS, st.integers(1, 24))
+def test_behavior_kernels(seed, n):
+    from flocke.behavior import executor, layer
+    from flocke.behavior import reference as B
+
+    rng = np.random.default_rng(seed)
+    torque, weight = rng.normal(0, 20, n), rng.uniform(0, 0.01, n)
+    assert abs(layer._effort(torque, weight) - B.effort(torque, weight)) <= 1e-12
+    x, target = rng.normal(0, 1, n), rng.normal(0, 1, n)
+    want = B.ramp(x, target, 0.2)
+    executor._ramp(x, target, 0.2)
+    np.testing.assert_allclose(x, want, **CLOSE)
+    offset, pattern, out = rng.normal(0, 1, n), rng.normal(0, 1, n), np.zeros(n)
+    executor._compose(out, offset, pattern, 0.7)
+    np.testing.assert_allclose(out, B.compose(offset, pattern, 0.7), **CLOSE)

@@ -82,3 +82,31 @@ def test_dcn_correction(seed, n, gate):
     want, want_mean = R.dcn_correction(m, pred, 0.8, 0.3, gate)
     np.testing.assert_allclose(out, want, **CLOSE)
     assert math.isclose(mean, want_mean, rel_tol=1e-12, abs_tol=1e-15)
+
+
+@settings(max_examples=60, deadline=None)
+@given(SEEDS, st.integers(0, 8), st.booleans(), st.booleans())
+def test_channels_and_the_networks_input_current(seed, n_extra, with_cb, efference):
+    from flocke.neural import encoding
+
+    rng = np.random.default_rng(seed)
+    obs = rng.normal(0, 1, 35)
+    q = rng.normal(0, 1, 4)
+    obs[24:28] = q / np.linalg.norm(q)
+    phase, extra = rng.uniform(0, 2 * np.pi, 4), rng.normal(0, 1, n_extra)
+    stand, inv_scale = rng.normal(0, 0.5, 12), rng.uniform(0.5, 3, 12)
+    x = np.zeros(42 + n_extra)
+    encoding._channels(obs, phase, extra, stand, inv_scale, 0.3, 1 / 1.5, x)
+    np.testing.assert_allclose(x, R.channels(obs, phase, extra, stand, inv_scale, 0.3, 1 / 1.5), **CLOSE)
+    centres = np.linspace(-1, 1, 5)
+    m_cpg = rng.normal(0, 1, 12)
+    predicted = rng.normal(0, 1, 12) if with_cb else np.zeros(0)
+    command = rng.normal(0, 1, 12) if with_cb else np.zeros(0)
+    sizes = {"sensory": x.size * 5, "actor": 2 * 12 * 3, "purkinje": 2 * 12 * 2, "dcn": 2 * 12 * 2}
+    starts = np.cumsum([0, *sizes.values()])
+    n = int(starts[-1]) + 7
+    args = (x, centres, 12.5, 20.0, int(starts[0]), m_cpg, 15.0 if efference else 0.0, int(starts[1]), 3,
+            int(starts[2]), 2, 1.5, predicted, int(starts[3]), 2, 0.5, command, 6.0)  # fmt: skip
+    drive = rng.normal(0, 1, n)  # overwritten whole
+    encoding.assemble_drive(drive, *args)
+    np.testing.assert_allclose(drive, R.assemble_drive(n, *args), **CLOSE)

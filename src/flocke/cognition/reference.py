@@ -109,3 +109,59 @@ def dream_stdp(spikers, counts, x_pre, y_post, ptr, col, proj, w, w_lo, w_hi, in
     x_new[spikers] += counts[spikers]
     y_new[spikers] += counts[spikers]
     return w, ltp, x_new, y_new
+
+
+def sense(obs, contact, roll, pitch, upright, h0, v_inv, v_forward, smell, sound, n_joints=12):
+    """Step 1's s(t): 2·roll, 2·pitch, 2·upright − 1, height, v_forward/v_max, yaw rate/4, smell,
+    sound, lateral and vertical velocity/v_max, roll and pitch rate/4, the four foot contacts."""
+    q = 2 * n_joints  # the trunk's quaternion in the observation; angular velocity, height, velocity follow
+    return np.array([2.0 * roll, 2.0 * pitch, 2.0 * upright - 1.0, (obs[q + 7] - h0) / (0.5 * h0), v_forward * v_inv,
+                     obs[q + 6] * 0.25, smell, sound, obs[q + 9] * v_inv, obs[q + 10] * v_inv, obs[q + 4] * 0.25,
+                     obs[q + 5] * 0.25, *(np.asarray(contact[:4]) > 0.0).astype(float)])  # fmt: skip
+
+
+def memory_context(s, survival, exploration, comfort, social, key_sum):
+    """Step 5's context key [s(t)[0:8], the four drives], and the key sum grown by it."""
+    key = np.concatenate([s[:8], [survival, exploration, comfort, social]])
+    return key, key_sum + key
+
+
+def workspace_raw_salience(s, s_mean, a_novelty, action, action_prev, predicted, error, err_ms, a_err):
+    """Step 7: (raw saliences of the sensory, motor, predictive and error modules, new sense mean,
+    new error power): Σ|s − s̄| over the 8 content channels, Σ|a − a_prev|, Σ|ŝ − s|, Σ|err|."""
+    raw = np.array([np.abs(s[:8] - s_mean[:8]).sum(), np.abs(action - action_prev).sum(),
+                    np.abs(predicted - s).sum(), np.abs(error).sum()])  # fmt: skip
+    s_mean = s_mean.copy()
+    s_mean[:8] += a_novelty * (s[:8] - s_mean[:8])
+    err_ms = err_ms.copy()
+    err_ms[:8] += a_err * (error[:8] ** 2 - err_ms[:8])
+    return raw, s_mean, err_ms
+
+
+def workspace_gains(modulation, mods, attention, confidence):
+    """Step 7's module gains 1 + M·m, × attention on sensory, × confidence on predictive,
+    × attention·(2 − confidence) on error."""
+    g = 1.0 + modulation @ mods
+    g[0] *= attention
+    g[2] *= confidence
+    g[3] *= attention * (2.0 - confidence)
+    return g
+
+
+def workspace_compete(raw, mean, var, a_base, started, gains, incumbent, hysteresis):
+    """Step 7's competition: (winner, scores, new mean, new var) of z-scored log-saliences × gains,
+    the incumbent given ``hysteresis``; the running statistics start at the first log-salience."""
+    lv = np.log(raw + 1e-3)
+    mean, var = (lv.copy(), np.ones_like(lv)) if not started else (mean.copy(), var.copy())
+    d = lv - mean
+    z = d / np.sqrt(var + 1e-18)
+    score = z * gains
+    score[incumbent] += hysteresis if 0 <= incumbent < score.size else 0.0
+    return int(np.argmax(score)), score, mean + a_base * d, var + a_base * (d * d - var)
+
+
+def workspace_content(winner, s, action, motor_index, predicted, error, err_ms, recalled, n=8):
+    """Step 7: the winner's content channels (sense, motor, prediction, normalised error or the recalled
+    episode), clipped to [−1, 1]."""
+    v = [s[:n], action[motor_index[:n]], predicted[:n], error[:n] / np.sqrt(err_ms[:n]), recalled[:n]][winner]
+    return np.clip(v, -1.0, 1.0)

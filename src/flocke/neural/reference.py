@@ -154,3 +154,45 @@ def td_step(r, prev_r, w, b, value, reward, gamma, lr, started):
         b = b + step
         v = b + w @ r
     return delta, b, v, w, r.copy()
+
+
+def channels(obs, phase, extra, stand, inv_scale, h0, v_inv, joint_vel_scale=10.0, ang_vel_scale=4.0):
+    """The sensory channel vector (`flocke.neural.encoding.PROPRIO_CHANNELS`, then the extra senses):
+    normalised joint angles and velocities, 2·roll, 2·pitch, 2·upright − 1, angular velocity,
+    height, linear velocity, sin and cos of each leg's phase."""
+    n = stand.size
+    w, qx, qy, qz = obs[2 * n : 2 * n + 4]
+    gx, gy = 2.0 * (qx * qz - w * qy), 2.0 * (qy * qz + w * qx)
+    gz = 1.0 - 2.0 * (qx * qx + qy * qy)
+    tilt = [2.0 * math.asin(float(np.clip(gy, -1, 1))), 2.0 * math.asin(float(np.clip(-gx, -1, 1))),
+            2.0 * float(np.clip(gz, 0, 1)) - 1.0]  # fmt: skip
+    ang = obs[2 * n + 4 : 2 * n + 7] * (1.0 / ang_vel_scale)
+    height = (obs[2 * n + 7] - h0) / (0.5 * h0)
+    lin = obs[2 * n + 8 : 2 * n + 11] * v_inv
+    legs = np.stack([np.sin(phase), np.cos(phase)], axis=1).ravel()
+    return np.concatenate([(obs[:n] - stand) * inv_scale, obs[n : 2 * n] * (1.0 / joint_vel_scale), tilt, ang,
+                           [height], lin, legs, extra])  # fmt: skip
+
+
+def assemble_drive(n, x, centres, inv_two_sigma2, peak, sensory, m_cpg, efference_gain, actor, actor_pool,
+                   purkinje, purkinje_pool, purkinje_tonic, predicted, dcn, dcn_pool, dcn_tonic, command,
+                   cerebellar_gain):  # fmt: skip
+    """The network's input current of one tick (``n`` neurons): sensory population code, the CPG's
+    efference copy on the motor pools, tonic + prediction on the Purkinje pools, tonic + command on
+    the nuclei (push-pull each)."""
+    drive = np.zeros(n)
+    code = population_code(x, centres, inv_two_sigma2, peak)
+    drive[sensory : sensory + code.size] = code
+    if efference_gain != 0.0:
+        pp = push_pull(m_cpg, efference_gain, actor_pool)
+        drive[actor : actor + pp.size] += pp
+    k = m_cpg.size
+    drive[purkinje : purkinje + 2 * k * purkinje_pool] = purkinje_tonic
+    drive[dcn : dcn + 2 * k * dcn_pool] = dcn_tonic
+    if predicted.size:
+        pp = push_pull(predicted, cerebellar_gain, purkinje_pool)
+        drive[purkinje : purkinje + pp.size] += pp
+    if command.size:
+        pp = push_pull(command, cerebellar_gain, dcn_pool)
+        drive[dcn : dcn + pp.size] += pp
+    return drive
