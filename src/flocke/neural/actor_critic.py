@@ -32,8 +32,8 @@ def _push_minus_pull(rates, scale, out):
 
 @numba.njit(cache=True)
 def _td_step(r, prev_r, w, b, value, reward, gamma, lr, started):
-    """δ = reward + γ·V(t) − V(t−1) with V = w·r + b (``reward`` has R̄ subtracted by the caller)."""
-    """One TD(0) step of the linear readout; returns (δ, b, V(t)) and updates w, prev_r in place."""
+    """One TD(0) step of the linear readout: δ = reward + γ·V(t) − V(t−1) with V = w·r + b (``reward``
+    has R̄ subtracted by the caller); returns (δ, b, V(t)) and updates w, prev_r in place."""
     v = b
     for k in range(r.shape[0]):
         v += w[k] * r[k]
