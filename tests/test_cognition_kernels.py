@@ -149,7 +149,7 @@ def test_sense_and_memory_context(seed):
     obs, contact = rng.normal(0, 1, 35), rng.normal(0, 1, 4)
     args = (obs, contact, 0.1, -0.2, 0.9, 0.3, 1 / 1.5, 0.4, 0.6, 0.2)
     out = np.zeros(16)
-    _fill(*args, out)
+    _fill(*args, 28, 31, 32, out)
     np.testing.assert_allclose(out, R.sense(*args), **CLOSE)
     s, key_sum = rng.normal(0, 1, 16), rng.normal(0, 1, 12)
     key_ref, sum_ref = R.memory_context(s, 0.1, 0.2, 0.3, 0.4, key_sum)

@@ -68,7 +68,7 @@ def test_cerebellar_state(seed):
     obs[24:28] = q / np.linalg.norm(q)
     stand, inv_scale = rng.normal(0, 0.5, 12), rng.uniform(0.5, 3, 12)
     out = np.zeros(16)
-    cb._state(obs, stand, inv_scale, 2.0, 0.3, out)
+    cb._state(obs, stand, inv_scale, 2.0, 0.3, 24, out)
     np.testing.assert_allclose(out, R.cerebellar_state(obs, stand, inv_scale, 2.0, 0.3), **CLOSE)
 
 

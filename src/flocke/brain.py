@@ -33,8 +33,8 @@ import numpy as np
 from flocke.attribution import Attribution
 from flocke.behavior import BehaviorLayer
 from flocke.behavior.steering import SNN_INPUT
-from flocke.body.env import OBS
 from flocke.body.morphology import JOINT_ROLES, Morphology
+from flocke.body.observation import ObservationLayout
 from flocke.body.sensory import SensoryObservation
 from flocke.cognition.loop import CognitiveLoop, wanted
 from flocke.cognition.state import CognitiveState
@@ -72,6 +72,7 @@ class Brain:
         """
         self.cfg = cfg
         self.dt = dt
+        self.layout = ObservationLayout(morphology.n_joints)
         self._stand = morphology.standing_pose.copy()
         self._inv_scale = 1.0 / morphology.action_scale
         streams = np.random.SeedSequence(seed, spawn_key=(1,)).spawn(len(RNG_STREAMS))
@@ -98,12 +99,13 @@ class Brain:
             Cerebellum(cfg.cerebellum, self._stand, morphology.action_scale) if cfg.cerebellum.enabled else None
         )
         self.behavior = "walk"
-        self.m_cpg = np.zeros(12)
+        nj = morphology.n_joints
+        self.m_cpg = np.zeros(nj)
         self._noise: np.ndarray | None = None  # babbling noise of this tick
-        self.m_pre = np.zeros(12)  # pre-cerebellar command
-        self.m_desc = np.zeros(12)  # descending command after Δm_CB (the cerebellum's efference copy)
-        self.m_out = np.zeros(12)  # final descending command (before the spinal reflexes)
-        self.action = np.zeros(12)
+        self.m_pre = np.zeros(nj)  # pre-cerebellar command
+        self.m_desc = np.zeros(nj)  # descending command after Δm_CB (the cerebellum's efference copy)
+        self.m_out = np.zeros(nj)  # final descending command (before the spinal reflexes)
+        self.action = np.zeros(nj)
         self._sum_w = 0.0
         self._n = 0
         self.cognition = (
@@ -167,7 +169,7 @@ class Brain:
             return None
         k = 0
         if self._senses_world:
-            x[: SensoryObservation.size] = obs[OBS.sensory]
+            x[: SensoryObservation.size] = obs[self.layout.sensory]
             k = SensoryObservation.size
         if self._steer_sense:
             x[k] = self.behavior_layer.steering.signal
@@ -186,8 +188,8 @@ class Brain:
         cb = self.cerebellum
         if cb is not None:
             cb.learn(obs)  # before anything else in the tick (paper §3.4, Issue #71)
-        q_n = (obs[OBS.joint_pos] - self._stand) * self._inv_scale
-        self.vestibular.sense(obs[OBS.orientation])
+        q_n = (obs[self.layout.joint_pos] - self._stand) * self._inv_scale
+        self.vestibular.sense(obs[self.layout.orientation])
         self.gate.update(info["v_forward"])
         bl = self.behavior_layer
         babbling = self.babbling.active()
@@ -221,7 +223,7 @@ class Brain:
         if self.has_actor:
             self.attribution.add(self.m_cpg, m_actor, m, self.gate.w)
         reflex = self.reflexes.step(m, q_n, info["joint_torque"], self.cpg.swing)
-        righting = self.vestibular.righting(obs[OBS.angular_velocity])
+        righting = self.vestibular.righting(obs[self.layout.angular_velocity])
         np.clip(m + reflex + righting, -1.0, 1.0, out=self.action)
         if bl is not None:
             self.behavior = bl.planner.behavior
@@ -246,7 +248,7 @@ class Brain:
     def _deafferent(self, obs: np.ndarray, info: dict) -> tuple[np.ndarray, dict]:
         """Copies of ``obs`` and ``info`` with the sensory world's block and percepts silenced."""
         obs = obs.copy()
-        obs[OBS.sensory] = 0.0
+        obs[self.layout.sensory] = 0.0
         info = {**info, **BLIND_PERCEPTS}
         return obs, info
 

@@ -14,38 +14,20 @@ import mujoco
 import numba
 import numpy as np
 
+from flocke.body.observation import N_JOINTS, ObservationLayout
 from flocke.body.registry import make_morphology
 from flocke.body.sensory import SensoryObservation, SensoryWorld
 from flocke.body.terrain import Terrain, height_at, make_terrain, relief, set_relief
 from flocke.body.world import SPAWN_CLEARANCE, World, compose
 from flocke.config import SensoryConfig
 
-N_JOINTS = 12
 SENSORY_SPAWN_KEY = 7  # spawn key of the sensory world's seed sequence (kept apart from the joint noise)
 UPRIGHT_FALLEN = 0.3  # uprightness below which the body is fallen (paper §3.5, §4.4)
 UPRIGHT_STANDING = 0.7  # uprightness above which the body counts as standing
 COLLAPSED_HEIGHT = 0.4  # trunk height below this fraction of the standing height = fallen
 
 
-class ObservationLayout:
-    """Slices of the observation vector (the same vector the brain and PPO receive).
-
-    With the sensory world on, the block `SensoryObservation` (6 numbers: smell strength,
-    sin/cos of the scent's bearing, sound intensity, sin/cos of the sound's bearing)
-    follows at ``sensory``; ``size`` is the length without it.
-    """
-
-    joint_pos = slice(0, 12)
-    joint_vel = slice(12, 24)
-    orientation = slice(24, 28)  # trunk quaternion (w, x, y, z), world frame
-    angular_velocity = slice(28, 31)  # trunk frame, rad/s
-    height = 31  # trunk height above the ground below it, m
-    linear_velocity = slice(32, 35)  # trunk frame, m/s
-    size = 35
-    sensory = slice(35, 35 + SensoryObservation.size)  # only with the sensory world
-
-
-OBS = ObservationLayout()
+OBS = ObservationLayout(N_JOINTS)  # the layout of the 12-joint quadrupeds (Go2, Bommel)
 
 
 def uprightness(quat: np.ndarray) -> float:
@@ -79,12 +61,12 @@ def _observe(qpos, qvel, xmat, qj, vj, ground, out):
         out[i] = qpos[qj[i]]
         out[n + i] = qvel[vj[i]]
     for i in range(4):
-        out[24 + i] = qpos[3 + i]
+        out[2 * n + i] = qpos[3 + i]
     for i in range(3):
-        out[28 + i] = qvel[3 + i]
-    out[31] = qpos[2] - ground
+        out[2 * n + 4 + i] = qvel[3 + i]
+    out[2 * n + 7] = qpos[2] - ground
     for j in range(3):  # world linear velocity rotated into the trunk frame: Rᵀ v
-        out[32 + j] = xmat[j] * qvel[0] + xmat[3 + j] * qvel[1] + xmat[6 + j] * qvel[2]
+        out[2 * n + 8 + j] = xmat[j] * qvel[0] + xmat[3 + j] * qvel[1] + xmat[6 + j] * qvel[2]
 
 
 def _set_integration_state(model: mujoco.MjModel, data: mujoco.MjData, state: np.ndarray) -> None:
@@ -184,20 +166,22 @@ class QuadrupedEnv(gym.Env):
             sensory = SensoryConfig(enabled=True)
         on = isinstance(sensory, SensoryConfig) and sensory.enabled
         self.sensory = SensoryWorld(sensory, self.dt) if on else None
-        n_obs = OBS.size + (SensoryObservation.size if self.sensory is not None else 0)
+        nj = m.n_joints
+        self.layout = ObservationLayout(nj)
+        n_obs = self.layout.size + (SensoryObservation.size if self.sensory is not None else 0)
         self.observation_space = gym.spaces.Box(-np.inf, np.inf, (n_obs,), np.float32)
-        self.action_space = gym.spaces.Box(-1.0, 1.0, (N_JOINTS,), np.float32)
+        self.action_space = gym.spaces.Box(-1.0, 1.0, (nj,), np.float32)
         self.render_mode, self._width, self._height = render_mode, width, height
         self._renderer = None
         self._qj, self._vj = self.world.qpos_joints, self.world.qvel_joints
         self._stand, self._scale = m.standing_pose.copy(), m.action_scale.copy()
         self._lo, self._hi = m.joint_low + 1e-3, m.joint_high - 1e-3
         self._kp, self._kd, self._tau_max = m.kp.copy(), m.kd.copy(), m.torque_limit.copy()
-        self.torque_scale = np.ones(N_JOINTS)  # per joint motor strength (an injury lowers it)
+        self.torque_scale = np.ones(nj)  # per joint motor strength (an injury lowers it)
         self._touch = self.world.touch_adr
         self._obs = np.zeros(n_obs)
-        self._target = np.zeros(N_JOINTS)
-        self._tau = np.zeros(N_JOINTS)
+        self._target = np.zeros(nj)
+        self._tau = np.zeros(nj)
         self._fallen_steps = 0
         self._upright = 1.0
         self._contact = np.zeros(4)
@@ -212,7 +196,7 @@ class QuadrupedEnv(gym.Env):
             self._set_terrain_seed(seed if seed is not None else self.world.terrain.seed)
         d = self.data
         mujoco.mj_resetData(self.model, d)
-        noise = self.np_random.uniform(-self.init_noise, self.init_noise, N_JOINTS)
+        noise = self.np_random.uniform(-self.init_noise, self.init_noise, self.morphology.n_joints)
         self._place_standing(0.0, 0.0, 0.0, noise)
         if self.sensory is not None:
             ss = (
@@ -294,7 +278,8 @@ class QuadrupedEnv(gym.Env):
             self.sensory.step(float(d.qpos[0]), float(d.qpos[1]), yaw)
         obs = self._observe()
         up = self._upright
-        fallen = up < UPRIGHT_FALLEN or self._obs[31] < COLLAPSED_HEIGHT * self.morphology.standing_height
+        collapsed = self._obs[self.layout.height] < COLLAPSED_HEIGHT * self.morphology.standing_height
+        fallen = up < UPRIGHT_FALLEN or collapsed
         self._fallen_steps = self._fallen_steps + 1 if fallen else 0
         was_reset = False
         if self.auto_reset_steps and self._fallen_steps >= self.auto_reset_steps:
@@ -308,7 +293,7 @@ class QuadrupedEnv(gym.Env):
     def _auto_reset(self) -> None:
         d = self.data
         yaw = heading(d.qpos[3:7])
-        self._place_standing(float(d.qpos[0]), float(d.qpos[1]), yaw, np.zeros(N_JOINTS))
+        self._place_standing(float(d.qpos[0]), float(d.qpos[1]), yaw, np.zeros(self.morphology.n_joints))
         self._fallen_steps = 0
         self.resets += 1
 
@@ -332,8 +317,8 @@ class QuadrupedEnv(gym.Env):
         # the free joint's angular velocity qvel[3:6] is already in the trunk frame
         _observe(d.qpos, d.qvel, d.xmat[self.world.trunk_id], self._qj, self._vj, ground, o)
         if self.sensory is not None:
-            self.sensory.write_observation(o, OBS.size)
-        self._upright = uprightness(o[24:28])
+            self.sensory.write_observation(o, self.layout.size)
+        self._upright = uprightness(o[self.layout.orientation])
         return o.astype(np.float32)
 
     def _info(self, fallen: bool, was_reset: bool, v_fwd: float = 0.0, yaw: float | None = None) -> dict:
@@ -394,7 +379,7 @@ class QuadrupedEnv(gym.Env):
         if self.sensory is not None:
             q = self.data.qpos
             self.sensory.load_state_dict(state["sensory"], float(q[0]), float(q[1]), heading(q[3:7]))
-            self.sensory.write_observation(self._obs, OBS.size)
+            self.sensory.write_observation(self._obs, self.layout.size)
 
     # ---------------------------------------------------------------- render
     def render(self):

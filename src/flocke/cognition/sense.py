@@ -13,25 +13,27 @@ from __future__ import annotations
 
 import numba
 
-from flocke.body.env import OBS
+from flocke.body.observation import ObservationLayout
 from flocke.cognition.pipeline import Step, StepContext
 from flocke.cognition.state import CognitiveState
 
 
 @numba.njit(cache=True)
-def _fill(obs, contact, roll, pitch, upright, h0, v_inv, v_forward, smell, sound, out):
+def _fill(obs, contact, roll, pitch, upright, h0, v_inv, v_forward, smell, sound, w_at, h_at, v_at, out):
+    """s(t) from the observation (angular velocity at ``w_at``, height at ``h_at``, linear velocity at
+    ``v_at``), the vestibular estimate, the percepts and the four foot contacts."""
     out[0] = 2.0 * roll
     out[1] = 2.0 * pitch
     out[2] = 2.0 * upright - 1.0
-    out[3] = (obs[31] - h0) / (0.5 * h0)
+    out[3] = (obs[h_at] - h0) / (0.5 * h0)
     out[4] = v_forward * v_inv
-    out[5] = obs[30] * 0.25
+    out[5] = obs[w_at + 2] * 0.25
     out[6] = smell
     out[7] = sound
-    out[8] = obs[33] * v_inv
-    out[9] = obs[34] * v_inv
-    out[10] = obs[28] * 0.25
-    out[11] = obs[29] * 0.25
+    out[8] = obs[v_at + 1] * v_inv
+    out[9] = obs[v_at + 2] * v_inv
+    out[10] = obs[w_at] * 0.25
+    out[11] = obs[w_at + 1] * 0.25
     for k in range(4):
         out[12 + k] = 1.0 if contact[k] > 0.0 else 0.0
 
@@ -42,15 +44,18 @@ class Sense(Step):
     @classmethod
     def build(cls, ctx: StepContext) -> Sense:
         """Step 1, sense, for this brain (`Step.build`)."""
-        return cls(ctx.vestibular, ctx.morphology.standing_height, ctx.morphology.v_max)
+        m = ctx.morphology
+        return cls(ctx.vestibular, m.standing_height, m.v_max, ObservationLayout(m.n_joints))
 
-    def __init__(self, vestibular, standing_height: float, v_max: float):
+    def __init__(self, vestibular, standing_height: float, v_max: float, layout: ObservationLayout | None = None):
         """Args:
         vestibular: the brain's vestibular system (uprightness, roll, pitch of this tick).
         standing_height: the body's standing trunk height (m).
         v_max: the body's maximum forward speed (m/s).
+        layout: the observation's layout (default: the 12-joint quadrupeds').
         """
-        assert OBS.height == 31 and OBS.angular_velocity.start == 28 and OBS.linear_velocity.start == 32
+        lay = layout or ObservationLayout()
+        self._at = (lay.angular_velocity.start, lay.height, lay.linear_velocity.start)
         self.vestibular = vestibular
         self.h0, self.v_inv = standing_height, 1.0 / v_max
 
@@ -67,5 +72,5 @@ class Sense(Step):
         contact = info["foot_contact"]
         _fill(
             state.obs, contact, vest.roll, vest.pitch, vest.upright, self.h0, self.v_inv, v, state.smell, state.sound,
-            state.s,
+            *self._at, state.s,
         )  # fmt: skip

@@ -28,9 +28,8 @@ import math
 import numba
 import numpy as np
 
+from flocke.body.observation import ObservationLayout
 from flocke.config import CerebellumConfig
-
-OBS_QUAT = 24  # the trunk quaternion (w, x, y, z) in the observation (`flocke.body.env.ObservationLayout`)
 
 
 @numba.njit(cache=True)
@@ -56,16 +55,17 @@ def _lms(W, err, u, alpha):
 
 
 @numba.njit(cache=True)
-def _state(obs, stand, inv_scale, imu_scale, rate_scale, out):
-    """s(t): 12 normalised joint angles, then roll, pitch, roll rate, pitch rate (scaled)."""
+def _state(obs, stand, inv_scale, imu_scale, rate_scale, quat, out):
+    """s(t): the normalised joint angles, then roll, pitch, roll rate, pitch rate (scaled); the trunk
+    quaternion starts at ``quat`` in the observation, its angular velocity right after it."""
     n = stand.shape[0]
     for j in range(n):
         out[j] = (obs[j] - stand[j]) * inv_scale[j]
-    w, x, y, z = obs[24], obs[25], obs[26], obs[27]  # as vestibular.tilt
+    w, x, y, z = obs[quat], obs[quat + 1], obs[quat + 2], obs[quat + 3]  # as vestibular.tilt
     out[n] = imu_scale * math.asin(max(-1.0, min(1.0, 2.0 * (y * z + w * x))))
     out[n + 1] = imu_scale * math.asin(max(-1.0, min(1.0, -2.0 * (x * z - w * y))))
-    out[n + 2] = rate_scale * obs[28]
-    out[n + 3] = rate_scale * obs[29]
+    out[n + 2] = rate_scale * obs[quat + 4]
+    out[n + 3] = rate_scale * obs[quat + 5]
 
 
 @numba.njit(cache=True)
@@ -231,6 +231,7 @@ class Cerebellum:
         """
         self.cfg = cfg
         self.n_joints = n = standing_pose.shape[0]
+        self._quat = ObservationLayout(n).orientation.start
         self.fm = ForwardModel(n + 4, n, cfg.threshold, cfg.learning_rate)
         # prior before any climbing-fibre pulse: the joints reach what they are commanded and
         # the trunk keeps its tilt (ŝ_q = m, ŝ_imu = s_imu), so the nuclei correct nothing until the
@@ -257,7 +258,7 @@ class Cerebellum:
 
     def sense(self, obs: np.ndarray) -> np.ndarray:
         """s(t): normalised joint angles and the 4 IMU channels."""
-        _state(obs, self._stand, self._inv_scale, self.cfg.imu_scale, self.cfg.rate_scale, self.state)
+        _state(obs, self._stand, self._inv_scale, self.cfg.imu_scale, self.cfg.rate_scale, self._quat, self.state)
         return self.state
 
     def learn(self, obs: np.ndarray) -> float:
@@ -267,7 +268,7 @@ class Cerebellum:
         had_prediction = self.fm._has_prediction
         plastic = not self.frozen
         if self.cfg.learn_min_upright > 0.0:  # no climbing-fibre learning while lying or falling
-            x, y = obs[OBS_QUAT + 1], obs[OBS_QUAT + 2]
+            x, y = obs[self._quat + 1], obs[self._quat + 2]
             plastic = plastic and 1.0 - 2.0 * (x * x + y * y) >= self.cfg.learn_min_upright
         err = self.fm.learn(s, plastic=self.cfg.learn and plastic)
         if self.ff is not None:

@@ -34,26 +34,30 @@ def _population_code(x, centres, inv_two_sigma2, peak, out):
 
 @numba.njit(cache=True)
 def _channels(obs, phase, extra, stand, inv_scale, h0, v_inv, x):
-    """The channel vector (layout: PROPRIO_CHANNELS, then the extra senses)."""
-    for j in range(12):
+    """The channel vector (layout: `proprio_channels`, then the extra senses) of a body with
+    n = len(stand) joints and len(phase) legs; the observation as `flocke.body.observation.ObservationLayout`."""
+    n = stand.shape[0]
+    for j in range(n):
         x[j] = (obs[j] - stand[j]) * inv_scale[j]
-        x[12 + j] = obs[12 + j] * (1.0 / JOINT_VEL_SCALE)
-    w, qx, qy, qz = obs[24], obs[25], obs[26], obs[27]  # as vestibular.tilt
+        x[n + j] = obs[n + j] * (1.0 / JOINT_VEL_SCALE)
+    q = 2 * n  # the trunk quaternion, then angular velocity, height, linear velocity
+    w, qx, qy, qz = obs[q], obs[q + 1], obs[q + 2], obs[q + 3]  # as vestibular.tilt
     gx = 2.0 * (qx * qz - w * qy)
     gy = 2.0 * (qy * qz + w * qx)
     gz = 1.0 - 2.0 * (qx * qx + qy * qy)
-    x[24] = 2.0 * math.asin(max(-1.0, min(1.0, gy)))
-    x[25] = 2.0 * math.asin(max(-1.0, min(1.0, -gx)))
-    x[26] = 2.0 * min(1.0, max(0.0, gz)) - 1.0
+    x[q] = 2.0 * math.asin(max(-1.0, min(1.0, gy)))
+    x[q + 1] = 2.0 * math.asin(max(-1.0, min(1.0, -gx)))
+    x[q + 2] = 2.0 * min(1.0, max(0.0, gz)) - 1.0
     for j in range(3):
-        x[27 + j] = obs[28 + j] * (1.0 / ANG_VEL_SCALE)
-        x[31 + j] = obs[32 + j] * v_inv
-    x[30] = (obs[31] - h0) / (0.5 * h0)
-    for leg in range(4):
-        x[34 + 2 * leg] = math.sin(phase[leg])
-        x[35 + 2 * leg] = math.cos(phase[leg])
+        x[q + 3 + j] = obs[q + 4 + j] * (1.0 / ANG_VEL_SCALE)
+        x[q + 7 + j] = obs[q + 8 + j] * v_inv
+    x[q + 6] = (obs[q + 7] - h0) / (0.5 * h0)
+    legs = phase.shape[0]
+    for leg in range(legs):
+        x[q + 10 + 2 * leg] = math.sin(phase[leg])
+        x[q + 11 + 2 * leg] = math.cos(phase[leg])
     for j in range(extra.shape[0]):
-        x[42 + j] = extra[j]
+        x[q + 10 + 2 * legs + j] = extra[j]
 
 
 class SensoryEncoder:
