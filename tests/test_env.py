@@ -165,3 +165,21 @@ def test_import_flocke_after_gymnasium_registers_the_ids_and_a_module_prefixed_i
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.strip() == "QuadrupedEnv"
+
+
+def test_the_observation_layout_follows_the_joint_count():
+    from flocke.body.observation import ObservationLayout
+
+    q = ObservationLayout(12)  # the quadrupeds' vector, as the environment writes it
+    assert (q.joint_pos, q.joint_vel, q.orientation, q.angular_velocity) == (
+        slice(0, 12),
+        slice(12, 24),
+        slice(24, 28),
+        slice(28, 31),
+    )
+    assert (q.height, q.linear_velocity, q.size, q.sensory) == (31, slice(32, 35), 35, slice(35, 41))
+    h = ObservationLayout(18)  # six legs of three joints
+    assert (h.orientation, h.height, h.size) == (slice(36, 40), 43, 47)
+    env = QuadrupedEnv("go2", "flat")
+    obs, _ = env.reset(seed=1)
+    assert obs.shape == (env.layout.size,) and uprightness(obs[env.layout.orientation]) > 0.9
