@@ -17,7 +17,7 @@ import pytest
 
 from flocke.body.registry import CONFIG_DEFAULTS
 from flocke.cli import main
-from flocke.config import PRESETS, ConfigError, RunConfig, override, schema, to_dict
+from flocke.config import PRESETS, ConfigError, RunConfig, override, schema, to_dict, tools
 from flocke.config import defaults as d
 from flocke.config.reference import DOC_COMMAND, TOOL_SECTIONS, entries, markdown, toml_text
 from flocke.configure import NETWORK_MEMORY_LIMIT, from_dict, network_estimate, registered, resolve, validate
@@ -26,7 +26,7 @@ REPO = Path(__file__).resolve().parents[1]
 
 
 def _config_classes() -> list[type]:
-    own = [c for c in vars(d).values() if isinstance(c, type) and c.__module__ == d.__name__]
+    own = [c for m in (d, tools) for c in vars(m).values() if isinstance(c, type) and c.__module__ == m.__name__]
     return [c for c in own if dataclasses.is_dataclass(c)]
 
 
@@ -67,7 +67,11 @@ def test_choices_follow_the_registries():
     from flocke.body.terrain import terrain_names
 
     assert registered() == {"body.name": body_names(), "terrain.name": terrain_names()}
-    assert schema.field_specs(d.RunConfig)["config"].allowed_values() == tuple(d.config_names())
+    from flocke.config import config_names
+
+    with pytest.raises(ConfigError, match=r"config: 'Zeta' is not one of A \| B \| C"):
+        validate(dataclasses.replace(RunConfig(), config="Zeta"))
+    assert config_names() == ["A", "B", "C", "Bff", "ppo"]
     for key, value in (("body.name", "cat"), ("terrain.name", "ice")):
         with pytest.raises(ConfigError, match=rf"{key}: '{value}' is not one of "):
             resolve("B", **{key: value})

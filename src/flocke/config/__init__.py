@@ -6,13 +6,11 @@ configuration against its body is `flocke.configure`:
 """
 
 from flocke.config.defaults import (
-    BASELINES,
     COGNITION_B,
     COGNITION_C,
     COGNITIVE_STEPS,
     FREEZABLE,
     POPULATION_NAMES,
-    PRESETS,
     STEP_NAMES,
     ActorConfig,
     AttributionConfig,
@@ -24,12 +22,10 @@ from flocke.config.defaults import (
     CerebellumConfig,
     CognitionConfig,
     CombinedRewardConfig,
-    ConfigError,
     ConsistencyConfig,
     CouplingsConfig,
     CPGConfig,
     CriticConfig,
-    DashboardConfig,
     DreamConfig,
     DrivesConfig,
     DrivesStepConfig,
@@ -50,10 +46,8 @@ from flocke.config.defaults import (
     PCIConfig,
     PerturbConfig,
     PlannerConfig,
-    PlotConfig,
     PPOConfig,
     ReflexConfig,
-    ReplayConfig,
     RSTDPConfig,
     RunConfig,
     SenseConfig,
@@ -66,9 +60,8 @@ from flocke.config.defaults import (
     VestibularConfig,
     WorkspaceConfig,
     WorldModelConfig,
-    config_changes,
-    config_names,
 )
+from flocke.config.presets import BASELINES, PRESETS, config_changes, config_names
 from flocke.config.resolution import (
     STEERING_MODES,
     check,
@@ -76,8 +69,9 @@ from flocke.config.resolution import (
     override,
     to_dict,
 )
-from flocke.config.schema import Setting, Spec, setting, settings
+from flocke.config.schema import ConfigError, Setting, Spec, setting, settings
 from flocke.config.steps import CognitiveStepSpec
+from flocke.config.tools import DashboardConfig, PlotConfig, ReplayConfig
 
 __all__ = [
     "BASELINES",

@@ -1,10 +1,11 @@
 """Every configurable number of a run, with its default, in one place: typed, frozen
-dataclasses, one per layer, and the presets.
+dataclasses, one per layer (the presets are `flocke.config.presets`, the tools' settings
+`flocke.config.tools`).
 
 Each setting is declared once, with its default, its allowed values and a one-line doc:
 ``name: float = setting(default, ge=…, le=…, doc="unit, meaning")`` (`flocke.config.schema`;
 how to add one: docs/configuration.md). Configurations A, B and C (paper §4.2) are data:
-`PRESETS` maps each letter to overrides of these defaults; `BASELINES` names the
+`presets.PRESETS` maps each letter to overrides of these defaults; `presets.BASELINES` names the
 non-biological controllers (``ppo``, paper §4.3), which run on the same environment with the
 same metrics. How a run's configuration is resolved from them is `flocke.configure`.
 """
@@ -14,18 +15,13 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass, field
-from typing import Any
 
-from flocke.config.schema import ConfigError, setting
+from flocke.config.schema import setting
 from flocke.config.steps import CognitiveStepSpec
 
 SEED_MAX = 2**63 - 1  # seeds and step counts are stored as signed 64-bit integers (SQLite, FLOG)
 STEERING_MODES = ("snn_input", "post_cerebellar")
 X264_PRESETS = ("ultrafast", "superfast", "veryfast", "faster", "fast", "medium", "slow", "slower", "veryslow")
-
-
-def _config_names() -> list[str]:
-    return config_names()
 
 
 # --------------------------------------------------------------------------- body & world
@@ -950,7 +946,8 @@ class PPOConfig:
 class RunConfig:
     """One run: a body on a terrain driven by a brain configuration for a number of steps."""
 
-    config: str = setting("B", choices=_config_names, doc="preset (A | B | C) or baseline (ppo)")
+    # the names are those of `flocke.config.presets` (`flocke.config.check` checks them)
+    config: str = setting("B", doc="preset (A | B | C | Bff) or baseline (ppo)")
     steps: int = setting(10_000, ge=1, le=SEED_MAX, doc="simulation steps (5 ms each)")
     seed: int = setting(0, ge=0, le=SEED_MAX, doc="seeds every random draw of the run")
     body: BodyConfig = field(default_factory=BodyConfig)
@@ -962,128 +959,3 @@ class RunConfig:
     freeze: FreezeConfig = field(default_factory=FreezeConfig)
     perturb: PerturbConfig = field(default_factory=PerturbConfig)
     attribution: AttributionConfig = field(default_factory=AttributionConfig)
-
-
-# --------------------------------------------------------------------------- watching runs
-@dataclass(frozen=True)
-class PlotConfig:
-    """`flocke plot`: the PNG figures of a run."""
-
-    dpi: int = setting(120, ge=20, le=1200, doc="resolution of the PNGs")
-    width_in: float = setting(10.0, gt=0.0, le=100.0, doc="inches, figure width")
-    panel_height_in: float = setting(2.4, gt=0.0, le=100.0, doc="inches, height of one panel")
-    smooth_s: float = setting(1.0, gt=0.0, doc="s, moving-average window over the physics-snapshot velocity")
-    spike_bin_s: float = setting(0.01, gt=0.0, doc="s, bin width of the population-rate traces under the raster")
-
-
-@dataclass(frozen=True)
-class ReplayConfig:
-    """`flocke replay`: video of a run rebuilt from its log's physics snapshots."""
-
-    width: int = setting(960, ge=16, le=4096, multiple_of=2, doc="pixels, frame width")
-    height: int = setting(540, ge=16, le=4096, multiple_of=2, doc="pixels, frame height")
-    fps: float | None = setting(
-        None, gt=0.0, le=240.0, doc="frames per second (None = real time at every=1: 1 / (dt · physics_every))"
-    )
-    every: int = setting(1, ge=1, le=SEED_MAX, doc="render every Nth physics snapshot")
-    shadows: bool = setting(True, doc="shadow pass (software GL: about half the frame time)")
-    reflections: bool = setting(True, doc="floor reflection pass")
-    shadow_size: int = setting(
-        2048, ge=64, le=16384, doc="pixels per side of the shadow map (MuJoCo's default 4096 costs a third more)"
-    )
-    multisample: int = setting(
-        4, ge=0, le=16, doc="multisample anti-aliasing samples (0 = off, about twice as fast in software GL)"
-    )
-    terrain_margin: float = setting(
-        10.0, ge=0.0, doc="m of heightfield rendered around the path (the rest of the relief is not drawn)"
-    )
-    quality: int = setting(6, ge=0, le=10, doc="imageio-ffmpeg quality, 0 (worst) … 10 (best); 6 ≈ x264 CRF 20")
-    preset: str = setting(
-        "veryfast",
-        choices=X264_PRESETS,
-        doc="x264 preset: veryfast encodes 2.5x cheaper than medium at ~10 % more bytes",
-    )
-
-
-@dataclass(frozen=True)
-class DashboardConfig:
-    """`flocke dashboard`: the local web page of runs and sweeps."""
-
-    host: str = setting("127.0.0.1", doc="bind address (loopback only unless explicitly allowed)")
-    port: int = setting(8765, ge=0, le=65535, doc="TCP port (0 = any free port)")
-    max_points: int = setting(
-        1000, ge=4, le=10_000_000, doc="points per series in a JSON answer (longer series are downsampled)"
-    )
-    max_spikes: int = setting(
-        20_000, ge=1, le=100_000_000, doc="spikes per raster in a JSON answer (more are thinned evenly)"
-    )
-    poll_s: float = setting(2.0, gt=0.0, doc="s between the page's polls of a run still being written")
-    live_s: float = setting(
-        120.0, gt=0.0, doc="s: a run without summary.json counts as running if its log changed this recently"
-    )
-    points_limit: int = setting(4000, ge=4, le=10_000_000, doc="most points per series a request may ask for")
-    timeout_s: float = setting(15.0, gt=0.0, le=3600.0, doc="s a connection may stay idle or take to send a request")
-    workers: int = setting(16, ge=1, le=1024, doc="connections served at a time (more wait in a queue of `queue` …)")
-    queue: int = setting(64, ge=0, le=100_000, doc="… and beyond that are answered 503")
-    cache_mb: float = setting(64.0, gt=0.0, le=65536.0, doc="MiB of parsed logs and answers the server keeps")
-
-
-# Configurations as data (paper §4.2): overrides of the defaults above, by dotted key.
-# A: CPG + reflexes + vestibular; the SNN is present but silent (no input, no reward), no
-#    actor in the motor path, no cerebellum, no babbling.
-# B: adds the SNN with R-STDP, the actor and its critic, motor babbling, the cerebellar
-#    forward model, the drives and behavior planner, and the sensory world; cognitive steps
-#    1–6 and 15 (R-STDP on R_ext).
-# C: B with all 15 cognitive steps (R-STDP on R_ext + R_int) and the couplings of §6.1/§7
-#    (dopamine → R-STDP learning rate, confidence → exploration); see docs/cognition.md.
-PRESETS: dict[str, dict[str, Any]] = {
-    "A": {
-        "brain.snn.driven": False,
-        "brain.rstdp.enabled": False,
-        "brain.actor.enabled": False,
-        "brain.cerebellum.enabled": False,
-        "brain.babbling.enabled": False,
-    },
-    "B": {
-        "brain.babbling.enabled": True,
-        "brain.cerebellum.enabled": True,
-        "brain.behavior.enabled": True,
-        "env.sensory.enabled": True,
-        **{f"brain.cognition.{step}.enabled": True for step in COGNITION_B},
-    },
-    "C": {
-        "brain.babbling.enabled": True,
-        "brain.cerebellum.enabled": True,
-        "brain.behavior.enabled": True,
-        "env.sensory.enabled": True,
-        **{f"brain.cognition.{step}.enabled": True for step in COGNITION_B + COGNITION_C},
-        "brain.cognition.couplings.dopamine_learning_rate": True,
-        "brain.cognition.couplings.confidence_exploration": True,
-    },
-}
-
-# The learning preset (flocke's, not the paper's; docs/learning.md): B whose deep nuclei correct the
-# command by the phase-indexed feedforward learnt from the tracking error, instead of by the forward
-# model's predicted shortfall (which, its inputs being collinear, acts as an uncontrolled gain and
-# made learning after an injury worse than freezing). The forward model still learns (Eq. 3).
-PRESETS["Bff"] = {**PRESETS["B"], "brain.cerebellum.feedforward": True, "brain.cerebellum.dcn_gain": 0.0}
-
-# Baselines: controllers other than the brain, run by `flocke.learners.train` on the same
-# environment and measured by the same metrics (the PPO baseline, paper §4.3).
-BASELINES: dict[str, dict[str, Any]] = {
-    "ppo": {},
-}
-
-
-def config_names() -> list[str]:
-    """Every configuration a run can name: the presets, then the baselines."""
-    return [*PRESETS, *BASELINES]
-
-
-def config_changes(letter: Any) -> dict[str, Any]:
-    """The overrides of preset or baseline ``letter``; raises `ConfigError` if unknown."""
-    if isinstance(letter, str) and letter in PRESETS:
-        return PRESETS[letter]
-    if isinstance(letter, str) and letter in BASELINES:
-        return BASELINES[letter]
-    raise ConfigError(f"unknown config {letter!r} (known: {', '.join(config_names())})")

@@ -13,13 +13,10 @@ from typing import Any
 
 from flocke.config import schema
 from flocke.config.defaults import (
-    BASELINES,
-    PRESETS,
-    DashboardConfig,
-    PlotConfig,
-    ReplayConfig,
     RunConfig,
 )
+from flocke.config.presets import BASELINES, PRESETS, config_names
+from flocke.config.tools import DashboardConfig, PlotConfig, ReplayConfig
 
 # settings of the tools that watch runs: defaults of their commands, not part of a run's configuration
 TOOL_SECTIONS: dict[str, type] = {"plot": PlotConfig, "replay": ReplayConfig, "dashboard": DashboardConfig}
@@ -110,7 +107,9 @@ def _matches(key: str, prefix: str) -> bool:
 
 
 def _spec(s: schema.Setting, registered: Mapping[str, Sequence[str]]) -> schema.Spec | None:
-    """The setting's spec, with the names a registry above the configuration allows (``registered``)."""
+    """The setting's spec, with the names a registry allows: the configuration names (`presets`), and
+    those a registry above the configuration gives (``registered``)."""
+    registered = {"config": config_names(), **registered}
     if s.key in registered:
         return dataclasses.replace(s.spec or schema.Spec(s.doc), choices=tuple(registered[s.key]))
     return s.spec

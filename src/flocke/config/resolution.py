@@ -21,10 +21,11 @@ from flocke.config.defaults import (
     COGNITIVE_STEPS,
     STEERING_MODES,
     BrainConfig,
-    ConfigError,
     RunConfig,
     SensoryConfig,
 )
+from flocke.config.presets import config_names
+from flocke.config.schema import ConfigError
 
 __all__ = ["STEERING_MODES", "check", "dotted", "load_config_file", "override", "to_dict"]
 
@@ -133,6 +134,8 @@ def check(cfg: RunConfig) -> RunConfig:
     if not isinstance(cfg, RunConfig):
         raise ConfigError(f"expected a RunConfig, got {schema.show(cfg)}")
     schema.check_tree(cfg)
+    if cfg.config not in config_names():
+        raise ConfigError(f"config: {schema.show(cfg.config)} is not one of {' | '.join(config_names())}")
     g = cfg.brain.gate
     if not g.w_min < g.w_max:
         raise ConfigError(f"brain.gate needs w_min < w_max, got {g.w_min}, {g.w_max}")

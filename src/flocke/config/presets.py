@@ -1,0 +1,68 @@
+"""Configurations as data: the presets A, B, C (paper §4.2), flocke's learning preset and the baselines."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from flocke.config.defaults import COGNITION_B, COGNITION_C
+from flocke.config.schema import ConfigError
+
+# Configurations as data (paper §4.2): overrides of the defaults above, by dotted key.
+# A: CPG + reflexes + vestibular; the SNN is present but silent (no input, no reward), no
+#    actor in the motor path, no cerebellum, no babbling.
+# B: adds the SNN with R-STDP, the actor and its critic, motor babbling, the cerebellar
+#    forward model, the drives and behavior planner, and the sensory world; cognitive steps
+#    1–6 and 15 (R-STDP on R_ext).
+# C: B with all 15 cognitive steps (R-STDP on R_ext + R_int) and the couplings of §6.1/§7
+#    (dopamine → R-STDP learning rate, confidence → exploration); see docs/cognition.md.
+PRESETS: dict[str, dict[str, Any]] = {
+    "A": {
+        "brain.snn.driven": False,
+        "brain.rstdp.enabled": False,
+        "brain.actor.enabled": False,
+        "brain.cerebellum.enabled": False,
+        "brain.babbling.enabled": False,
+    },
+    "B": {
+        "brain.babbling.enabled": True,
+        "brain.cerebellum.enabled": True,
+        "brain.behavior.enabled": True,
+        "env.sensory.enabled": True,
+        **{f"brain.cognition.{step}.enabled": True for step in COGNITION_B},
+    },
+    "C": {
+        "brain.babbling.enabled": True,
+        "brain.cerebellum.enabled": True,
+        "brain.behavior.enabled": True,
+        "env.sensory.enabled": True,
+        **{f"brain.cognition.{step}.enabled": True for step in COGNITION_B + COGNITION_C},
+        "brain.cognition.couplings.dopamine_learning_rate": True,
+        "brain.cognition.couplings.confidence_exploration": True,
+    },
+}
+
+# The learning preset (flocke's, not the paper's; docs/learning.md): B whose deep nuclei correct the
+# command by the phase-indexed feedforward learnt from the tracking error, instead of by the forward
+# model's predicted shortfall (which, its inputs being collinear, acts as an uncontrolled gain and
+# made learning after an injury worse than freezing). The forward model still learns (Eq. 3).
+PRESETS["Bff"] = {**PRESETS["B"], "brain.cerebellum.feedforward": True, "brain.cerebellum.dcn_gain": 0.0}
+
+# Baselines: controllers other than the brain, run by `flocke.learners.train` on the same
+# environment and measured by the same metrics (the PPO baseline, paper §4.3).
+BASELINES: dict[str, dict[str, Any]] = {
+    "ppo": {},
+}
+
+
+def config_names() -> list[str]:
+    """Every configuration a run can name: the presets, then the baselines."""
+    return [*PRESETS, *BASELINES]
+
+
+def config_changes(letter: Any) -> dict[str, Any]:
+    """The overrides of preset or baseline ``letter``; raises `ConfigError` if unknown."""
+    if isinstance(letter, str) and letter in PRESETS:
+        return PRESETS[letter]
+    if isinstance(letter, str) and letter in BASELINES:
+        return BASELINES[letter]
+    raise ConfigError(f"unknown config {letter!r} (known: {', '.join(config_names())})")
