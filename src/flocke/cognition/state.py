@@ -13,7 +13,7 @@ import numpy as np
 
 N_STATE = 16  # s(t): see `flocke.cognition.sense`
 N_CONTENT = 8  # workspace content channels (the first 8 of s(t))
-N_JOINTS = 12
+N_JOINTS = 12  # the quadrupeds' (a body's own count: Morphology.n_joints)
 MODULES = ("sensory", "motor", "predictive", "error", "memory")
 EMOTIONS = ("neutral", "joy", "calm", "fear", "sadness")
 
@@ -88,15 +88,16 @@ class CognitiveState:
 
     __slots__ = (*_SCALARS, *_ARRAYS, "obs", "info", "joints", "babbling", "broadcast")
 
-    def __init__(self, n_broadcast: int = 0):
+    def __init__(self, n_broadcast: int = 0, n_joints: int = N_JOINTS):
         """Args:
         n_broadcast: neurons the workspace broadcast drives (0 = no broadcast input).
+        n_joints: the body's actuated joints.
         """
         self.tick = 0
         # 1 SENSE
         self.obs: np.ndarray = np.zeros(0)
         self.info: dict = {}
-        self.joints = np.zeros(N_JOINTS)  # normalised joint angles
+        self.joints = np.zeros(n_joints)  # normalised joint angles
         self.babbling = False  # motor babbling runs this tick
         self.s = np.zeros(N_STATE)
         self.s_prev = np.zeros(N_STATE)
@@ -108,8 +109,8 @@ class CognitiveState:
         self.sound_onset = False
         self.scent_found = False
         self.reward_ext = 0.0
-        self.action = np.zeros(N_JOINTS)  # the command sent last tick (efference copy)
-        self.action_prev = np.zeros(N_JOINTS)  # … and the one before
+        self.action = np.zeros(n_joints)  # the command sent last tick (efference copy)
+        self.action_prev = np.zeros(n_joints)  # … and the one before
         # 2 BODY SCHEMA
         self.anomaly = 0.0
         self.anomaly_flags = 0

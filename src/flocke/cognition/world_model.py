@@ -32,17 +32,22 @@ class WorldModel(Step):
     @classmethod
     def build(cls, ctx: StepContext) -> WorldModel:
         """Step 3, world model, for this brain (`Step.build`)."""
-        return cls(ctx.cfg.world_model, ctx.dt, ctx.rngs["world_model"], ctx.cfg.neuromodulation.ach_base)
+        c = ctx.cfg
+        return cls(c.world_model, ctx.dt, ctx.rngs["world_model"], c.neuromodulation.ach_base, ctx.morphology.n_joints)
 
-    def __init__(self, cfg: WorldModelConfig, dt: float, rng: np.random.Generator, ach_base: float):
+    def __init__(
+        self, cfg: WorldModelConfig, dt: float, rng: np.random.Generator, ach_base: float, n_joints: int = N_JOINTS
+    ):
         """Args:
         cfg: world-model settings.
         dt: control period (s).
         rng: generator of the initial weights (a child of the cognition stream).
         ach_base: acetylcholine's resting level (its factor on the learning rate is ACh / ach_base).
+        n_joints: the body's actuated joints (the action's size).
         """
         self.cfg = cfg
-        n_in, nh = N_STATE + N_JOINTS, cfg.hidden
+        self.n_joints = n_joints
+        n_in, nh = N_STATE + n_joints, cfg.hidden
         self.W1 = rng.uniform(-1.0, 1.0, (nh, n_in)) / math.sqrt(n_in)
         self.b1 = np.zeros(nh)
         self.W2 = rng.uniform(-1.0, 1.0, (N_STATE, nh)) * (0.1 / math.sqrt(nh))
