@@ -80,7 +80,9 @@ class Brain:
         self.cpg = CPG(cfg.cpg, self.rngs["cpg"])
         self.reflexes = SpinalReflexes(cfg.reflexes, dt, morphology.torque_limit)
         self.vestibular = Vestibular(cfg.vestibular)
-        self.babbling = MotorBabbling(cfg.babbling, cfg.cpg.amplitude_thigh, dt, self.rngs["babbling"])
+        self.babbling = MotorBabbling(
+            cfg.babbling, cfg.cpg.amplitude_thigh, dt, self.rngs["babbling"], morphology.n_joints
+        )
         self.behavior_layer = (
             BehaviorLayer(cfg.behavior, self.cpg, dt, morphology.torque_limit, self.rngs["behavior"])
             if cfg.behavior.enabled

@@ -18,18 +18,21 @@ from flocke.config import BabblingConfig
 class MotorBabbling:
     """Babbling schedule and its seeded noise."""
 
-    def __init__(self, cfg: BabblingConfig, cpg_amplitude: float, dt: float, rng: np.random.Generator):
+    def __init__(
+        self, cfg: BabblingConfig, cpg_amplitude: float, dt: float, rng: np.random.Generator, n_joints: int = 12
+    ):
         """Args:
         cfg: babbling settings.
         cpg_amplitude: the CPG's full thigh amplitude (normalised units); noise scales with it.
         dt: control period (s).
         rng: generator of the noise (the run's seed).
+        n_joints: the body's actuated joints.
         """
         self.cfg, self.rng = cfg, rng
         self._decay = math.exp(-dt / cfg.noise_tau)
         self._kick = math.sqrt(1.0 - self._decay**2)
         self._scale = cfg.noise * cpg_amplitude
-        self.noise = np.zeros(12)
+        self.noise = np.zeros(n_joints)
         self.step_count = 0
 
     def active(self) -> bool:
@@ -48,7 +51,7 @@ class MotorBabbling:
         if not on:
             return None
         self.noise *= self._decay
-        self.noise += self._kick * self.rng.standard_normal(12)
+        self.noise += self._kick * self.rng.standard_normal(self.noise.shape[0])
         return self._scale * self.noise
 
     def state_dict(self) -> dict:

@@ -43,7 +43,7 @@ def _reflex_step(command, q_n, torque, swing, torque_limit, sag, crossed, flags,
         p[7],
         p[8],
     )
-    for i in range(12):
+    for i in range(command.shape[0]):
         e = command[i] - q_n[i]
         o = 0.0
         if flags[0]:
@@ -61,31 +61,32 @@ def _reflex_step(command, q_n, torque, swing, torque_limit, sag, crossed, flags,
                 o -= (1.0 - lim / t) * (command[i] + o - q_n[i])
         out[i] = o
     if flags[3]:
-        for leg in range(4):
+        for leg in range(crossed.shape[0]):
             crossed[leg] *= c_decay
-        for leg in range(4):
+        for leg in range(crossed.shape[0]):
             if swing[leg] and abs(command[3 * leg + 1] - q_n[3 * leg + 1]) > stumble:
                 crossed[contra[leg]] = 1.0
-        for leg in range(4):
+        for leg in range(crossed.shape[0]):
             drive = c_gain * crossed[leg]
             out[3 * leg + 1] -= 0.5 * drive  # thigh toward the vertical
             out[3 * leg + 2] += drive  # knee extends
 
 
 class SpinalReflexes:
-    """The four spinal reflexes over the 12 joints of a quadruped."""
+    """The four spinal reflexes over a body's joints (three per leg: abduction, thigh, knee)."""
 
     def __init__(self, cfg: ReflexConfig, dt: float, torque_limit: np.ndarray):
         """Args:
         cfg: reflex settings (each reflex can be switched off).
         dt: control period (s).
-        torque_limit: motor torque limits (N·m), shape (12,).
+        torque_limit: motor torque limits (N·m), one per joint.
         """
         self.cfg = cfg
         self.torque_limit = np.asarray(torque_limit, dtype=float)
-        self.sag = np.zeros(12)  # low-passed tracking error (the sustained sag)
-        self.crossed = np.zeros(4)  # crossed-extension drive per leg
-        self.out = np.zeros(12)
+        n = self.torque_limit.shape[0]
+        self.sag = np.zeros(n)  # low-passed tracking error (the sustained sag)
+        self.crossed = np.zeros(n // 3)  # crossed-extension drive per leg
+        self.out = np.zeros(n)
         self._flags = np.array([cfg.tone, cfg.stretch, cfg.golgi, cfg.crossed_extension], dtype=np.int64)
         self._p = np.array(
             [

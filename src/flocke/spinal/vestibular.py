@@ -31,7 +31,7 @@ def tilt(quat: np.ndarray) -> tuple[float, float, float]:
 
 @numba.njit(cache=True)
 def _righting(roll_drive, pitch_drive, limit, front, right, out):
-    for leg in range(4):
+    for leg in range(front.shape[0]):
         ext = min(limit, max(-limit, pitch_drive * front[leg] + roll_drive * right[leg]))
         out[3 * leg] = 0.0
         out[3 * leg + 1] = -0.5 * ext  # thigh toward the vertical
