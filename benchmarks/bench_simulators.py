@@ -423,13 +423,15 @@ def brian2_device(choice: str) -> str:
 # ---------------------------------------------------------------------- whole loops
 def loop_steps_per_s(config: str, steps: int, seed: int) -> float:
     """Steps/s of one ``flocke run`` (its summary's figure) in a fresh one-thread process."""
+    from flocke.rundir import SUMMARY_FILE
+
     env = {**os.environ, "OMP_NUM_THREADS": "1", "NUMBA_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "run"
         cmd = [sys.executable, "-m", "flocke", "run", "--config", config, "--steps", str(steps),
                "--seed", str(seed), "--out", str(out)]  # fmt: skip
         subprocess.run(cmd, env=env, check=True, capture_output=True, text=True)
-        return float(json.loads((out / "summary.json").read_text())["steps_per_s"])
+        return float(json.loads((out / SUMMARY_FILE).read_text())["steps_per_s"])
 
 
 def loops(steps: int, seed: int, repeats: int = 2) -> dict:
@@ -476,19 +478,6 @@ def summarise(result: dict, trace: Trace, reference: np.ndarray | None) -> dict:
     return out, counts
 
 
-def _parse_sets(items: list[str]) -> dict:
-    out = {}
-    for item in items:
-        key, sep, value = item.partition("=")
-        if not sep:
-            raise ValueError(f"--set expects key=value, got {item!r}")
-        try:
-            out[key] = json.loads(value)
-        except json.JSONDecodeError:
-            out[key] = value
-    return out
-
-
 def main(argv: list[str] | None = None) -> int:
     """Records the trace, replays it in each simulator, prints JSON."""
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
@@ -516,10 +505,11 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     steps = max(1, round(args.bio_seconds * 1000.0 / 5.0))
     t0 = time.perf_counter()
+    from flocke.cli._common import parse_sets
     from flocke.config import ConfigError
 
     try:
-        trace = record_trace(args.seed, args.warmup, steps, _parse_sets(args.set))
+        trace = record_trace(args.seed, args.warmup, steps, parse_sets(args.set))
     except (ValueError, ConfigError) as exc:
         print(f"bench_simulators: {exc}", file=sys.stderr)
         return 2
