@@ -4,8 +4,7 @@ Prints JSON: for each configuration the steps/s of the full tick (env + brain + 
 FLOG log), measured in process CPU time after a warm-up, its peak RSS (each configuration
 runs in a fresh single-threaded subprocess), the network size; plus bare `mj_step` of the
 same compiled model replaying the torques of a configuration-A run, and the ratios. "B
-core" is configuration B without the behavior layer and the sensory world (the issue's
-"B1 without the sensory world").
+core" is configuration B without the behavior layer and the sensory world ("B1 without the sensory world").
 
     python benchmarks/bench_brain.py [--body go2] [--terrain flat] [--steps 5000] [--repeats 3]
 """
