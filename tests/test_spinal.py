@@ -7,8 +7,10 @@ import math
 import numpy as np
 import pytest
 
+from flocke.body.legs import QUADRUPED
 from flocke.config import CPGConfig, GateConfig, ReflexConfig, VestibularConfig
-from flocke.spinal.cpg import CPG, GAIT_PHASES
+from flocke.spinal.cpg import CPG
+from flocke.spinal.gaits import GAITS
 from flocke.spinal.gate import CompetenceGate, actor_competence, w_cpg
 from flocke.spinal.reflexes import SpinalReflexes
 from flocke.spinal.vestibular import Vestibular, tilt
@@ -30,7 +32,7 @@ def test_cpg_locks_to_the_gaits_phase_relation_from_perturbed_start(gait):
     cpg = CPG(CPGConfig(gait=gait, phase_noise=1.0), np.random.default_rng(0))
     for _ in range(2000):
         cpg.step(DT)
-    target = np.asarray(GAIT_PHASES[gait])
+    target = GAITS[gait].phases(QUADRUPED)
     assert _circ_dist(_relative_phases(cpg), target - target[0]).max() < 0.02
 
 
@@ -50,7 +52,7 @@ def test_gait_switch_converges_to_the_new_pattern():
     cpg.set_gait("trot")
     for _ in range(3000):
         cpg.step(DT)
-    assert _circ_dist(_relative_phases(cpg), np.asarray(GAIT_PHASES["trot"])).max() < 0.02
+    assert _circ_dist(_relative_phases(cpg), GAITS["trot"].phases(QUADRUPED)).max() < 0.02
 
 
 def test_cpg_frequency_and_amplitude_modulation():

@@ -23,7 +23,8 @@ def test_cpg_step(seed, n, stance, turn, posture):
     rng = np.random.default_rng(seed)
     phase = rng.uniform(0, 2 * np.pi, n)
     offset = rng.uniform(-np.pi, np.pi, (n, n))
-    args = (2 * np.pi * 1.5, 0.8, 0.005, stance, 0.4, turn, 0.6, posture)
+    side = rng.choice([-1.0, 1.0], n)
+    args = (2 * np.pi * 1.5, 0.8, 0.005, stance, 0.4, turn, 0.6, posture, side)
     p_ref, swing_ref, out_ref = spinal_ref.cpg_step(phase, offset, *args)
     swing, out = np.zeros(n, dtype=np.bool_), np.zeros(3 * n)
     cpg._cpg_step(phase, offset, *args, swing, out)
@@ -33,30 +34,31 @@ def test_cpg_step(seed, n, stance, turn, posture):
 
 
 @settings(max_examples=60, deadline=None)
-@given(SEEDS, st.floats(-2.0, 2.0), st.floats(-2.0, 2.0))
-def test_righting(seed, roll, pitch):
+@given(SEEDS, st.sampled_from([4, 6]), st.floats(-2.0, 2.0), st.floats(-2.0, 2.0))
+def test_righting(seed, legs, roll, pitch):
     rng = np.random.default_rng(seed)
-    front, right = rng.choice([-1.0, 1.0], 4), rng.choice([-1.0, 1.0], 4)
-    out = np.zeros(12)
+    front, right = rng.uniform(-1.0, 1.0, legs), rng.choice([-1.0, 1.0], legs)
+    out = np.zeros(3 * legs)
     vestibular._righting(roll, pitch, 0.3, front, right, out)
     np.testing.assert_allclose(out, spinal_ref.righting(roll, pitch, 0.3, front, right), **CLOSE)
 
 
 @settings(max_examples=80, deadline=None)
-@given(SEEDS, st.lists(st.booleans(), min_size=4, max_size=4))
-def test_reflex_step(seed, flags):
+@given(SEEDS, st.sampled_from([4, 6]), st.lists(st.booleans(), min_size=4, max_size=4))
+def test_reflex_step(seed, legs, flags):
     rng = np.random.default_rng(seed)
-    command, q_n = rng.normal(0, 0.6, 12), rng.normal(0, 0.6, 12)
-    torque_limit = rng.uniform(10, 40, 12)
-    torque = rng.normal(0, 25, 12)
-    swing = rng.random(4) < 0.5
-    sag, crossed = rng.normal(0, 0.1, 12), rng.uniform(0, 1, 4)
+    n = 3 * legs
+    command, q_n = rng.normal(0, 0.6, n), rng.normal(0, 0.6, n)
+    torque_limit = rng.uniform(10, 40, n)
+    torque = rng.normal(0, 25, n)
+    swing = rng.random(legs) < 0.5
+    sag, crossed = rng.normal(0, 0.1, n), rng.uniform(0, 1, legs)
     flags = np.array(flags, dtype=np.int64)
     p = np.array([0.05, 0.8, 0.15, 0.3, 0.05, 0.8, 0.9, 0.2, 0.15])
-    contra = np.array([1, 0, 3, 2], dtype=np.int64)
+    contra = np.arange(legs, dtype=np.int64) ^ 1
     out_ref, sag_ref, crossed_ref = spinal_ref.reflex_step(command, q_n, torque, swing, torque_limit, sag, crossed,
                                                            flags, p, contra)  # fmt: skip
-    out = np.zeros(12)
+    out = np.zeros(n)
     reflexes._reflex_step(command, q_n, torque, swing, torque_limit, sag, crossed, flags, p, contra, out)
     np.testing.assert_allclose(out, out_ref, **CLOSE)
     np.testing.assert_allclose(sag, sag_ref, **CLOSE)

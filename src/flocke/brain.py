@@ -77,9 +77,9 @@ class Brain:
         self._inv_scale = 1.0 / morphology.action_scale
         streams = np.random.SeedSequence(seed, spawn_key=(1,)).spawn(len(RNG_STREAMS))
         self.rngs = {name: np.random.default_rng(s) for name, s in zip(RNG_STREAMS, streams, strict=True)}
-        self.cpg = CPG(cfg.cpg, self.rngs["cpg"])
-        self.reflexes = SpinalReflexes(cfg.reflexes, dt, morphology.torque_limit)
-        self.vestibular = Vestibular(cfg.vestibular)
+        self.cpg = CPG(cfg.cpg, self.rngs["cpg"], morphology.legs)
+        self.reflexes = SpinalReflexes(cfg.reflexes, dt, morphology.torque_limit, morphology.legs)
+        self.vestibular = Vestibular(cfg.vestibular, morphology.legs)
         self.babbling = MotorBabbling(
             cfg.babbling, cfg.cpg.amplitude_thigh, dt, self.rngs["babbling"], morphology.n_joints
         )

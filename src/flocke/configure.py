@@ -16,12 +16,12 @@ from pathlib import Path
 from typing import Any
 
 from flocke.body.morphology import joints_named
-from flocke.body.registry import CONFIG_DEFAULTS, body_names
+from flocke.body.registry import CONFIG_DEFAULTS, body_names, make_morphology
 from flocke.body.sensory import SensoryObservation
 from flocke.body.terrain import make_terrain, terrain_names
 from flocke.config import ConfigError, RunConfig, SNNConfig, config_changes, schema
 from flocke.config.resolution import check, dotted, load_config_file, override
-from flocke.neural.encoding import PROPRIO_CHANNELS
+from flocke.neural.encoding import proprio_channels
 from flocke.neural.network import PROJECTIONS, layout
 
 __all__ = ["NETWORK_MEMORY_LIMIT", "REGISTERED", "NetworkEstimate", "from_dict", "network_estimate", "registered",
@@ -89,8 +89,9 @@ def network_estimate(cfg: RunConfig) -> NetworkEstimate:
 
     brain = cfg.brain
     steer = brain.behavior.enabled and brain.behavior.steering.mode == "snn_input"
-    n_channels = len(PROPRIO_CHANNELS) + (SensoryObservation.size if cfg.env.sensory.enabled else 0) + int(steer)
-    n_joints = _N_JOINTS
+    legs = make_morphology(cfg.body.name, cfg.body.genome_seed).legs
+    n_channels = len(proprio_channels(legs)) + (SensoryObservation.size if cfg.env.sensory.enabled else 0) + int(steer)
+    n_joints = legs.n_joints
     pops = {p.name: p.size for p in layout(brain.snn, n_channels, n_joints)}
     synapses, largest = 0.0, 0
     for pr in PROJECTIONS:
@@ -101,9 +102,6 @@ def network_estimate(cfg: RunConfig) -> NetworkEstimate:
     spikes = brain.snn.spike_window_steps * neurons * 4  # the spike recording buffer (two int32 per spike, ½ per step)
     total = int(synapses) * _BYTES_PER_SYNAPSE + neurons * _BYTES_PER_NEURON + largest * _BYTES_PER_PAIR + spikes
     return NetworkEstimate(pops, neurons, int(synapses), total)
-
-
-_N_JOINTS = 12  # every registered body is a quadruped with 12 actuated joints (the encoder's q0…q11)
 
 
 def _validate_network(cfg: RunConfig) -> None:
@@ -140,7 +138,7 @@ def _validate_learning(cfg: RunConfig) -> None:
     """What the schema's ranges cannot say about the learning instruments: the injured joints exist."""
 
     try:
-        joints_named(cfg.perturb.injury.joints)
+        joints_named(cfg.perturb.injury.joints, make_morphology(cfg.body.name, cfg.body.genome_seed).legs)
     except ValueError as e:
         raise ConfigError(f"perturb.injury.joints: {e}") from None
 

@@ -74,7 +74,7 @@ class Drives:
         Args:
             upright: vestibular uprightness in [0, 1].
             fallen: the body lies fallen this tick.
-            effort: mean |joint torque| / torque limit over the 12 joints.
+            effort: mean |joint torque| / torque limit over the body's joints.
             smell_memory: remembered smell strength (peak-held 1/(1+d)).
             scent_found: a scent source was found this tick.
             sound: a sound began this tick.

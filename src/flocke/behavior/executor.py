@@ -1,21 +1,27 @@
 """Behavior executor: turns the planner's behavior into spinal-layer settings (paper §3.6).
 
 Each behavior is a motor program: CPG gait, frequency scale, amplitude scale and
-posture, plus an additive 12-joint posture offset in normalised action units (joint
-order FL, FR, RL, RR × hip abduction, thigh, knee; thigh + swings the foot back, knee −
-flexes). Every setting moves to its new target with the time constant ``ramp_tau``
-(a ramp, never a jump); the CPG's own phase coupling moves the legs to a new gait.
+posture, plus an additive posture offset in normalised action units (joint order the
+body's legs × hip abduction, thigh, knee; thigh + swings the foot back, knee − flexes).
+"Front" and "hind" legs are the body's front and hind rows; middle rows keep their posture.
+Every setting moves to its new target with the time constant ``ramp_tau`` (a ramp, never a
+jump); the CPG's own phase coupling moves the legs to a new gait.
 
-    walk            walk gait, frequency × (1 − slow_after_fall · survival drive)
-    trot            trot gait, faster
+    walk            the slow gait, frequency × (1 − slow_after_fall · survival drive)
+    trot            the alternating gait, faster
     sniff           slow, short walk with the nose down (front legs flexed)
     alert           stand still and tall, head up (front legs extended)
     rest            stop and crouch (all legs flexed)
-    look_around     stand and sweep the trunk left and right: front and hind abductions in
-                    antiphase (front − / hind + yaws the trunk left), first toward the stimulus
-    mark            stand, move the trunk over the three standing legs (their abductions and
-                    thighs), then after ``mark_lift_delay`` lift the fourth, a hind leg, sideways
+    look_around     stand and sweep the trunk left and right: each leg's abduction by minus
+                    its fore-aft lever (front − / hind + yaws the trunk left), first toward
+                    the stimulus
+    mark            stand, move the trunk over the standing legs (their abductions and
+                    thighs), then after ``mark_lift_delay`` lift a hind leg sideways
                     (abduction out, thigh forward, knee flexed)
+
+The slow gait is the CPG's initial gait when that is a slow one (walk, wave, tetrapod),
+else the walk; the alternating gait likewise the initial one or the trot
+(`flocke.spinal.gaits`).
     motor_babbling  the walk's settings: the neural core's babbling module scales the
                     amplitude (70 %) and adds the noise (25 %); the executor adds nothing
 """
@@ -40,11 +46,12 @@ from flocke.behavior.planner import (
     TROT,
     WALK,
 )
+from flocke.body.legs import QUADRUPED, LegLayout
 from flocke.config import ExecutorConfig
 from flocke.spinal.cpg import CPG
+from flocke.spinal.gaits import GAITS
 
 TWO_PI = 2.0 * math.pi
-FRONT_LEGS, HIND_LEGS = (0, 1), (2, 3)  # FL, FR | RL, RR
 HIP, THIGH, KNEE = 0, 1, 2
 RAMP_SPAN = 6.0  # ramp time constants after which a ramped vector snaps to its target (e^-6 < 0.3 %)
 
@@ -64,7 +71,7 @@ def _compose(out, offset, pattern, s):
 
 
 def joint(leg: int, role: int) -> int:
-    """Index of a leg's joint in the 12-joint command (leg 0..3 = FL, FR, RL, RR)."""
+    """Index of a leg's joint in the command (legs in the body's order, three joints each)."""
     return 3 * leg + role
 
 
@@ -76,63 +83,73 @@ class MotorProgram:
     frequency: float  # CPG frequency scale
     amplitude: float  # CPG amplitude scale (0 = stand still)
     posture: float  # CPG posture, −1 crouch … 1 extend
-    offset: np.ndarray  # additive 12-joint posture offset (normalised units)
+    offset: np.ndarray  # additive posture offset, one per joint (normalised units)
     sweep: bool = False  # look_around's trunk sweep
     late_offset: np.ndarray | None = None  # added to the offset ``late_after`` s into the behavior
     late_after: float = 0.0
 
 
-def motor_programs(cfg: ExecutorConfig, mark_side: float) -> dict[str, MotorProgram]:
+def motor_programs(
+    cfg: ExecutorConfig, mark_side: float, legs: LegLayout = QUADRUPED, slow: str = "walk", fast: str = "trot"
+) -> dict[str, MotorProgram]:
     """The motor program of every behavior.
 
     Args:
         cfg: executor settings.
         mark_side: +1 lifts the left hind leg (RL) during mark, −1 the right one (RR).
+        legs: the body's legs.
+        slow, fast: the gaits of the slow behaviors and of trot.
     """
-    zero = np.zeros(12)
+    front_legs, hind_legs = legs.front_legs(), legs.hind_legs()
+    zero = np.zeros(legs.n_joints)
     sniff = zero.copy()
-    for leg in FRONT_LEGS:
+    for leg in front_legs:
         sniff[joint(leg, THIGH)] = 0.5 * cfg.sniff_nose_down
         sniff[joint(leg, KNEE)] = -cfg.sniff_nose_down
     alert = zero.copy()
-    for leg in FRONT_LEGS:
+    for leg in front_legs:
         alert[joint(leg, KNEE)] = cfg.alert_head_up
     rest = zero.copy()
-    for leg in range(4):
+    for leg in range(legs.n_legs):
         rest[joint(leg, THIGH)] = 0.5 * cfg.rest_crouch
         rest[joint(leg, KNEE)] = -cfg.rest_crouch
     shift, lift = zero.copy(), zero.copy()
-    lifted = 2 if mark_side > 0 else 3
+    lifted = hind_legs[0] if mark_side > 0 else hind_legs[1]
     # positive abduction moves a foot to the left (+y): outward for a left leg; standing feet
-    # moved toward the lifted side put the trunk over the other three
-    for leg in range(4):
+    # moved toward the lifted side put the trunk over the others
+    for leg in range(legs.n_legs):
         if leg != lifted:
             shift[joint(leg, HIP)] = mark_side * cfg.mark_shift
             shift[joint(leg, THIGH)] = cfg.mark_forward
     lift[joint(lifted, HIP)] = mark_side * cfg.mark_abduction
     lift[joint(lifted, THIGH)] = -cfg.mark_thigh
     lift[joint(lifted, KNEE)] = -cfg.mark_knee
-    walk = MotorProgram("walk", 1.0, 1.0, 0.0, zero)
+    walk = MotorProgram(slow, 1.0, 1.0, 0.0, zero)
     return {
         WALK: walk,
         MOTOR_BABBLING: walk,
-        TROT: MotorProgram("trot", cfg.trot_frequency, 1.0, 0.0, zero),
-        SNIFF: MotorProgram("walk", cfg.sniff_frequency, cfg.sniff_amplitude, 0.0, sniff),
-        ALERT: MotorProgram("walk", 1.0, 0.0, cfg.alert_posture, alert),
-        REST: MotorProgram("walk", 1.0, 0.0, cfg.rest_posture, rest),
-        LOOK_AROUND: MotorProgram("walk", 1.0, 0.0, 0.0, zero, sweep=True),
-        MARK: MotorProgram("walk", 1.0, 0.0, 0.0, shift, late_offset=shift + lift, late_after=cfg.mark_lift_delay),
+        TROT: MotorProgram(fast, cfg.trot_frequency, 1.0, 0.0, zero),
+        SNIFF: MotorProgram(slow, cfg.sniff_frequency, cfg.sniff_amplitude, 0.0, sniff),
+        ALERT: MotorProgram(slow, 1.0, 0.0, cfg.alert_posture, alert),
+        REST: MotorProgram(slow, 1.0, 0.0, cfg.rest_posture, rest),
+        LOOK_AROUND: MotorProgram(slow, 1.0, 0.0, 0.0, zero, sweep=True),
+        MARK: MotorProgram(slow, 1.0, 0.0, 0.0, shift, late_offset=shift + lift, late_after=cfg.mark_lift_delay),
     }
 
 
-def sweep_pattern() -> np.ndarray:
-    """Abduction pattern that yaws the trunk to the left (front −, hind +), unit amplitude."""
-    p = np.zeros(12)
-    for leg in FRONT_LEGS:
-        p[joint(leg, HIP)] = -1.0
-    for leg in HIND_LEGS:
-        p[joint(leg, HIP)] = 1.0
+def sweep_pattern(legs: LegLayout = QUADRUPED) -> np.ndarray:
+    """Abduction pattern that yaws the trunk to the left (front −, hind +), unit amplitude:
+    each leg's abduction by minus its fore-aft lever."""
+    p = np.zeros(legs.n_joints)
+    for leg, lever in enumerate(legs.x):
+        p[joint(leg, HIP)] = -lever
     return p
+
+
+def gait_pair(initial: str) -> tuple[str, str]:
+    """(slow, alternating) gait of the motor programs for a CPG that starts in ``initial``."""
+    slow = GAITS[initial].tempo == "walk"
+    return (initial, "trot") if slow else ("walk", initial)
 
 
 class Executor:
@@ -141,16 +158,19 @@ class Executor:
     def __init__(self, cfg: ExecutorConfig, cpg: CPG, dt: float):
         """Args:
         cfg: executor settings.
-        cpg: the spinal CPG whose modulation inputs the executor drives.
+        cpg: the spinal CPG whose modulation inputs the executor drives (and whose legs it poses).
         dt: control period (s).
         """
+        legs = cpg.legs
+        n = legs.n_joints
+        slow, fast = gait_pair(cpg.cfg.gait)
         self.cfg = cfg
         self.cpg = cpg
         self.dt = dt
         self._k = min(1.0, dt / cfg.ramp_tau)
         self._ramp_ticks = round(RAMP_SPAN * cfg.ramp_tau / dt)
-        self._programs = {side: motor_programs(cfg, side) for side in (1.0, -1.0)}
-        self._pattern = sweep_pattern()
+        self._programs = {side: motor_programs(cfg, side, legs, slow, fast) for side in (1.0, -1.0)}
+        self._pattern = sweep_pattern(legs)
         self._omega = TWO_PI / cfg.look_period
         self.behavior = WALK
         self.mark_side = 1.0
@@ -160,10 +180,10 @@ class Executor:
         self.sweep = 0.0  # ramped weight of the look_around sweep
         self.sweep_phase = 0.0
         self.look_direction = 1.0
-        self.offset = np.zeros(12)
-        self._target = np.zeros(12)
+        self.offset = np.zeros(n)
+        self._target = np.zeros(n)
         self._ramp_left = 0
-        self._out = np.zeros(12)
+        self._out = np.zeros(n)
         self._program = self._programs[1.0][WALK]
         self._target_nonzero = False
         self._late_left = 0  # ticks until the program's second phase
@@ -174,7 +194,7 @@ class Executor:
         return self._programs[self.mark_side][behavior]
 
     def step(self, behavior: str, survival: float, look_direction: float, mark_side: float) -> np.ndarray:
-        """Advances the ramps one tick and sets the CPG; returns Δm_behavior (12, normalised units).
+        """Advances the ramps one tick and sets the CPG; returns Δm_behavior (one per joint, normalised units).
 
         Args:
             behavior: the planner's behavior this tick.

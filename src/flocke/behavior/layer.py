@@ -23,7 +23,7 @@ from flocke.spinal.cpg import CPG
 
 @numba.njit(cache=True)
 def _effort(torque, weight):
-    """Σ |τ_i| · weight_i (the mean fraction of the torque limit when weight = 1/(12·τ_max))."""
+    """Σ |τ_i| · weight_i (the mean fraction of the torque limit when weight = 1/(n_joints·τ_max))."""
     s = 0.0
     for i in range(torque.shape[0]):
         s += abs(torque[i]) * weight[i]
@@ -38,7 +38,7 @@ class BehaviorLayer:
         cfg: behavior-layer settings.
         cpg: the spinal CPG the executor modulates.
         dt: control period (s).
-        torque_limit: motor torque limits (N·m), shape (12,), for the effort signal.
+        torque_limit: motor torque limits (N·m), one per joint, for the effort signal.
         rng: the brain's seeded behavior generator (planner tie-breaks).
         """
         self.cfg = cfg
@@ -46,11 +46,12 @@ class BehaviorLayer:
         self.drives = Drives(cfg.drives, dt)
         self.planner = Planner(cfg.planner, dt, rng)
         self.executor = Executor(cfg.executor, cpg, dt)
-        self.steering = Steering(cfg.steering, dt)
-        self._inv_limit = 1.0 / (12.0 * np.asarray(torque_limit, dtype=float))
-        self.posture_dm = self.executor.offset  # Δm_behavior (12, normalised units)
+        self.steering = Steering(cfg.steering, dt, cpg.legs)
+        limit = np.asarray(torque_limit, dtype=float)
+        self._inv_limit = 1.0 / (float(limit.shape[0]) * limit)
+        self.posture_dm = self.executor.offset  # Δm_behavior (one per joint, normalised units)
         self.posture_active = False  # Δm_behavior is non-zero (the brain skips adding zeros)
-        self.steering_dm = self.steering.dm  # Δm_steer: the hip-abduction command (12, normalised units)
+        self.steering_dm = self.steering.dm  # Δm_steer: the hip-abduction command (one per joint, normalised units)
         self.steering_active = False  # Δm_steer is non-zero
         self.effort = 0.0
         self.smell = 0.0

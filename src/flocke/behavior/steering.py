@@ -27,21 +27,22 @@ import math
 
 import numpy as np
 
+from flocke.body.legs import QUADRUPED, LegLayout
 from flocke.body.sensory import wrap_angle
 from flocke.config import SteeringConfig
 
 SNN_INPUT, POST_CEREBELLAR = "snn_input", "post_cerebellar"
-FRONT_HIPS, HIND_HIPS = (0, 3), (6, 9)
 HALF_PI = 0.5 * math.pi
 
 
 class Steering:
     """The steering signal and its hip-abduction command Δm_steer."""
 
-    def __init__(self, cfg: SteeringConfig, dt: float):
+    def __init__(self, cfg: SteeringConfig, dt: float, legs: LegLayout = QUADRUPED):
         """Args:
         cfg: steering gain, mode and memory time constants.
         dt: control period (s).
+        legs: the body's legs; a leg's abduction turns by minus its fore-aft lever.
         """
         self.cfg = cfg
         self._k = min(1.0, dt / cfg.memory_tau)
@@ -52,7 +53,9 @@ class Steering:
         self.signal = 0.0
         self._u = 0.0
         self.active = False  # Δm_steer is non-zero
-        self.dm = np.zeros(12)
+        self.dm = np.zeros(legs.n_joints)
+        self._hips = [(3 * leg, lever) for leg, lever in enumerate(legs.x) if lever != 0.0]
+        self._ref_hip = 3 * legs.hind_legs()[0]  # its command is +u (lever −1)
 
     def step(self, smell: float, smell_bearing: float, heading: float, locomotion: float) -> float:
         """Updates the signal from this tick's smell; returns it (and fills ``dm``).
@@ -86,8 +89,8 @@ class Steering:
             self._u = u
             self.active = u != 0.0
             dm = self.dm
-            dm[FRONT_HIPS[0]] = dm[FRONT_HIPS[1]] = -u
-            dm[HIND_HIPS[0]] = dm[HIND_HIPS[1]] = u
+            for hip, lever in self._hips:
+                dm[hip] = -lever * u
         return s
 
     def state_dict(self) -> dict:
@@ -104,5 +107,5 @@ class Steering:
         self.memory_x, self.memory_y, self.memory_angle = (float(v) for v in s["memory"])
         self.confidence, self.signal = float(s["confidence"]), float(s["signal"])
         self.dm[:] = s["dm"]
-        self._u = float(self.dm[HIND_HIPS[0]])
+        self._u = float(self.dm[self._ref_hip])
         self.active = self._u != 0.0

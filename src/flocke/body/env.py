@@ -184,7 +184,7 @@ class QuadrupedEnv(gym.Env):
         self._tau = np.zeros(nj)
         self._fallen_steps = 0
         self._upright = 1.0
-        self._contact = np.zeros(4)
+        self._contact = np.zeros(self.morphology.n_legs)
         self.resets = 0
         self.steps = 0
 
@@ -239,7 +239,7 @@ class QuadrupedEnv(gym.Env):
         )
         d.qpos[2] += SPAWN_CLEARANCE - gap
         mujoco.mj_forward(self.model, d)
-        self._contact = np.zeros(4)
+        self._contact = np.zeros(self.morphology.n_legs)
 
     # ------------------------------------------------------------------- step
     def step(self, action):

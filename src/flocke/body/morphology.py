@@ -8,31 +8,34 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-LEG_NAMES = ("FL", "FR", "RL", "RR")
-JOINT_ROLES = ("hip", "thigh", "calf")  # abduction, hip flexion, knee per leg
+from flocke.body.legs import JOINT_ROLES, QUADRUPED, LegLayout
+
+LEG_NAMES = QUADRUPED.names  # the quadrupeds' legs (a body's own: Morphology.legs.names)
 
 
 @dataclass(frozen=True)
 class Morphology:
-    """A quadruped ready to be added to a scene, plus the numbers its controllers need.
+    """A legged body ready to be added to a scene, plus the numbers its controllers need.
 
-    Joint order everywhere is leg-major (FL, FR, RL, RR) × (hip abduction, thigh, calf).
+    Joint order everywhere is leg-major (the legs of ``legs`` in order) × (hip abduction,
+    thigh, calf); every per-joint array has ``n_joints`` = 3 × legs entries.
 
     Attributes:
         name: body name as registered (``go2``, ``bommel``).
         add_to: adds the creature's bodies, joints, actuators and IMU site to a spec's
             world body; it is called with the spec and the spawn height (m).
-        standing_pose: joint targets of the standing posture (rad), shape (12,).
+        standing_pose: joint targets of the standing posture (rad), shape (n_joints,).
         standing_height: trunk height above ground when standing (m).
-        kp, kd: nominal PD gains per joint (N·m/rad, N·m·s/rad), shape (12,).
-        torque_limit: actuator torque limits (N·m), shape (12,).
-        action_scale: joint-target offset per unit of normalised action (rad), shape (12,).
-        joint_low, joint_high: joint ranges (rad), shape (12,).
+        kp, kd: nominal PD gains per joint (N·m/rad, N·m·s/rad), shape (n_joints,).
+        torque_limit: actuator torque limits (N·m), shape (n_joints,).
+        action_scale: joint-target offset per unit of normalised action (rad), shape (n_joints,).
+        joint_low, joint_high: joint ranges (rad), shape (n_joints,).
         v_max: morphology maximum forward speed used to normalise v_forward (m/s).
         auto_reset_steps: default steps lying fallen before the standing pose is restored
             (0 = never).
         mass: total mass (kg).
         description: free-form numbers describing the body (genome, dimensions), for logs.
+        legs: where the legs are (names, rows, sides, fore-aft levers); the quadrupeds' by default.
     """
 
     name: str
@@ -49,16 +52,29 @@ class Morphology:
     auto_reset_steps: int
     mass: float
     description: dict
+    legs: LegLayout = QUADRUPED
+
+    def __post_init__(self) -> None:
+        n = self.legs.n_joints
+        for name in ("standing_pose", "kp", "kd", "torque_limit", "action_scale", "joint_low", "joint_high"):
+            shape = np.shape(getattr(self, name))
+            if shape != (n,):
+                raise ValueError(f"{self.name}: {name} has shape {shape}, its {self.legs.n_legs} legs need ({n},)")
 
     @property
     def n_joints(self) -> int:
-        """Number of actuated joints (12 for every quadruped here)."""
+        """Number of actuated joints (three per leg)."""
         return int(self.standing_pose.shape[0])
+
+    @property
+    def n_legs(self) -> int:
+        """Number of legs."""
+        return self.legs.n_legs
 
     @property
     def joint_names(self) -> list[str]:
         """Joint names in controller order, e.g. ``FL_thigh_joint``."""
-        return [f"{leg}_{role}_joint" for leg in LEG_NAMES for role in JOINT_ROLES]
+        return self.legs.joint_names
 
 
 def leg_signs(leg: str) -> tuple[float, float]:
@@ -76,23 +92,30 @@ def add_motor(spec: mujoco.MjSpec, joint: str, limit: float) -> None:
     act.ctrlrange = [-limit, limit]
 
 
-def joints_named(spec: str) -> list[int]:
+def joints_named(spec: str, legs: LegLayout = QUADRUPED) -> list[int]:
     """Controller indices of the joints a comma-separated spec names: legs (``RR``) or joints (``RR_calf_joint``).
+
+    Args:
+        spec: the names, e.g. ``RR`` or ``RR_calf_joint,RL``.
+        legs: the body's legs.
 
     Raises ValueError naming an unknown entry or an empty spec.
     """
-    names = [f"{leg}_{role}_joint" for leg in LEG_NAMES for role in JOINT_ROLES]
+    leg_names = legs.names
+    names = legs.joint_names
     out: list[int] = []
     parts = [p.strip() for p in spec.split(",") if p.strip()]
     if not parts:
         raise ValueError("names no leg or joint")
     for part in parts:
-        if part in LEG_NAMES:
-            k = LEG_NAMES.index(part)
+        if part in leg_names:
+            k = leg_names.index(part)
             idx = range(k * len(JOINT_ROLES), (k + 1) * len(JOINT_ROLES))
         elif part in names:
             idx = [names.index(part)]
         else:
-            raise ValueError(f"unknown leg or joint {part!r} (legs: {', '.join(LEG_NAMES)}; joints like FL_calf_joint)")
+            raise ValueError(
+                f"unknown leg or joint {part!r} (legs: {', '.join(leg_names)}; joints like {leg_names[0]}_calf_joint)"
+            )
         out.extend(i for i in idx if i not in out)
     return sorted(out)

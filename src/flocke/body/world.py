@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from flocke.body.morphology import LEG_NAMES, Morphology
+from flocke.body.morphology import Morphology
 from flocke.body.perturb import add_payload_body
 from flocke.body.terrain import Terrain, add_ground, grid_size, relief, set_relief
 
@@ -82,7 +82,7 @@ def build_spec(
     cam.name, cam.mode = "track", mujoco.mjtCamLight.mjCAMLIGHT_TRACKCOM
     cam.pos = [-1.6, -1.6, 0.9]
     cam.quat = _xyaxes_to_quat((0.707, -0.707, 0.0), (0.3, 0.3, 0.9))
-    for leg in LEG_NAMES:
+    for leg in morphology.legs.names:
         foot = spec.geom(leg)
         site = foot.parent.add_site()
         site.name = f"{leg}_foot"
@@ -119,7 +119,8 @@ def compose(
     joints = morphology.joint_names
     jid = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, j) for j in joints]
     touch = [
-        model.sensor_adr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SENSOR, f"{leg}_touch")] for leg in LEG_NAMES
+        model.sensor_adr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SENSOR, f"{leg}_touch")]
+        for leg in morphology.legs.names
     ]
     return World(
         model=model,
@@ -130,5 +131,7 @@ def compose(
         qpos_joints=np.asarray([model.jnt_qposadr[i] for i in jid]),
         qvel_joints=np.asarray([model.jnt_dofadr[i] for i in jid]),
         touch_adr=np.asarray(touch),
-        foot_geoms=np.asarray([mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, leg) for leg in LEG_NAMES]),
+        foot_geoms=np.asarray(
+            [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, leg) for leg in morphology.legs.names]
+        ),
     )

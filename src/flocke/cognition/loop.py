@@ -89,7 +89,7 @@ class CognitiveLoop:
         self.rngs = rngs
         net, nm = neural.net, cfg.neuromodulation
         n_broadcast = 2 * N_CONTENT * cfg.workspace.broadcast_pool if "workspace" in on else 0
-        st = CognitiveState(n_broadcast, morphology.n_joints)
+        st = CognitiveState(n_broadcast, morphology.n_joints, morphology.n_legs)
         st.da, st.serotonin, st.ne, st.ach = nm.da_base, nm.serotonin_base, nm.ne_base, nm.ach_base
         self.state = st
         self.drives_in_loop = "drives" in on and behavior_layer is not None

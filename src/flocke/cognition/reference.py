@@ -113,11 +113,11 @@ def dream_stdp(spikers, counts, x_pre, y_post, ptr, col, proj, w, w_lo, w_hi, in
 
 def sense(obs, contact, roll, pitch, upright, h0, v_inv, v_forward, smell, sound, n_joints=12):
     """Step 1's s(t): 2·roll, 2·pitch, 2·upright − 1, height, v_forward/v_max, yaw rate/4, smell,
-    sound, lateral and vertical velocity/v_max, roll and pitch rate/4, the four foot contacts."""
+    sound, lateral and vertical velocity/v_max, roll and pitch rate/4, the foot contacts."""
     q = 2 * n_joints  # the trunk's quaternion in the observation; angular velocity, height, velocity follow
     return np.array([2.0 * roll, 2.0 * pitch, 2.0 * upright - 1.0, (obs[q + 7] - h0) / (0.5 * h0), v_forward * v_inv,
                      obs[q + 6] * 0.25, smell, sound, obs[q + 9] * v_inv, obs[q + 10] * v_inv, obs[q + 4] * 0.25,
-                     obs[q + 5] * 0.25, *(np.asarray(contact[:4]) > 0.0).astype(float)])  # fmt: skip
+                     obs[q + 5] * 0.25, *(np.asarray(contact) > 0.0).astype(float)])  # fmt: skip
 
 
 def memory_context(s, survival, exploration, comfort, social, key_sum):

@@ -44,7 +44,11 @@ class CombinedReward(Step):
         """
         self.cfg, self.mods = cfg, mods
         self.world_model = world_model
-        self._jac = np.zeros((N_STATE, world_model.n_joints if world_model is not None else N_JOINTS))
+        self._jac = (
+            np.zeros((world_model.n_state, world_model.n_joints))
+            if world_model is not None
+            else np.zeros((N_STATE, N_JOINTS))
+        )
 
     def empowerment(self) -> float:
         """Squashed channel capacity of action → next state at the current state (bits/(bits + E_half))."""

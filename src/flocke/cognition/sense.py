@@ -1,7 +1,7 @@
 """Step 1 SENSE (paper §3.7): the tick's raw senses parsed into one state vector s(t).
 
     s(t) = [2·roll, 2·pitch, 2·upright − 1, height, v_forward/v_max, ω_z/4, smell, sound,   ← workspace content
-            v_y/v_max, v_z/v_max, ω_x/4, ω_y/4, contact FL, FR, RL, RR]
+            v_y/v_max, v_z/v_max, ω_x/4, ω_y/4, contact of each foot (FL, FR, RL, RR on a quadruped)]
 
 every channel in about [−1, 1]: roll and pitch in rad × 2 (as the SNN encoder), height as
 (h − h₀)/(0.5·h₀), trunk velocity (trunk frame) over the body's v_max, angular velocity over
@@ -21,7 +21,7 @@ from flocke.cognition.state import CognitiveState
 @numba.njit(cache=True)
 def _fill(obs, contact, roll, pitch, upright, h0, v_inv, v_forward, smell, sound, w_at, h_at, v_at, out):
     """s(t) from the observation (angular velocity at ``w_at``, height at ``h_at``, linear velocity at
-    ``v_at``), the vestibular estimate, the percepts and the four foot contacts."""
+    ``v_at``), the vestibular estimate, the percepts and the foot contacts."""
     out[0] = 2.0 * roll
     out[1] = 2.0 * pitch
     out[2] = 2.0 * upright - 1.0
@@ -34,7 +34,7 @@ def _fill(obs, contact, roll, pitch, upright, h0, v_inv, v_forward, smell, sound
     out[9] = obs[v_at + 2] * v_inv
     out[10] = obs[w_at] * 0.25
     out[11] = obs[w_at + 1] * 0.25
-    for k in range(4):
+    for k in range(contact.shape[0]):
         out[12 + k] = 1.0 if contact[k] > 0.0 else 0.0
 
 

@@ -11,9 +11,18 @@ from __future__ import annotations
 
 import numpy as np
 
-N_STATE = 16  # s(t): see `flocke.cognition.sense`
+N_BODY_SENSES = 12  # s(t)'s channels before the foot contacts: see `flocke.cognition.sense`
 N_CONTENT = 8  # workspace content channels (the first 8 of s(t))
 N_JOINTS = 12  # the quadrupeds' (a body's own count: Morphology.n_joints)
+N_LEGS = 4  # the quadrupeds' (a body's own count: Morphology.n_legs)
+
+
+def state_size(n_legs: int) -> int:
+    """Length of s(t) for a body with ``n_legs`` legs (one contact channel per foot)."""
+    return N_BODY_SENSES + n_legs
+
+
+N_STATE = state_size(N_LEGS)  # the quadrupeds' s(t)
 MODULES = ("sensory", "motor", "predictive", "error", "memory")
 EMOTIONS = ("neutral", "joy", "calm", "fear", "sadness")
 
@@ -88,19 +97,21 @@ class CognitiveState:
 
     __slots__ = (*_SCALARS, *_ARRAYS, "obs", "info", "joints", "babbling", "broadcast")
 
-    def __init__(self, n_broadcast: int = 0, n_joints: int = N_JOINTS):
+    def __init__(self, n_broadcast: int = 0, n_joints: int = N_JOINTS, n_legs: int = N_LEGS):
         """Args:
         n_broadcast: neurons the workspace broadcast drives (0 = no broadcast input).
         n_joints: the body's actuated joints.
+        n_legs: the body's legs (s(t) has a contact channel per foot).
         """
+        n_state = state_size(n_legs)
         self.tick = 0
         # 1 SENSE
         self.obs: np.ndarray = np.zeros(0)
         self.info: dict = {}
         self.joints = np.zeros(n_joints)  # normalised joint angles
         self.babbling = False  # motor babbling runs this tick
-        self.s = np.zeros(N_STATE)
-        self.s_prev = np.zeros(N_STATE)
+        self.s = np.zeros(n_state)
+        self.s_prev = np.zeros(n_state)
         self.upright = 1.0
         self.fallen = False
         self.v_forward = 0.0
@@ -115,8 +126,8 @@ class CognitiveState:
         self.anomaly = 0.0
         self.anomaly_flags = 0
         # 3 WORLD MODEL
-        self.predicted = np.zeros(N_STATE)  # ŝ(t+1)
-        self.prediction_error = np.zeros(N_STATE)  # s(t) − ŝ(t)
+        self.predicted = np.zeros(n_state)  # ŝ(t+1)
+        self.prediction_error = np.zeros(n_state)  # s(t) − ŝ(t)
         self.pe_world = 0.0
         self.curiosity = 0.0
         # 4 EMOTIONS

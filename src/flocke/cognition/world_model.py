@@ -1,14 +1,14 @@
 """Step 3 WORLD MODEL (paper §3.7, §3.9.5): an MLP state predictor trained online; its error → curiosity.
 
     Δŝ(t) = W₂·tanh(W₁·[s(t−1); a(t−1)] + b₁) + b₂,    ŝ(t) = s(t−1) + Δŝ(t)
-    PE_world(t) = ‖s(t) − ŝ(t)‖² / 16
+    PE_world(t) = ‖s(t) − ŝ(t)‖² / dim s (16 on a quadruped)
     one SGD step per tick on ½‖Δŝ − (s(t) − s(t−1))‖² (error norm clipped), rate η_WM·ACh/ACh₀
     curiosity(t) = PE_world / (PE_world + PE_slow),  PE_slow: EMA of PE_world over ``error_tau``
 
-16 + 12 inputs (s(t), the command sent), ``hidden`` tanh units, 16 outputs. Curiosity is
-0.5 when the transition is as surprising as usual, → 1 for a surprising one and → 0 for a
-perfectly predicted one. It also predicts the next state ŝ(t+1) from s(t) and the last
-command (the workspace's predictive module) and exposes the action Jacobian ∂Δŝ/∂a for
+dim s + n_joints inputs (s(t), the command sent; 16 + 12 on a quadruped), ``hidden`` tanh
+units, dim s outputs. Curiosity is 0.5 when the transition is as surprising as usual, → 1
+for a surprising one and → 0 for a perfectly predicted one. It also predicts the next state
+ŝ(t+1) from s(t) and the last command (the workspace's predictive module) and exposes the action Jacobian ∂Δŝ/∂a for
 the empowerment estimate of step 10.
 """
 
@@ -20,23 +20,32 @@ import numpy as np
 
 from flocke.cognition.kernels import action_jacobian, world_model_tick
 from flocke.cognition.pipeline import Step, StepContext
-from flocke.cognition.state import N_JOINTS, N_STATE, CognitiveState
+from flocke.cognition.state import N_JOINTS, N_STATE, CognitiveState, state_size
 from flocke.config import WorldModelConfig
 
 ACH_RANGE = (0.25, 2.0)  # acetylcholine's factor on the learning rate stays in this range
 
 
 class WorldModel(Step):
-    """16+12 → hidden → 16 MLP, trained by one SGD step per tick."""
+    """s(t) + action → hidden → ŝ(t+1) MLP (16 + 12 → hidden → 16 on a quadruped), trained by one SGD step per tick."""
 
     @classmethod
     def build(cls, ctx: StepContext) -> WorldModel:
         """Step 3, world model, for this brain (`Step.build`)."""
         c = ctx.cfg
-        return cls(c.world_model, ctx.dt, ctx.rngs["world_model"], c.neuromodulation.ach_base, ctx.morphology.n_joints)
+        m = ctx.morphology
+        return cls(
+            c.world_model, ctx.dt, ctx.rngs["world_model"], c.neuromodulation.ach_base, m.n_joints, state_size(m.n_legs)
+        )
 
     def __init__(
-        self, cfg: WorldModelConfig, dt: float, rng: np.random.Generator, ach_base: float, n_joints: int = N_JOINTS
+        self,
+        cfg: WorldModelConfig,
+        dt: float,
+        rng: np.random.Generator,
+        ach_base: float,
+        n_joints: int = N_JOINTS,
+        n_state: int = N_STATE,
     ):
         """Args:
         cfg: world-model settings.
@@ -44,19 +53,20 @@ class WorldModel(Step):
         rng: generator of the initial weights (a child of the cognition stream).
         ach_base: acetylcholine's resting level (its factor on the learning rate is ACh / ach_base).
         n_joints: the body's actuated joints (the action's size).
+        n_state: the length of s(t) (`flocke.cognition.state.state_size`).
         """
         self.cfg = cfg
-        self.n_joints = n_joints
-        n_in, nh = N_STATE + n_joints, cfg.hidden
+        self.n_joints, self.n_state = n_joints, n_state
+        n_in, nh = n_state + n_joints, cfg.hidden
         self.W1 = rng.uniform(-1.0, 1.0, (nh, n_in)) / math.sqrt(n_in)
         self.b1 = np.zeros(nh)
-        self.W2 = rng.uniform(-1.0, 1.0, (N_STATE, nh)) * (0.1 / math.sqrt(nh))
-        self.b2 = np.zeros(N_STATE)
+        self.W2 = rng.uniform(-1.0, 1.0, (n_state, nh)) * (0.1 / math.sqrt(nh))
+        self.b2 = np.zeros(n_state)
         self._x = np.zeros(n_in)
-        self._target = np.zeros(N_STATE)
+        self._target = np.zeros(n_state)
         self._h = np.zeros(nh)
-        self._y = np.zeros(N_STATE)
-        self._e = np.zeros(N_STATE)
+        self._y = np.zeros(n_state)
+        self._e = np.zeros(n_state)
         self._dh = np.zeros(nh)
         self.h_now = np.zeros(nh)  # hidden state at (s(t), a(t−1)), for the Jacobian
         self.alpha_slow = 1.0 - math.exp(-dt / cfg.error_tau)
@@ -93,7 +103,7 @@ class WorldModel(Step):
 
     def jacobian(self, out: np.ndarray) -> np.ndarray:
         """∂Δŝ/∂a (16 × 12) at the current state and command, into ``out``."""
-        action_jacobian(self.W1, self.W2, self.h_now, N_STATE, out)
+        action_jacobian(self.W1, self.W2, self.h_now, self.n_state, out)
         return out
 
     def state_dict(self) -> dict:

@@ -95,7 +95,9 @@ class EnvConfig:
 class CPGConfig:
     """Phase-coupled oscillators producing walk and trot (paper §3.2)."""
 
-    gait: str = setting("walk", choices=("walk", "trot"), doc="initial gait")
+    gait: str = setting(
+        "walk", choices=("walk", "trot", "wave", "tripod", "tetrapod"), doc="initial gait (flocke.spinal.gaits)"
+    )
     frequency_walk: float = setting(2.0, gt=0.0, le=100.0, doc="Hz (at most the 200 Hz control loop's Nyquist)")
     frequency_trot: float = setting(2.4, gt=0.0, le=100.0, doc="Hz")
     stance_fraction_walk: float = setting(0.6, gt=0.0, lt=1.0, doc="duty factor of the walk")

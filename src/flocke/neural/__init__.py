@@ -43,6 +43,7 @@ class NeuralCore:
             morphology.action_scale,
             morphology.standing_height,
             morphology.v_max,
+            morphology.legs,
         )
         n_joints = morphology.n_joints
         self.net = SpikingNetwork.build(s, cfg.rstdp, self.encoder.n_channels, n_joints, rng, dt_ms=1000 * dt)

@@ -28,6 +28,7 @@ import math
 import numba
 import numpy as np
 
+from flocke.body.legs import JOINT_ROLES
 from flocke.body.observation import ObservationLayout
 from flocke.config import CerebellumConfig
 
@@ -248,7 +249,7 @@ class Cerebellum:
         self._n = 0
         self.error_total = 0.0  # Σ e_FM over the run
         self.error_count = 0
-        legs = np.arange(n) // max(1, n // 4)
+        legs = np.arange(n) // len(JOINT_ROLES)
         self.ff = (
             PhaseFeedforward(n, legs, cfg.ff_bins, cfg.ff_rate, cfg.ff_delay, cfg.ff_limit, cfg.ff_decay)
             if cfg.feedforward

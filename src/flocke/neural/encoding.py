@@ -8,16 +8,23 @@ import math
 import numba
 import numpy as np
 
-# Channels of the proprioceptive/vestibular state, each scaled to about [−1, 1].
-PROPRIO_CHANNELS = (
-    [f"q{i}" for i in range(12)]  # joint angles, normalised units
-    + [f"qd{i}" for i in range(12)]  # joint velocities / 10 rad/s
-    + ["roll", "pitch", "upright"]  # vestibular
-    + ["wx", "wy", "wz"]  # angular velocity / 4 rad/s
-    + ["height"]  # (height − standing height) / (0.5 · standing height)
-    + ["vx", "vy", "vz"]  # trunk velocity / v_max
-    + [f"phase_{k}{leg}" for leg in ("FL", "FR", "RL", "RR") for k in ("sin", "cos")]  # CPG efference
-)
+from flocke.body.legs import QUADRUPED, LegLayout
+
+
+def proprio_channels(legs: LegLayout) -> list[str]:
+    """Channels of the proprioceptive/vestibular state of a body with ``legs``, each scaled to about [−1, 1]."""
+    n = legs.n_joints
+    return (
+        [f"q{i}" for i in range(n)]  # joint angles, normalised units
+        + [f"qd{i}" for i in range(n)]  # joint velocities / 10 rad/s
+        + ["roll", "pitch", "upright"]  # vestibular
+        + ["wx", "wy", "wz"]  # angular velocity / 4 rad/s
+        + ["height"]  # (height − standing height) / (0.5 · standing height)
+        + ["vx", "vy", "vz"]  # trunk velocity / v_max
+        + [f"phase_{k}{leg}" for leg in legs.names for k in ("sin", "cos")]  # CPG efference
+    )
+
+
 JOINT_VEL_SCALE = 10.0
 ANG_VEL_SCALE = 4.0
 
@@ -73,6 +80,7 @@ class SensoryEncoder:
         action_scale: np.ndarray,
         standing_height: float,
         v_max: float,
+        legs: LegLayout = QUADRUPED,
     ):
         """Args:
         n_extra: channels beyond the proprioceptive ones (smell, sound, steering …).
@@ -82,8 +90,9 @@ class SensoryEncoder:
         standing_pose, action_scale: to express joint angles in normalised units.
         standing_height: body's standing height (m).
         v_max: the body's maximum forward speed (m/s).
+        legs: the body's legs (two phase channels each).
         """
-        self.n_channels = len(PROPRIO_CHANNELS) + n_extra
+        self.n_channels = len(proprio_channels(legs)) + n_extra
         k = neurons_per_channel
         self.centres = np.linspace(-1.0, 1.0, k)
         sigma = width * (2.0 / (k - 1))

@@ -157,7 +157,7 @@ def td_step(r, prev_r, w, b, value, reward, gamma, lr, started):
 
 
 def channels(obs, phase, extra, stand, inv_scale, h0, v_inv, joint_vel_scale=10.0, ang_vel_scale=4.0):
-    """The sensory channel vector (`flocke.neural.encoding.PROPRIO_CHANNELS`, then the extra senses):
+    """The sensory channel vector (`flocke.neural.encoding.proprio_channels`, then the extra senses):
     normalised joint angles and velocities, 2·roll, 2·pitch, 2·upright − 1, angular velocity,
     height, linear velocity, sin and cos of each leg's phase."""
     n = stand.size

@@ -1,11 +1,11 @@
-"""Central pattern generator: four phase-coupled oscillators, one per leg (paper §3.2).
+"""Central pattern generator: phase-coupled oscillators, one per leg (paper §3.2).
 
 Each leg's oscillator advances at 2π·f and is pulled toward the gait's phase relation
 with its neighbours (Kuramoto coupling)::
 
     dφ_i/dt = 2π f + K Σ_j sin(φ_j − φ_i − (ψ_j − ψ_i))
 
-where ψ is the gait's phase pattern. The phase is split into swing (foot in the air,
+where ψ is the gait's phase pattern (`flocke.spinal.gaits`). The phase is split into swing (foot in the air,
 thigh swings forward, knee flexes) and stance (thigh pushes back) by the gait's duty
 factor. Output is in normalised action units (0 = standing pose).
 """
@@ -17,22 +17,18 @@ import math
 import numba
 import numpy as np
 
+from flocke.body.legs import QUADRUPED, LegLayout
 from flocke.config import CPGConfig
+from flocke.spinal.gaits import GAITS
 
 TWO_PI = 2.0 * math.pi
-# Phase patterns (fraction of a cycle) for FL, FR, RL, RR.
-GAIT_PHASES = {
-    "walk": (0.0, 0.5, 0.75, 0.25),  # lateral-sequence walk: RL → FL → RR → FR, a quarter apart
-    "trot": (0.0, 0.5, 0.5, 0.0),  # diagonal pairs FL+RR and FR+RL in antiphase
-}
-CONTRALATERAL = (1, 0, 3, 2)
 
 
 @numba.njit(cache=True)
-def _cpg_step(phase, offset, omega, coupling, dt, stance, thigh_amp, turn, knee_amp, posture, swing, out):
-    """Advances the oscillators (Kuramoto coupling) and writes the 12 joint commands.
+def _cpg_step(phase, offset, omega, coupling, dt, stance, thigh_amp, turn, knee_amp, posture, side, swing, out):
+    """Advances the oscillators (Kuramoto coupling) and writes the joint commands (three per leg).
 
-    A positive ``turn`` (to the left) shortens the strides of the left legs (FL, RL).
+    A positive ``turn`` (to the left) shortens the strides of the left legs (``side`` = +1).
     """
     n = phase.shape[0]
     dphi = np.empty(n)
@@ -51,14 +47,13 @@ def _cpg_step(phase, offset, omega, coupling, dt, stance, thigh_amp, turn, knee_
         else:  # [π, 2π): stance
             swing[i] = False
             g = math.pi + math.pi * (p - swing_len) / (TWO_PI - swing_len)
-        side = 1.0 if i % 2 == 0 else -1.0  # FL, RL left; FR, RR right
         out[3 * i] = 0.0
-        out[3 * i + 1] = thigh_amp * (1.0 - 0.5 * turn * side) * math.cos(g) - 0.15 * posture
+        out[3 * i + 1] = thigh_amp * (1.0 - 0.5 * turn * side[i]) * math.cos(g) - 0.15 * posture
         out[3 * i + 2] = -knee_amp * max(0.0, math.sin(g)) + 0.3 * posture
 
 
 class CPG:
-    """Four coupled leg oscillators with frequency, amplitude, turning and posture inputs.
+    """Coupled leg oscillators, one per leg, with frequency, amplitude, turning and posture inputs.
 
     Modulation inputs (set by behaviors; defaults leave the gait as configured):
         frequency_scale: multiplies the gait frequency.
@@ -67,34 +62,38 @@ class CPG:
         posture: −1 … 1; crouch (negative) or extend (positive) all legs.
     """
 
-    def __init__(self, cfg: CPGConfig, rng: np.random.Generator):
+    def __init__(self, cfg: CPGConfig, rng: np.random.Generator, legs: LegLayout = QUADRUPED):
         """Args:
         cfg: CPG settings.
         rng: generator for the initial phase perturbation (the run's seed).
+        legs: the body's legs (one oscillator each).
         """
         self.cfg = cfg
+        self.legs = legs
         self.gait = cfg.gait
-        self.phase = TWO_PI * np.asarray(GAIT_PHASES[cfg.gait], dtype=float)
-        self.phase += rng.uniform(-cfg.phase_noise, cfg.phase_noise, 4)
+        n = legs.n_legs
+        self.phase = TWO_PI * GAITS[cfg.gait].phases(legs)
+        self.phase += rng.uniform(-cfg.phase_noise, cfg.phase_noise, n)
         self.frequency_scale = 1.0
         self.amplitude_scale = 1.0
         self.turn = 0.0
         self.posture = 0.0
-        self.swing = np.zeros(4, dtype=bool)
-        self._out = np.zeros(12)
+        self.swing = np.zeros(n, dtype=bool)
+        self._side = legs.side_array()
+        self._out = np.zeros(legs.n_joints)
         self._set_pattern(cfg.gait)
 
     def _set_pattern(self, gait: str) -> None:
-        psi = TWO_PI * np.asarray(GAIT_PHASES[gait])
+        psi = TWO_PI * GAITS[gait].phases(self.legs)
         self._offset = psi[None, :] - psi[:, None]  # ψ_j − ψ_i
-        c = self.cfg
-        self._freq = c.frequency_walk if gait == "walk" else c.frequency_trot
-        self._stance = c.stance_fraction_walk if gait == "walk" else c.stance_fraction_trot
+        c, walk = self.cfg, GAITS[gait].tempo == "walk"
+        self._freq = c.frequency_walk if walk else c.frequency_trot
+        self._stance = c.stance_fraction_walk if walk else c.stance_fraction_trot
 
     def set_gait(self, gait: str) -> None:
         """Switches the target phase relation; the coupling moves the legs there smoothly."""
-        if gait not in GAIT_PHASES:
-            raise ValueError(f"unknown gait {gait!r}")
+        if gait not in GAITS:
+            raise ValueError(f"unknown gait {gait!r} (known: {', '.join(GAITS)})")
         if gait != self.gait:
             self.gait = gait
             self._set_pattern(gait)
@@ -105,7 +104,7 @@ class CPG:
         return self._freq * self.frequency_scale
 
     def step(self, dt: float) -> np.ndarray:
-        """Advances the oscillators by ``dt`` seconds; returns m_CPG (12 normalised commands)."""
+        """Advances the oscillators by ``dt`` seconds; returns m_CPG (normalised commands, three per leg)."""
         c, amp = self.cfg, self.amplitude_scale * self.cfg.gain
         _cpg_step(
             self.phase,
@@ -118,6 +117,7 @@ class CPG:
             self.turn,
             amp * c.amplitude_knee,
             self.posture,
+            self._side,
             self.swing,
             self._out,
         )

@@ -15,19 +15,18 @@ import numpy as np
 TWO_PI = 2.0 * math.pi
 
 
-def cpg_step(phase, offset, omega, coupling, dt, stance, thigh_amp, turn, knee_amp, posture):
+def cpg_step(phase, offset, omega, coupling, dt, stance, thigh_amp, turn, knee_amp, posture, side):
     """(phase, swing, commands) after one step of dφ_i/dt = ω + K·Σ_j sin(φ_j − φ_i − Δ_ij).
 
     The phase's first (1 − stance) of the cycle is swing, mapped onto g ∈ [0, π), the rest
     stance onto [π, 2π); per leg: hip abduction 0, thigh A·(1 ∓ turn/2)·cos g − 0.15·posture
-    (minus for the right legs' turn term), knee −A_k·max(0, sin g) + 0.3·posture.
+    (``side`` +1 for a left leg, −1 for a right one), knee −A_k·max(0, sin g) + 0.3·posture.
     """
     dphi = omega + coupling * np.sin(phase[None, :] - phase[:, None] - offset).sum(axis=1)
     p = (phase + dt * dphi) % TWO_PI
     swing_len = TWO_PI * (1.0 - stance)
     swing = p < swing_len
     g = np.where(swing, math.pi * p / swing_len, math.pi + math.pi * (p - swing_len) / (TWO_PI - swing_len))
-    side = np.where(np.arange(p.size) % 2 == 0, 1.0, -1.0)
     out = np.zeros(3 * p.size)
     out[1::3] = thigh_amp * (1.0 - 0.5 * turn * side) * np.cos(g) - 0.15 * posture
     out[2::3] = -knee_amp * np.maximum(0.0, np.sin(g)) + 0.3 * posture

@@ -19,10 +19,8 @@ import math
 import numba
 import numpy as np
 
+from flocke.body.legs import QUADRUPED, LegLayout
 from flocke.config import ReflexConfig
-from flocke.spinal.cpg import CONTRALATERAL
-
-_CONTRA = np.asarray(CONTRALATERAL, dtype=np.int64)
 
 
 @numba.njit(cache=True)
@@ -75,11 +73,12 @@ def _reflex_step(command, q_n, torque, swing, torque_limit, sag, crossed, flags,
 class SpinalReflexes:
     """The four spinal reflexes over a body's joints (three per leg: abduction, thigh, knee)."""
 
-    def __init__(self, cfg: ReflexConfig, dt: float, torque_limit: np.ndarray):
+    def __init__(self, cfg: ReflexConfig, dt: float, torque_limit: np.ndarray, legs: LegLayout = QUADRUPED):
         """Args:
         cfg: reflex settings (each reflex can be switched off).
         dt: control period (s).
         torque_limit: motor torque limits (N·m), one per joint.
+        legs: the body's legs (crossed extension drives a leg's partner on the other side).
         """
         self.cfg = cfg
         self.torque_limit = np.asarray(torque_limit, dtype=float)
@@ -87,6 +86,7 @@ class SpinalReflexes:
         self.sag = np.zeros(n)  # low-passed tracking error (the sustained sag)
         self.crossed = np.zeros(n // 3)  # crossed-extension drive per leg
         self.out = np.zeros(n)
+        self._contra = legs.contralateral()
         self._flags = np.array([cfg.tone, cfg.stretch, cfg.golgi, cfg.crossed_extension], dtype=np.int64)
         self._p = np.array(
             [
@@ -103,13 +103,13 @@ class SpinalReflexes:
         )
 
     def step(self, command: np.ndarray, q_n: np.ndarray, torque: np.ndarray, swing: np.ndarray) -> np.ndarray:
-        """The summed reflex correction for this tick (normalised units, shape (12,)).
+        """The summed reflex correction for this tick (normalised units, one per joint).
 
         Args:
             command: descending command (normalised units) the reflexes modulate.
             q_n: measured joint angles in normalised units.
             torque: joint torques applied in the previous tick (N·m).
-            swing: which legs the CPG has in swing, shape (4,).
+            swing: which legs the CPG has in swing, one per leg.
         """
         _reflex_step(
             command,
@@ -121,7 +121,7 @@ class SpinalReflexes:
             self.crossed,
             self._flags,
             self._p,
-            _CONTRA,
+            self._contra,
             self.out,
         )
         return self.out

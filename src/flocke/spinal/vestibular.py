@@ -7,11 +7,8 @@ import math
 import numba
 import numpy as np
 
+from flocke.body.legs import QUADRUPED, LegLayout
 from flocke.config import VestibularConfig
-
-# leg extension direction per leg for pitch (front +) and roll (right +)
-_FRONT = np.array([1.0, 1.0, -1.0, -1.0])
-_RIGHT = np.array([-1.0, 1.0, -1.0, 1.0])
 
 
 def tilt(quat: np.ndarray) -> tuple[float, float, float]:
@@ -41,15 +38,19 @@ def _righting(roll_drive, pitch_drive, limit, front, right, out):
 class Vestibular:
     """Upright estimate, vestibulospinal righting reflex and the cerebellar gate."""
 
-    def __init__(self, cfg: VestibularConfig):
+    def __init__(self, cfg: VestibularConfig, legs: LegLayout = QUADRUPED):
         """Args:
         cfg: vestibular settings.
+        legs: the body's legs; each extends for pitch by its fore-aft lever (front +1 … hind −1)
+            and for roll by its side (right +1, left −1).
         """
         self.cfg = cfg
         self.upright = 1.0
         self.roll = 0.0
         self.pitch = 0.0
-        self._out = np.zeros(12)
+        self._front = legs.lever_array()
+        self._right = -legs.side_array()
+        self._out = np.zeros(legs.n_joints)
 
     def sense(self, quat: np.ndarray) -> float:
         """Updates the upright estimate from the trunk quaternion; returns uprightness."""
@@ -57,7 +58,7 @@ class Vestibular:
         return self.upright
 
     def righting(self, angular_velocity: np.ndarray) -> np.ndarray:
-        """Leg extensions that counter roll and pitch (normalised units, shape (12,)).
+        """Leg extensions that counter roll and pitch (normalised units, one per joint).
 
         The low side extends and the high side flexes: a nose-down pitch extends the
         front legs, a right-side-down roll extends the right legs.
@@ -69,7 +70,7 @@ class Vestibular:
         c = self.cfg
         roll_drive = c.roll_gain * self.roll + c.rate_gain * float(angular_velocity[0])
         pitch_drive = c.pitch_gain * self.pitch + c.rate_gain * float(angular_velocity[1])
-        _righting(roll_drive, pitch_drive, c.limit, _FRONT, _RIGHT, out)
+        _righting(roll_drive, pitch_drive, c.limit, self._front, self._right, out)
         return out
 
     def gate(self) -> float:
