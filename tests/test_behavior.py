@@ -394,9 +394,9 @@ def _brain(mode: str, morphology: Morphology) -> Brain:
 
 @pytest.mark.parametrize("mode", ["snn_input", "post_cerebellar"])
 def test_both_steering_modes_change_hip_abduction_asymmetrically_toward_the_scent(mode):
-    from flocke.body.env import QuadrupedEnv
+    from flocke.body.env import LeggedEnv
 
-    env = QuadrupedEnv(body="go2")
+    env = LeggedEnv(body="go2")
     obs, info = env.reset(seed=0)
     m = env.morphology
     left, none_ = _brain(mode, m), _brain(mode, m)
@@ -419,11 +419,11 @@ def test_both_steering_modes_change_hip_abduction_asymmetrically_toward_the_scen
 
 
 def _heading_after(mode: str, side: float, steps: int = 1600) -> float:
-    from flocke.body.env import QuadrupedEnv
+    from flocke.body.env import LeggedEnv
     from flocke.config import SensoryConfig
 
     quiet = SensoryConfig(enabled=True, sound_interval_min=1e6, sound_interval_max=1e6, found_radius=0.5)
-    env = QuadrupedEnv(body="go2", sensory=quiet)
+    env = LeggedEnv(body="go2", sensory=quiet)
     obs, info = env.reset(seed=3)
     brain = _brain(mode, env.morphology)
     a = side * math.radians(60)

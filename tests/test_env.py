@@ -10,9 +10,12 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 import flocke.envs
-from flocke.body.env import OBS, QuadrupedEnv, uprightness
+from flocke.body.env import LeggedEnv, uprightness
+from flocke.body.observation import ObservationLayout
 
 ENV_IDS = sorted(i for i in gym.registry if i.startswith("flocke/"))
+
+OBS = ObservationLayout(12)  # the quadrupeds' observation
 
 
 def test_every_body_and_terrain_is_registered():
@@ -29,11 +32,13 @@ def test_env_passes_checker_and_steps_without_nans(env_id):
         warnings.simplefilter("ignore")
         check_env(env.unwrapped, skip_render_check=True)
     obs, _ = env.reset(seed=0)
-    n_obs = OBS.size + (6 if env_id.endswith("-sensory-v0") else 0)
+    nj = env.unwrapped.morphology.n_joints
+    n_obs = ObservationLayout(nj).size + (6 if env_id.endswith("-sensory-v0") else 0)
     assert obs.shape == (n_obs,) == env.observation_space.shape and obs.dtype == np.float32
+    assert env.action_space.shape == (nj,)
     rng = np.random.default_rng(0)
     for _ in range(300):
-        obs, reward, terminated, truncated, _info = env.step(rng.uniform(-1, 1, 12).astype(np.float32))
+        obs, reward, terminated, truncated, _info = env.step(rng.uniform(-1, 1, nj).astype(np.float32))
         assert np.isfinite(obs).all() and np.isfinite(reward)
         assert not terminated and not truncated  # one continuous life
     env.close()
@@ -41,7 +46,7 @@ def test_env_passes_checker_and_steps_without_nans(env_id):
 
 def test_same_seed_same_trajectory_different_seed_different():
     def roll(seed):
-        env = QuadrupedEnv(body="go2", terrain="hilly")
+        env = LeggedEnv(body="go2", terrain="hilly")
         obs, _ = env.reset(seed=seed)
         out = [obs]
         a = np.full(12, 0.2)
@@ -54,7 +59,7 @@ def test_same_seed_same_trajectory_different_seed_different():
 
 
 def test_observation_layout_matches_the_simulator():
-    env = QuadrupedEnv(body="go2")
+    env = LeggedEnv(body="go2")
     obs, info = env.reset(seed=0)
     d = env.data
     np.testing.assert_allclose(obs[OBS.joint_pos], d.qpos[7:19], atol=1e-6)
@@ -71,7 +76,7 @@ def test_uprightness_from_quaternion():
 
 
 def test_reward_is_the_papers_extrinsic_reward():
-    env = QuadrupedEnv(body="go2")
+    env = LeggedEnv(body="go2")
     env.reset(seed=0)
     _, r, _, _, info = env.step(np.zeros(12))
     v = max(-1.0, min(1.0, info["v_forward"] / env.morphology.v_max))
@@ -79,7 +84,7 @@ def test_reward_is_the_papers_extrinsic_reward():
 
 
 def test_pd_gains_scale_from_standing_to_fallen():
-    env = QuadrupedEnv(body="go2")
+    env = LeggedEnv(body="go2")
     env.reset(seed=0)
     q = env.data.qpos[env.world.qpos_joints].copy()
     a = np.full(12, 0.05)
@@ -100,13 +105,13 @@ def test_pd_gains_scale_from_standing_to_fallen():
     )
 
 
-def _flip(env: QuadrupedEnv) -> None:
+def _flip(env: LeggedEnv) -> None:
     env.data.qpos[3:7] = (0.0, 1.0, 0.0, 0.0)  # upside down
     env.data.qpos[2] = 0.3
 
 
 def test_auto_reset_after_lying_fallen_restores_standing_where_it_lay():
-    env = QuadrupedEnv(body="go2", auto_reset_steps=50)
+    env = LeggedEnv(body="go2", auto_reset_steps=50)
     env.reset(seed=0)
     env.data.qpos[0:2] = (1.5, -0.5)
     _flip(env)
@@ -121,7 +126,7 @@ def test_auto_reset_after_lying_fallen_restores_standing_where_it_lay():
 
 
 def test_auto_reset_can_be_switched_off():
-    env = QuadrupedEnv(body="go2", auto_reset_steps=0)
+    env = LeggedEnv(body="go2", auto_reset_steps=0)
     env.reset(seed=0)
     _flip(env)
     for _ in range(600):
@@ -130,14 +135,14 @@ def test_auto_reset_can_be_switched_off():
 
 
 def test_state_round_trip_continues_identically():
-    env = QuadrupedEnv(body="go2", terrain="hilly")
+    env = LeggedEnv(body="go2", terrain="hilly")
     env.reset(seed=3)
     a = np.full(12, 0.1)
     for _ in range(50):
         env.step(a)
     state = env.get_state()
     ref = [env.step(a)[0] for _ in range(50)]
-    env2 = QuadrupedEnv(body="go2", terrain="hilly")
+    env2 = LeggedEnv(body="go2", terrain="hilly")
     env2.reset(seed=99)
     env2.set_state(state)
     again = [env2.step(a)[0] for _ in range(50)]
@@ -164,7 +169,7 @@ def test_import_flocke_after_gymnasium_registers_the_ids_and_a_module_prefixed_i
         "gym.registry.clear(); e = gym.make('flocke.envs:flocke/Bommel-flat-v0'); print(type(e.unwrapped).__name__)"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
-    assert out.strip() == "QuadrupedEnv"
+    assert out.strip() == "LeggedEnv"
 
 
 def test_the_observation_layout_follows_the_joint_count():
@@ -180,6 +185,6 @@ def test_the_observation_layout_follows_the_joint_count():
     assert (q.height, q.linear_velocity, q.size, q.sensory) == (31, slice(32, 35), 35, slice(35, 41))
     h = ObservationLayout(18)  # six legs of three joints
     assert (h.orientation, h.height, h.size) == (slice(36, 40), 43, 47)
-    env = QuadrupedEnv("go2", "flat")
+    env = LeggedEnv("go2", "flat")
     obs, _ = env.reset(seed=1)
     assert obs.shape == (env.layout.size,) and uprightness(obs[env.layout.orientation]) > 0.9

@@ -9,12 +9,15 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from flocke.body.env import OBS, QuadrupedEnv
+from flocke.body.env import LeggedEnv
+from flocke.body.observation import ObservationLayout
 from flocke.body.sensory import SensoryObservation, SensoryWorld, intermittency, smell_strength, wrap_angle
 from flocke.config import SensoryConfig
 
 DT = 0.005
 CFG = SensoryConfig(enabled=True)
+
+OBS = ObservationLayout(12)  # the quadrupeds' observation
 
 
 def _world(cfg: SensoryConfig = CFG, seed: int = 0, x=0.0, y=0.0, h=0.0) -> SensoryWorld:
@@ -197,7 +200,7 @@ def test_same_seed_same_world_and_state_round_trip():
 
 
 def test_env_reports_the_sensory_block_and_info_keys():
-    env = QuadrupedEnv(body="go2", sensory=True)
+    env = LeggedEnv(body="go2", sensory=True)
     obs, info = env.reset(seed=1)
     assert obs.shape == (OBS.size + SensoryObservation.size,) == env.observation_space.shape
     for _ in range(400):
@@ -220,7 +223,7 @@ def test_env_reports_the_sensory_block_and_info_keys():
         "scent_xy",
     ):
         assert key in info
-    plain = QuadrupedEnv(body="go2")
+    plain = LeggedEnv(body="go2")
     obs, info = plain.reset(seed=1)
     assert obs.shape == (OBS.size,) and "smell" not in info
 
@@ -229,20 +232,20 @@ def test_env_sensory_world_is_seeded_by_reset_and_survives_get_set_state():
     def roll(env, n):
         return [tuple(env.step(np.full(12, 0.1))[0][OBS.sensory]) for _ in range(n)]
 
-    e1, e2 = QuadrupedEnv(sensory=True), QuadrupedEnv(sensory=True)
+    e1, e2 = LeggedEnv(sensory=True), LeggedEnv(sensory=True)
     e1.reset(seed=5)
     e2.reset(seed=5)
     assert roll(e1, 300) == roll(e2, 300)
     state = e1.get_state()
     cont = roll(e1, 300)
-    e3 = QuadrupedEnv(sensory=True)
+    e3 = LeggedEnv(sensory=True)
     e3.reset(seed=77)
     e3.set_state(state)
     assert roll(e3, 300) == cont
 
 
 def test_auto_reset_keeps_the_sensory_world_consistent():
-    env = QuadrupedEnv(body="go2", auto_reset_steps=50, sensory=True)
+    env = LeggedEnv(body="go2", auto_reset_steps=50, sensory=True)
     env.reset(seed=0)
     env.data.qpos[3:7] = (0.0, 1.0, 0.0, 0.0)  # upside down
     env.data.qpos[2] = 0.3

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from flocke.body.env import QuadrupedEnv
+from flocke.body.env import LeggedEnv
 from flocke.body.terrain import height_at, make_terrain, relief
 
 
@@ -37,7 +37,7 @@ def test_bad_terrain_is_rejected(bad):
 
 @pytest.mark.parametrize("seed", [0, 1, 2, 3])
 def test_body_spawns_above_the_ground(seed):
-    env = QuadrupedEnv(body="go2", terrain="hilly")
+    env = LeggedEnv(body="go2", terrain="hilly")
     env.reset(seed=seed)
     d = env.data
     for leg in ("FL", "FR", "RL", "RR"):

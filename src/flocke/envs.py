@@ -12,7 +12,7 @@ import gymnasium as gym
 from flocke.body.registry import body_names
 from flocke.body.terrain import terrain_names
 
-ENTRY_POINT = "flocke.body.env:QuadrupedEnv"
+ENTRY_POINT = "flocke.body.env:LeggedEnv"
 
 
 def env_id(body: str, terrain: str, sensory: bool = False) -> str:

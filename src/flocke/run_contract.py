@@ -19,7 +19,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from flocke import __version__, rundir
-from flocke.body.env import QuadrupedEnv
+from flocke.body.env import LeggedEnv
 from flocke.config import RunConfig, to_dict
 from flocke.configure import from_dict
 from flocke.metrics import RunMetrics
@@ -33,10 +33,10 @@ PROGRESS_EVERY = 250  # steps between progress callbacks
 ProgressFn = Callable[[int, dict], None]
 
 
-def make_env(cfg: RunConfig) -> QuadrupedEnv:
+def make_env(cfg: RunConfig) -> LeggedEnv:
     """The environment a run configuration describes."""
     e, p = cfg.env, cfg.perturb.payload
-    return QuadrupedEnv(
+    return LeggedEnv(
         body=cfg.body.name,
         terrain=cfg.terrain.name,
         difficulty=cfg.terrain.difficulty,
@@ -51,7 +51,7 @@ def make_env(cfg: RunConfig) -> QuadrupedEnv:
     )
 
 
-def log_meta(cfg: RunConfig, env: QuadrupedEnv) -> dict:
+def log_meta(cfg: RunConfig, env: LeggedEnv) -> dict:
     """FLOG header metadata (the original keys plus the resolved configuration)."""
     return {
         "creature": cfg.body.name,
@@ -93,7 +93,7 @@ class StatsWindow:
         return out
 
 
-def physics_frame(env: QuadrupedEnv, step: int, info: dict, behavior: str | None = None) -> dict:
+def physics_frame(env: LeggedEnv, step: int, info: dict, behavior: str | None = None) -> dict:
     """A FLOG creature-physics frame of the environment's current state.
 
     Args:
@@ -149,7 +149,7 @@ def metrics_frame(metrics: RunMetrics, window: StatsWindow, step: int, info: dic
     return frame
 
 
-def summary_head(cfg: RunConfig, env: QuadrupedEnv, steps: int, wall_s: float, steps_run: int) -> dict:
+def summary_head(cfg: RunConfig, env: LeggedEnv, steps: int, wall_s: float, steps_run: int) -> dict:
     """The identifying and timing fields that open every run's summary.
 
     Args:

@@ -14,7 +14,7 @@ import mujoco
 import numba
 import numpy as np
 
-from flocke.body.observation import N_JOINTS, ObservationLayout
+from flocke.body.observation import ObservationLayout
 from flocke.body.registry import make_morphology
 from flocke.body.sensory import SensoryObservation, SensoryWorld
 from flocke.body.terrain import Terrain, height_at, make_terrain, relief, set_relief
@@ -25,9 +25,6 @@ SENSORY_SPAWN_KEY = 7  # spawn key of the sensory world's seed sequence (kept ap
 UPRIGHT_FALLEN = 0.3  # uprightness below which the body is fallen (paper §3.5, §4.4)
 UPRIGHT_STANDING = 0.7  # uprightness above which the body counts as standing
 COLLAPSED_HEIGHT = 0.4  # trunk height below this fraction of the standing height = fallen
-
-
-OBS = ObservationLayout(N_JOINTS)  # the layout of the 12-joint quadrupeds (Go2, Bommel)
 
 
 def uprightness(quat: np.ndarray) -> float:
@@ -90,10 +87,10 @@ def _set_integration_state(model: mujoco.MjModel, data: mujoco.MjData, state: np
     data.xfrc_applied[:] = 0.0
 
 
-class QuadrupedEnv(gym.Env):
+class LeggedEnv(gym.Env):
     """A registered body on a terrain with PD position control (Gymnasium API).
 
-    Action: normalised joint targets in [-1, 1]^12; target = standing pose + action ·
+    Action: normalised joint targets in [-1, 1]^n_joints; target = standing pose + action ·
     action_scale, clipped to the joint range. Torque = s·kp·(target − q) − s·kd·q̇, clipped to
     the motor limits, where the gain scale s moves from ``pd_scale_standing`` (upright) to
     ``pd_scale_fallen`` (fallen) with the uprightness (paper §3.9.4).

@@ -36,7 +36,7 @@ import gymnasium as gym
 import numpy as np
 
 from flocke import __version__, checkpoint, flog
-from flocke.body.env import QuadrupedEnv
+from flocke.body.env import LeggedEnv
 from flocke.config import ConfigError, RunConfig
 from flocke.extras import require
 from flocke.metrics import RunMetrics
@@ -67,7 +67,7 @@ def check_available() -> None:
 class LoggedLife(gym.Wrapper):
     """One measured, logged life: every step updates the run's metrics and its FLOG log."""
 
-    def __init__(self, env: QuadrupedEnv, cfg: RunConfig, log: flog.FlogWriter):
+    def __init__(self, env: LeggedEnv, cfg: RunConfig, log: flog.FlogWriter):
         """Args:
         env: the run's environment (`flocke.run_contract.make_env`).
         cfg: the run's configuration (log intervals).

@@ -72,7 +72,7 @@ def render_model(env, path_xy: np.ndarray, rc: ReplayConfig) -> tuple[mujoco.MjM
     """A model that looks like ``env``'s world, for drawing a path through it.
 
     Args:
-        env: the run's `QuadrupedEnv` (from `flocke.run_contract.make_env`): body, terrain and relief.
+        env: the run's `LeggedEnv` (from `flocke.run_contract.make_env`): body, terrain and relief.
         path_xy: (k, 2) trunk positions the replay visits (m).
         rc: frame size (the offscreen buffer), shadow-map size, multisampling and the
             margin of relief (m) kept around the path.
