@@ -49,11 +49,12 @@ def _standing_qpos(world) -> np.ndarray:
 
 
 @pytest.mark.parametrize("name", sorted(BODIES))
-def test_every_body_compiles_with_12_actuators_and_stands(name):
+def test_every_body_compiles_with_three_actuators_per_leg_and_stands(name):
     morph = make_morphology(name)
     world = compose(morph, make_terrain("flat", None, 0))
     m = world.model
-    assert m.nu == 12 and len(world.qpos_joints) == 12
+    assert m.nu == morph.n_joints == 3 * morph.n_legs == len(world.qpos_joints)
+    assert len(world.touch_adr) == len(world.foot_geoms) == morph.n_legs
     assert m.body_mass.sum() == pytest.approx(morph.mass, rel=1e-6)
     d = _hold(
         m,

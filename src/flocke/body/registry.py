@@ -4,14 +4,16 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
-from flocke.body import bommel_constants
+from flocke.body import bommel_constants, hexapod_constants
 from flocke.body.bommel import bommel_morphology
 from flocke.body.go2 import go2_morphology
+from flocke.body.hexapod import hexapod_morphology
 from flocke.body.morphology import Morphology
 
 BODIES: dict[str, Callable[[int | None], Morphology]] = {
     "go2": go2_morphology,
     "bommel": bommel_morphology,
+    "hexapod": hexapod_morphology,
 }
 
 # Run-configuration defaults per body (dotted keys), applied before the A/B/C preset;
@@ -19,6 +21,7 @@ BODIES: dict[str, Callable[[int | None], Morphology]] = {
 CONFIG_DEFAULTS: dict[str, dict] = {
     "go2": {},
     "bommel": bommel_constants.CONFIG_DEFAULTS,
+    "hexapod": hexapod_constants.CONFIG_DEFAULTS,
 }
 
 
