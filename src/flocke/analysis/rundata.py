@@ -135,7 +135,7 @@ class RunData:
 
     @cached_property
     def joint_names(self) -> list[str]:
-        """The 12 actuated joints in controller order (``FL_hip`` … ``RR_calf``)."""
+        """The body's actuated joints in controller order (``FL_hip`` … ``RR_calf`` on a quadruped)."""
         return self._layout[0]
 
     @cached_property
