@@ -60,8 +60,8 @@ def test_world_model_tick(seed, n_state, n_action, n_hidden, learn):
     x, target = np.zeros(n_state + n_action), np.zeros(n_state)
     h, y, e, dh, h_now = (np.zeros(k) for k in (n_hidden, n_state, n_state, n_hidden, n_hidden))
     error, predicted = np.zeros(n_state), np.zeros(n_state)
-    pe = K.world_model_tick(W1, b1, W2, b2, s_prev, s, a, 0.01, 1.0, learn, x, target, h, y, e, dh, h_now, error,
-                            predicted)  # fmt: skip
+    pe = K.world_model_tick(K.MLP(W1, b1, W2, b2), K.MLPScratch(x, target, h, y, e, dh), s_prev, s, a, 0.01, 1.0,
+                            learn, h_now, error, predicted)  # fmt: skip
     for got, want in zip((W1, b1, W2, b2), ref[:4], strict=True):
         np.testing.assert_allclose(got, want, **CLOSE)
     assert abs(pe - ref[4]) <= 1e-12 * max(1.0, abs(ref[4]))

@@ -105,8 +105,21 @@ def test_channels_and_the_networks_input_current(seed, n_extra, with_cb, efferen
     sizes = {"sensory": x.size * 5, "actor": 2 * 12 * 3, "purkinje": 2 * 12 * 2, "dcn": 2 * 12 * 2}
     starts = np.cumsum([0, *sizes.values()])
     n = int(starts[-1]) + 7
-    args = (x, centres, 12.5, 20.0, int(starts[0]), m_cpg, 15.0 if efference else 0.0, int(starts[1]), 3,
-            int(starts[2]), 2, 1.5, predicted, int(starts[3]), 2, 0.5, command, 6.0)  # fmt: skip
+    code = encoding.PopulationCode(centres, 12.5, 20.0)
+    layout = encoding.DriveLayout(
+        sensory=int(starts[0]),
+        actor=int(starts[1]),
+        actor_pool=3,
+        efference_gain=15.0 if efference else 0.0,
+        purkinje=int(starts[2]),
+        purkinje_pool=2,
+        purkinje_tonic=1.5,
+        dcn=int(starts[3]),
+        dcn_pool=2,
+        dcn_tonic=0.5,
+        cerebellar_gain=6.0,
+    )
+    args = (x, code, layout, m_cpg, predicted, command)
     drive = rng.normal(0, 1, n)  # overwritten whole
     encoding.assemble_drive(drive, *args)
     np.testing.assert_allclose(drive, R.assemble_drive(n, *args), **CLOSE)

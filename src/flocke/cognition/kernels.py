@@ -9,8 +9,10 @@ Hebbian step and of dream replay.
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numba
+import numpy as np
 
 
 # ------------------------------------------------------------------ step 2: body schema
@@ -37,6 +39,27 @@ def schema_update(q, command, mu, var, alpha, z_threshold, min_std):
 
 
 # ------------------------------------------------------------------ step 3: world model
+class MLP(NamedTuple):
+    """The world model's weights: y = W2·tanh(W1·x + b1) + b2."""
+
+    W1: np.ndarray
+    b1: np.ndarray
+    W2: np.ndarray
+    b2: np.ndarray
+
+
+class MLPScratch(NamedTuple):
+    """Buffers of one SGD step: input ``x``, ``target``, hidden ``h``, output ``y``, error ``e``,
+    hidden gradient ``dh``."""
+
+    x: np.ndarray
+    target: np.ndarray
+    h: np.ndarray
+    y: np.ndarray
+    e: np.ndarray
+    dh: np.ndarray
+
+
 @numba.njit(cache=True)
 def mlp_forward(W1, b1, W2, b2, x, h, y):
     """y = W2·tanh(W1·x + b1) + b2, hidden activations into ``h``."""
@@ -83,15 +106,15 @@ def mlp_sgd(W1, b1, W2, b2, x, target, lr, clip, h, y, e, dh):
 
 
 @numba.njit(cache=True)
-def world_model_tick(
-    W1, b1, W2, b2, s_prev, s, action, lr, clip, learn, x, target, h, y, e, dh, h_now, error, predicted
-):
+def world_model_tick(mlp, scratch, s_prev, s, action, lr, clip, learn, h_now, error, predicted):
     """One tick of the world model (see `flocke.cognition.world_model`); returns PE_world (0 without learning).
 
-    With ``learn``: SGD on the transition [s_prev; action] → s − s_prev, writing s − ŝ into
-    ``error``. Then the prediction ŝ(t+1) = s + Δŝ([s; action]) into ``predicted``, hidden
-    state into ``h_now``.
+    With ``learn``: SGD (rate ``lr``, error norm clipped to ``clip``) of the `MLP` on the
+    transition [s_prev; action] → s − s_prev, writing s − ŝ into ``error``. Then the prediction
+    ŝ(t+1) = s + Δŝ([s; action]) into ``predicted``, hidden state into ``h_now``.
     """
+    W1, b1, W2, b2 = mlp
+    x, target, h, y, e, dh = scratch
     n = s.shape[0]
     pe = 0.0
     if learn:

@@ -18,7 +18,7 @@ import math
 
 import numpy as np
 
-from flocke.cognition.kernels import action_jacobian, world_model_tick
+from flocke.cognition.kernels import MLP, MLPScratch, action_jacobian, world_model_tick
 from flocke.cognition.pipeline import Step, StepContext
 from flocke.cognition.state import N_JOINTS, N_STATE, CognitiveState, state_size
 from flocke.config import WorldModelConfig
@@ -87,9 +87,18 @@ class WorldModel(Step):
             lr = 0.0
         learn = self.started
         pe = world_model_tick(
-            self.W1, self.b1, self.W2, self.b2, state.s_prev, state.s, state.action, lr, c.grad_clip, learn, self._x,
-            self._target, self._h, self._y, self._e, self._dh, self.h_now, state.prediction_error, state.predicted,
-        )  # fmt: skip
+            MLP(self.W1, self.b1, self.W2, self.b2),
+            MLPScratch(self._x, self._target, self._h, self._y, self._e, self._dh),
+            state.s_prev,
+            state.s,
+            state.action,
+            lr,
+            c.grad_clip,
+            learn,
+            self.h_now,
+            state.prediction_error,
+            state.predicted,
+        )
         self.started = True
         if not learn:
             return

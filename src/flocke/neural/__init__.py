@@ -7,7 +7,7 @@ import numpy as np
 from flocke.body.morphology import Morphology
 from flocke.config import BrainConfig
 from flocke.neural.actor_critic import Actor, Critic
-from flocke.neural.encoding import SensoryEncoder, assemble_drive
+from flocke.neural.encoding import DriveLayout, PopulationCode, SensoryEncoder, assemble_drive
 from flocke.neural.network import SpikingNetwork
 
 _NONE = np.zeros(0)
@@ -51,6 +51,13 @@ class NeuralCore:
         self._sens, self._act, self._crit = pops["sensory"].slice, pops["actor_e"].slice, pops["critic_e"].slice
         self._pkc, self._dcn = pops["purkinje"].slice, pops["dcn"].slice
         self._hid0 = pops["hidden_e"].start
+        enc = self.encoder
+        self._code = PopulationCode(enc.centres, enc.inv_two_sigma2, enc.peak)
+        self._layout = DriveLayout(
+            self._sens.start, self._act.start, s.actor_pool, cfg.actor.efference_gain,
+            self._pkc.start, s.purkinje_pool, s.purkinje_tonic, self._dcn.start, s.dcn_pool, s.dcn_tonic,
+            s.cerebellar_drive,
+        )  # fmt: skip
         self.actor = Actor(cfg.actor, n_joints, s.actor_pool, 1000 * dt)
         self.critic = Critic(cfg.critic, pops["critic_e"].size, 1000 * dt)
         self._drive = np.zeros(self.net.n)
@@ -120,13 +127,16 @@ class NeuralCore:
             command: the previous descending command (drive of the nuclei) or None.
             out: array to fill (default: the core's own drive buffer).
         """
-        s, enc = self.cfg.snn, self.encoder
         drive = self._drive if out is None else out
-        assemble_drive(drive, channels, enc.centres, enc.inv_two_sigma2, enc.peak,
-                       self._sens.start, m_cpg, self.cfg.actor.efference_gain, self._act.start, s.actor_pool,
-                       self._pkc.start, s.purkinje_pool, s.purkinje_tonic,
-                       _NONE if predicted_joints is None else predicted_joints, self._dcn.start, s.dcn_pool,
-                       s.dcn_tonic, _NONE if command is None else command, s.cerebellar_drive)  # fmt: skip
+        assemble_drive(
+            drive,
+            channels,
+            self._code,
+            self._layout,
+            m_cpg,
+            _NONE if predicted_joints is None else predicted_joints,
+            _NONE if command is None else command,
+        )
         return drive
 
     @property

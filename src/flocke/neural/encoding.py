@@ -4,6 +4,7 @@ decoding of motor pools."""
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numba
 import numpy as np
@@ -165,16 +166,50 @@ def _filter_pools(counts, pool, hz, alpha, rates):
         rates[p] += alpha * (n * hz - rates[p])
 
 
+class PopulationCode(NamedTuple):
+    """Gaussian tuning curves: preferred values ``centres``, 1/(2σ²), the current at the preferred value."""
+
+    centres: np.ndarray
+    inv_two_sigma2: float
+    peak: float
+
+
+class DriveLayout(NamedTuple):
+    """Where the input current goes: each driven population's first neuron, its pool size per
+    push-pull half, and the gains (CPG efference copy into the motor pools, the cerebellar drive)
+    and tonic currents (Purkinje cells, nuclei)."""
+
+    sensory: int
+    actor: int
+    actor_pool: int
+    efference_gain: float
+    purkinje: int
+    purkinje_pool: int
+    purkinje_tonic: float
+    dcn: int
+    dcn_pool: int
+    dcn_tonic: float
+    cerebellar_gain: float
+
+
 @numba.njit(cache=True)
-def assemble_drive(drive, x, centres, inv_two_sigma2, peak, sensory, m_cpg, efference_gain, actor, actor_pool,
-                   purkinje, purkinje_pool, purkinje_tonic, predicted, dcn, dcn_pool, dcn_tonic, command,
-                   cerebellar_gain):  # fmt: skip
-    """The network's input current for one tick, written into ``drive`` (start indices per population).
+def assemble_drive(drive, x, code, layout, m_cpg, predicted, command):
+    """The network's input current for one tick, written into ``drive``.
 
     Sensory neurons: the population code of ``x``. Motor pools: the CPG efference copy
     (push-pull). Purkinje pools: tonic + the forward model's prediction; nuclei: tonic + the
     last command (both push-pull; pass empty arrays when there is no cerebellum).
+
+    Args:
+        drive: the current of every neuron (overwritten).
+        x: the sensor channel vector.
+        code: a `PopulationCode`.
+        layout: a `DriveLayout`.
+        m_cpg, predicted, command: the CPG command, the forward model's prediction, the last command.
     """
+    centres, inv_two_sigma2, peak = code
+    (sensory, actor, actor_pool, efference_gain, purkinje, purkinje_pool, purkinje_tonic, dcn, dcn_pool, dcn_tonic,
+     cerebellar_gain) = layout  # fmt: skip
     drive[:] = 0.0
     _population_code(x, centres, inv_two_sigma2, peak, drive[sensory:])
     if efference_gain != 0.0:

@@ -30,6 +30,8 @@ R-STDP (paper Eq. 2) without touching every synapse every step:
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numba
 import numpy as np
 
@@ -63,23 +65,105 @@ def _presynaptic_row(start, stop, p_col, p_proj, p_csr, w_lo, w_hi, gain, y_post
         i_syn[j] += gain[pr] * w
 
 
+class Integration(NamedTuple):
+    """How one control step integrates Eq. 1: ``n_sub`` sub-steps of ``h`` ms, refined (``n_fine``
+    Euler steps) for a neuron above ``v_refine`` mV or moving more than ``dv_refine`` mV in one
+    sub-step; the synaptic current decays by ``syn_decay`` per sub-step."""
+
+    n_sub: int
+    h: float
+    n_fine: int
+    v_refine: float
+    dv_refine: float
+    syn_decay: float
+
+
+class Neurons(NamedTuple):
+    """The Izhikevich state and parameters of every neuron (Eq. 1), its synaptic current and
+    the standard deviation of its background noise."""
+
+    v: np.ndarray
+    u: np.ndarray
+    a: np.ndarray
+    b: np.ndarray
+    c: np.ndarray
+    d: np.ndarray
+    i_syn: np.ndarray
+    noise_std: np.ndarray
+
+
+class StaticSynapses(NamedTuple):
+    """Static synapses by presynaptic row (CSR): row pointers, targets, current per spike (gain·w)."""
+
+    ptr: np.ndarray
+    col: np.ndarray
+    current: np.ndarray
+
+
+class PlasticSynapses(NamedTuple):
+    """Plastic synapses: by presynaptic row (``ptr``, ``col``, ``proj``; ``csr`` rows (w, ẽ^LTD),
+    ``c_row`` the reward sum at each row's last visit) and by postsynaptic column (``in_ptr``,
+    ``in_pre``; ``csc`` rows (Δw^LTP, ẽ^LTP), ``c_col``), with each projection's gain and bounds."""
+
+    ptr: np.ndarray
+    col: np.ndarray
+    proj: np.ndarray
+    csr: np.ndarray
+    c_row: np.ndarray
+    in_ptr: np.ndarray
+    in_pre: np.ndarray
+    csc: np.ndarray
+    c_col: np.ndarray
+    gain: np.ndarray
+    w_lo: np.ndarray
+    w_hi: np.ndarray
+
+
+class RSTDP(NamedTuple):
+    """Eq. 2 for one control step: the spike traces (x pre, τ+; y post, τ−) and their decay per
+    sub-step, the pair amplitudes A+ and A−, the rate η, the reward sum C(t) and the eligibility
+    scale D at the step's start with its factor per sub-step; ``plastic`` False propagates only."""
+
+    x_pre: np.ndarray
+    y_post: np.ndarray
+    decay_plus: float
+    decay_minus: float
+    plastic: bool
+    a_plus: float
+    a_minus: float
+    eta: float
+    reward_sum: float
+    d_start: float
+    d_factor: float
+
+
+class SpikeRecord(NamedTuple):
+    """Where a step's spikes go: ``counts`` per neuron, ``spike_idx`` (scratch, one sub-step's
+    spikers), and while ``rec_cap`` > 0 the (sub-step, neuron) list from position ``rec_n``."""
+
+    counts: np.ndarray
+    spike_idx: np.ndarray
+    rec_t: np.ndarray
+    rec_i: np.ndarray
+    rec_n: int
+    rec_cap: int
+
+
 @numba.njit(cache=True)
-def network_step(
-    n_sub, h, n_fine, v_refine, dv_refine,
-    v, u, a, b, c, d, i_ext, noise, noise_std, i_syn, syn_decay,
-    s_ptr, s_col, s_cur,
-    p_ptr, p_col, p_proj, p_csr, c_row, in_ptr, in_pre, p_csc, c_col, gain, w_lo, w_hi,
-    x_pre, y_post, decay_plus, decay_minus,
-    plastic, a_plus, a_minus, eta, reward_sum, d_start, d_factor,
-    counts, spike_idx, rec_t, rec_i, rec_n, rec_cap,
-):  # fmt: skip
+def network_step(integration, neurons, i_ext, noise, static, plastic_synapses, rstdp, record):
     """One control step of ``n_sub`` sub-steps of ``h`` ms; returns the number of recorded spikes.
 
-    ``counts`` receives this step's spikes per neuron; while ``rec_cap`` > 0 spikes are
-    appended to (rec_t: sub-step in this step, rec_i: neuron) from position ``rec_n``.
-    p_csr rows are (w, ẽ^LTD) with c^LTD per presynaptic row (c_row); p_csc rows are
-    (Δw^LTP, ẽ^LTP) with c^LTP per postsynaptic column (c_col).
+    Args: the records above, and this step's external drive ``i_ext`` and standard-normal
+    ``noise`` (one per neuron). ``counts`` receives this step's spikes per neuron; the recorded
+    spikes are appended from ``rec_n``. p_csr rows are (w, ẽ^LTD) with c^LTD per presynaptic row
+    (c_row); p_csc rows are (Δw^LTP, ẽ^LTP) with c^LTP per postsynaptic column (c_col).
     """
+    n_sub, h, n_fine, v_refine, dv_refine, syn_decay = integration
+    v, u, a, b, c, d, i_syn, noise_std = neurons
+    s_ptr, s_col, s_cur = static
+    p_ptr, p_col, p_proj, p_csr, c_row, in_ptr, in_pre, p_csc, c_col, gain, w_lo, w_hi = plastic_synapses
+    x_pre, y_post, decay_plus, decay_minus, plastic, a_plus, a_minus, eta, reward_sum, d_start, d_factor = rstdp
+    counts, spike_idx, rec_t, rec_i, rec_n, rec_cap = record
     n = v.shape[0]
     dcur = d_start
     ext = np.empty(n)  # this step's external current: drive + background noise

@@ -313,16 +313,23 @@ class SpikingNetwork:
         rec_cap = self._rec_t.size if recording else 0
         n_before = self._rec_n
         self._rec_n = kernels.network_step(
-            cfg.substeps, self.h, cfg.refine_steps, cfg.v_refine, cfg.dv_refine,
-            self.v, self.u, self.a, self.b, self.c, self.d, drive, noise, self.noise_std, self.i_syn,
-            math.exp(-self.h / cfg.tau_syn),
-            S["ptr"], S["col"], S["current"],
-            P["ptr"], P["col"], P["proj"], self.p_csr, self.c_row, self._in_ptr, self._in_pre, self.p_csc,
-            self.c_col, self.gain, self.w_lo, self.w_hi,
-            self.x_pre, self.y_post, math.exp(-self.h / pl.tau_plus), math.exp(-self.h / pl.tau_minus),
-            pl.enabled and self.learning, pl.a_plus, pl.a_minus, pl.eta, self.reward_sum, self.d_now,
-            math.exp(-self.h / pl.tau_e),
-            self.counts, self._spike_idx, self._rec_t, self._rec_i, self._rec_n, rec_cap,
+            kernels.Integration(
+                cfg.substeps, self.h, cfg.refine_steps, cfg.v_refine, cfg.dv_refine, math.exp(-self.h / cfg.tau_syn)
+            ),
+            kernels.Neurons(self.v, self.u, self.a, self.b, self.c, self.d, self.i_syn, self.noise_std),
+            drive,
+            noise,
+            kernels.StaticSynapses(S["ptr"], S["col"], S["current"]),
+            kernels.PlasticSynapses(
+                P["ptr"], P["col"], P["proj"], self.p_csr, self.c_row, self._in_ptr, self._in_pre, self.p_csc,
+                self.c_col, self.gain, self.w_lo, self.w_hi,
+            ),
+            kernels.RSTDP(
+                self.x_pre, self.y_post, math.exp(-self.h / pl.tau_plus), math.exp(-self.h / pl.tau_minus),
+                pl.enabled and self.learning, pl.a_plus, pl.a_minus, pl.eta, self.reward_sum, self.d_now,
+                math.exp(-self.h / pl.tau_e),
+            ),
+            kernels.SpikeRecord(self.counts, self._spike_idx, self._rec_t, self._rec_i, self._rec_n, rec_cap),
         )  # fmt: skip
         if recording:  # sub-step within this step → sub-step within the window
             self._rec_t[n_before : self._rec_n] += (self.steps - self._rec_step0) * cfg.substeps

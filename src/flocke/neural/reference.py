@@ -174,25 +174,25 @@ def channels(obs, phase, extra, stand, inv_scale, h0, v_inv, joint_vel_scale=10.
                            [height], lin, legs, extra])  # fmt: skip
 
 
-def assemble_drive(n, x, centres, inv_two_sigma2, peak, sensory, m_cpg, efference_gain, actor, actor_pool,
-                   purkinje, purkinje_pool, purkinje_tonic, predicted, dcn, dcn_pool, dcn_tonic, command,
-                   cerebellar_gain):  # fmt: skip
+def assemble_drive(n, x, code, layout, m_cpg, predicted, command):
     """The network's input current of one tick (``n`` neurons): sensory population code, the CPG's
     efference copy on the motor pools, tonic + prediction on the Purkinje pools, tonic + command on
-    the nuclei (push-pull each)."""
+    the nuclei (push-pull each); ``code`` and ``layout`` as `flocke.neural.encoding.PopulationCode`
+    and `flocke.neural.encoding.DriveLayout`."""
+    L = layout
     drive = np.zeros(n)
-    code = population_code(x, centres, inv_two_sigma2, peak)
-    drive[sensory : sensory + code.size] = code
-    if efference_gain != 0.0:
-        pp = push_pull(m_cpg, efference_gain, actor_pool)
-        drive[actor : actor + pp.size] += pp
+    sensory = population_code(x, code.centres, code.inv_two_sigma2, code.peak)
+    drive[L.sensory : L.sensory + sensory.size] = sensory
+    if L.efference_gain != 0.0:
+        pp = push_pull(m_cpg, L.efference_gain, L.actor_pool)
+        drive[L.actor : L.actor + pp.size] += pp
     k = m_cpg.size
-    drive[purkinje : purkinje + 2 * k * purkinje_pool] = purkinje_tonic
-    drive[dcn : dcn + 2 * k * dcn_pool] = dcn_tonic
+    drive[L.purkinje : L.purkinje + 2 * k * L.purkinje_pool] = L.purkinje_tonic
+    drive[L.dcn : L.dcn + 2 * k * L.dcn_pool] = L.dcn_tonic
     if predicted.size:
-        pp = push_pull(predicted, cerebellar_gain, purkinje_pool)
-        drive[purkinje : purkinje + pp.size] += pp
+        pp = push_pull(predicted, L.cerebellar_gain, L.purkinje_pool)
+        drive[L.purkinje : L.purkinje + pp.size] += pp
     if command.size:
-        pp = push_pull(command, cerebellar_gain, dcn_pool)
-        drive[dcn : dcn + pp.size] += pp
+        pp = push_pull(command, L.cerebellar_gain, L.dcn_pool)
+        drive[L.dcn : L.dcn + pp.size] += pp
     return drive
