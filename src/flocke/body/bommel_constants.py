@@ -58,4 +58,8 @@ CONFIG_DEFAULTS = {
     "brain.behavior.executor.mark_knee": 0.2,
     "brain.behavior.executor.mark_shift": 0.15,
     "brain.behavior.executor.mark_forward": 0.1,
+    # Bommel's narrow, light trunk drifts over sideways under B's actor and cerebellar corrections
+    # (slow roll drifts of ~1 s end in a fall): four times the Go2's rate damping of the
+    # vestibulospinal righting stops them (docs/design-decisions.md)
+    "brain.vestibular.rate_gain": 0.2,
 }
