@@ -56,5 +56,7 @@ CONFIG_DEFAULTS = {
     "brain.cpg.frequency_trot": 3.4,
     "brain.cpg.stance_fraction_walk": 0.7,  # wave/tetrapod walk: four or five feet on the ground
     "brain.cpg.stance_fraction_trot": 0.5,  # the tripod gait: three feet always on the ground
+    # mean |torque| / torque limit of the default genome's CPG walk (measured), for the comfort drive
+    "brain.behavior.drives.effort_reference": 0.15,
     "perturb.injury.joints": "R3",  # the injury protocol's leg: the hind right one, as on the quadrupeds
 }

@@ -93,7 +93,7 @@ class EnvConfig:
 # --------------------------------------------------------------------------- spinal layer
 @dataclass(frozen=True)
 class CPGConfig:
-    """Phase-coupled oscillators producing walk and trot (paper §3.2)."""
+    """Phase-coupled oscillators, one per leg, producing the gaits of `flocke.spinal.gaits` (paper §3.2)."""
 
     gait: str = setting(
         "walk", choices=("walk", "trot", "wave", "tripod", "tetrapod"), doc="initial gait (flocke.spinal.gaits)"
@@ -240,7 +240,7 @@ class SNNConfig:
     )
 
 
-# the network's populations, in layout order (`flocke.neural.network.layout`; a test keeps them equal)
+# the network's populations, in layout order (`flocke.neural.wiring.layout`; a test keeps them equal)
 POPULATION_NAMES = ("sensory", "hidden_e", "hidden_i", "actor_e", "actor_i", "critic_e", "critic_i", "purkinje", "dcn")
 
 
