@@ -65,7 +65,7 @@ DOPA_QUANTUM = 100  # dopamine spikes per unit of R(t)
 class Trace:
     """A recorded stretch of a B run's network: wiring, start state, input and reward per step."""
 
-    wiring: object  # flocke.neural.network.Wiring with the weights at the window's start
+    wiring: object  # flocke.neural.wiring.Wiring with the weights at the window's start
     snn: object  # SNNConfig of the run
     rstdp: object  # RSTDPConfig of the run
     v0: np.ndarray
@@ -89,7 +89,7 @@ def record_trace(seed: int, warmup: int, steps: int, overrides: dict) -> Trace:
     """Runs configuration B for ``warmup`` ticks, then records ``steps`` network steps."""
     from flocke import flog
     from flocke.configure import resolve
-    from flocke.neural.network import Wiring
+    from flocke.neural.wiring import Wiring
     from flocke.train import Run
 
     cfg = resolve("B", None, **{"seed": seed, "steps": 10**9, **overrides})

@@ -470,7 +470,7 @@ def test_every_store_is_bounded(c_run):
 
 def test_the_configurations_population_names_are_the_networks():
     from flocke.config import POPULATION_NAMES, SNNConfig
-    from flocke.neural.network import layout
+    from flocke.neural.wiring import layout
 
     assert tuple(p.name for p in layout(SNNConfig(), 49, 12)) == POPULATION_NAMES
     with pytest.raises(ConfigError, match="population"):

@@ -18,7 +18,8 @@ import numpy as np
 import pytest
 
 from flocke.config import RSTDPConfig, SNNConfig
-from flocke.neural.network import Population, SpikingNetwork, Wiring
+from flocke.neural.network import SpikingNetwork
+from flocke.neural.wiring import Population, Wiring
 
 brian2 = pytest.importorskip("brian2")
 

@@ -11,7 +11,8 @@ from hypothesis import strategies as st
 from flocke.config import RSTDPConfig, SNNConfig
 from flocke.neural import cerebellum as cb
 from flocke.neural import reference as R
-from flocke.neural.network import Population, SpikingNetwork, Wiring
+from flocke.neural.network import SpikingNetwork
+from flocke.neural.wiring import Population, Wiring
 
 SEEDS = st.integers(0, 2**32 - 1)
 CLOSE = {"rtol": 1e-12, "atol": 1e-12}

@@ -7,7 +7,8 @@ import pytest
 
 from flocke.config import RSTDPConfig, SNNConfig
 from flocke.configure import resolve
-from flocke.neural.network import PROJECTIONS, SpikingNetwork, draw_wiring, layout
+from flocke.neural.network import SpikingNetwork
+from flocke.neural.wiring import PROJECTIONS, draw_wiring, layout
 from flocke.train import Run
 
 N_CHANNELS_GO2_SENSORY = 48  # proprioception (42) + the sensory world (6)

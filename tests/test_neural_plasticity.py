@@ -9,8 +9,9 @@ import numpy as np
 import pytest
 
 from flocke.config import RSTDPConfig, SNNConfig
-from flocke.neural.network import Population, SpikingNetwork, Wiring
+from flocke.neural.network import SpikingNetwork
 from flocke.neural.reference import rstdp_dense
+from flocke.neural.wiring import Population, Wiring
 
 DT = 5.0
 

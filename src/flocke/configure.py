@@ -22,7 +22,7 @@ from flocke.body.terrain import make_terrain, terrain_names
 from flocke.config import ConfigError, RunConfig, SNNConfig, config_changes, schema
 from flocke.config.resolution import check, dotted, load_config_file, override
 from flocke.neural.encoding import proprio_channels
-from flocke.neural.network import PROJECTIONS, layout
+from flocke.neural.wiring import PROJECTIONS, layout
 
 __all__ = ["NETWORK_MEMORY_LIMIT", "REGISTERED", "NetworkEstimate", "from_dict", "network_estimate", "registered",
            "resolve", "validate"]  # fmt: skip
@@ -71,7 +71,7 @@ class NetworkEstimate:
     """What a configuration's spiking network will hold, computed from its layout before anything is built.
 
     Attributes:
-        populations: neurons per population (`flocke.neural.network.layout` order).
+        populations: neurons per population (`flocke.neural.wiring.layout` order).
         neurons: all neurons.
         synapses: the expected number of synapses (connectivity × connected pairs).
         bytes: estimated peak memory while the network is built and run.

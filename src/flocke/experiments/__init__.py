@@ -6,5 +6,5 @@
 - `backends`: where runs execute (a local process pool, or Ray).
 - `runner`: runs a sweep into a directory, crash-safely.
 - `ppo`: the Stable-Baselines3 PPO baseline.
-- `tables`, `paper_figures`, `claims`, `report`: the paper's tables, claims and a report.
+- `tables`, `paper_figures`, `claims`, `report`, `report_figures`: the paper's tables, claims and a report.
 """

@@ -1,40 +1,37 @@
 """What the dashboard shows: the runs and sweeps under a directory, as JSON-ready dicts.
 
-A run directory holds ``config.json`` and ``log.flog``; a sweep is a directory holding a
-``results.sqlite`` or at least two run directories directly. A run is ``done`` when its
-``summary.json`` is newer than its log, ``running`` when its log changed within
-`DashboardConfig.live_s` and is newer than any summary, and ``stopped`` otherwise (no
-summary, log unchanged: a crash or an interrupt). Parsed files are cached by (mtime, size),
-so polling a finished run costs a ``stat``; a log still being written is read again
-whenever it grows, which the reader's truncation tolerance makes safe.
+Which directories are runs and sweeps, and which of them are served, is `flocke.viz.rundirs`.
+A run is ``done`` when its ``summary.json`` is newer than its log, ``running`` when its log
+changed within `DashboardConfig.live_s` and is newer than any summary, and ``stopped``
+otherwise (no summary, log unchanged: a crash or an interrupt). Parsed files are cached by
+(mtime, size) (`flocke.viz.cache`), so polling a finished run costs a ``stat``; a log still
+being written is read again whenever it grows, which the reader's truncation tolerance makes
+safe.
 """
 
 from __future__ import annotations
 
-import json
-import math
-import os
-import sqlite3
 import statistics
-import threading
 import time
-from collections import OrderedDict
 from collections.abc import Callable
-from pathlib import Path, PurePosixPath
+from pathlib import Path
 from typing import Any
-from urllib.parse import quote
-
-import numpy as np
 
 from flocke import flog
 from flocke.config import DashboardConfig
 from flocke.rundir import CONFIG_FILE, LOG_FILE, SUMMARY_FILE
+from flocke.viz import rundirs
 from flocke.viz import spikes as spk
+from flocke.viz.cache import StampedCache, file_stamp
 from flocke.viz.figures import figures
-from flocke.viz.series import RunSeries, downsample, from_log
+from flocke.viz.jsonsafe import clean, compact, figure_json
+from flocke.viz.rundirs import RESULTS_FILE, read_json, rel_id, scan
+from flocke.viz.series import RunSeries, from_log
+from flocke.viz.store_reader import WAL_SUFFIX, table_counts
 from flocke.viz.trajectory import thin_indices, trajectory
 
-RESULTS_FILE = "results.sqlite"
+__all__ = ["Catalog", "scan"]
+
 SUMMARY_KEYS = (
     "steps",
     "distance_m",
@@ -46,94 +43,6 @@ SUMMARY_KEYS = (
     "steps_per_s",
     "wall_s",
 )
-CACHE_SIZE = 512  # entries at most (besides the byte bound, `DashboardConfig.cache_mb`)
-MAX_ID = 1024  # characters of a run id at most; each of its components at most NAME_MAX
-NAME_MAX = 255
-
-
-def approx_size(v: Any, depth: int = 0) -> int:
-    """Rough bytes a cached value holds (numpy buffers, strings, containers), for the cache's byte bound."""
-    if isinstance(v, np.ndarray):
-        return int(v.nbytes) + 112
-    if isinstance(v, str | bytes | bytearray):
-        return len(v) + 49
-    if depth > 40:
-        return 64
-    if isinstance(v, dict):
-        return 232 + sum(approx_size(k, depth + 1) + approx_size(x, depth + 1) for k, x in v.items())
-    if isinstance(v, list | tuple):
-        return 56 + 8 * len(v) + sum(approx_size(x, depth + 1) for x in v)
-    if hasattr(v, "__dict__"):
-        return 64 + approx_size(vars(v), depth + 1)
-    return 32
-
-
-def is_run_dir(path: Path) -> bool:
-    """True for a directory holding config.json and log.flog."""
-    return (path / CONFIG_FILE).is_file() and (path / LOG_FILE).is_file()
-
-
-def scan(root: Path) -> tuple[list[Path], list[Path]]:
-    """Run directories and sweep directories under ``root`` (sorted; hidden directories skipped)."""
-    runs: list[Path] = []
-    sweeps: list[Path] = []
-    for dirpath, dirnames, filenames in os.walk(root):
-        d = Path(dirpath)
-        dirnames[:] = sorted(n for n in dirnames if not n.startswith(".") and n != "__pycache__")
-        if CONFIG_FILE in filenames and LOG_FILE in filenames:
-            runs.append(d)
-            dirnames[:] = []  # a run directory's subdirectories are its own business
-            continue
-        children = sum(1 for n in dirnames if is_run_dir(d / n))
-        if RESULTS_FILE in filenames or (children >= 2 and d != root):
-            sweeps.append(d)
-    return sorted(runs), sorted(sweeps)
-
-
-def rel_id(root: Path, path: Path) -> str:
-    """The id of ``path`` in the dashboard: its POSIX path relative to ``root`` (``.`` for the root)."""
-    return PurePosixPath(path.relative_to(root).as_posix()).as_posix() or "."
-
-
-def _stamp(*paths: Path) -> tuple:
-    out = []
-    for p in paths:
-        try:
-            st = p.stat()
-            out.append((st.st_mtime_ns, st.st_size))
-        except OSError:
-            out.append(None)
-    return tuple(out)
-
-
-def _read_json(path: Path) -> dict | None:
-    try:
-        data = json.loads(path.read_text())
-    except (OSError, ValueError):
-        return None
-    return data if isinstance(data, dict) else None
-
-
-def clean(v: Any) -> Any:
-    """JSON-safe copy: numpy to Python values, non-finite floats to None, binary blobs to a size note."""
-    if isinstance(v, dict):
-        return {str(k): clean(x) for k, x in v.items()}
-    if isinstance(v, list | tuple):
-        return [clean(x) for x in v]
-    if isinstance(v, np.ndarray):
-        return clean(v.tolist())
-    if isinstance(v, np.generic):
-        return clean(v.item())
-    if isinstance(v, float) and not math.isfinite(v):
-        return None
-    if isinstance(v, bytes | bytearray):
-        return f"<{len(v)} bytes>"
-    return v
-
-
-def compact(values: np.ndarray, digits: int = 6) -> list:
-    """Chart values for JSON: ``digits`` significant digits, non-finite values as None."""
-    return [float(f"{v:.{digits}g}") if math.isfinite(v) else None for v in np.asarray(values, dtype=float).tolist()]
 
 
 class Catalog:
@@ -148,76 +57,41 @@ class Catalog:
         self.root = root.resolve()
         self.cfg = cfg
         self._clock = clock
-        self._lock = threading.Lock()
-        self._cache: OrderedDict[tuple, tuple[tuple, Any, int]] = OrderedDict()
-        self._cache_bytes = 0
-        self.cache_limit = int(cfg.cache_mb * 2**20)
+        self._cache = StampedCache(int(cfg.cache_mb * 2**20))
 
     # ------------------------------------------------------------------ cache
     @property
     def cache_bytes(self) -> int:
         """Estimated bytes the cache holds (at most ``cache_limit``)."""
-        return self._cache_bytes
+        return self._cache.nbytes
+
+    @property
+    def cache_limit(self) -> int:
+        """Estimated bytes the cache holds at most (`DashboardConfig.cache_mb`)."""
+        return self._cache.limit
+
+    @cache_limit.setter
+    def cache_limit(self, value: int) -> None:
+        self._cache.limit = value
 
     def _cached(self, key: tuple, stamp: tuple, build: Callable[[], Any]) -> Any:
-        with self._lock:
-            hit = self._cache.get(key)
-            if hit is not None and hit[0] == stamp:
-                self._cache.move_to_end(key)
-                return hit[1]
-        value = build()
-        size = approx_size(value)
-        with self._lock:
-            old = self._cache.pop(key, None)
-            if old is not None:
-                self._cache_bytes -= old[2]
-            if size > self.cache_limit:
-                return value  # larger than the whole cache: answered, not kept
-            self._cache[key] = (stamp, value, size)
-            self._cache_bytes += size
-            while len(self._cache) > CACHE_SIZE or self._cache_bytes > self.cache_limit:
-                _, (_, _, gone) = self._cache.popitem(last=False)
-                self._cache_bytes -= gone
-        return value
-
-    def _own(self, path: Path) -> bool:
-        """True if ``path``'s real path lies inside the root (a symbolic link out of it is not served)."""
-        try:
-            real = os.path.realpath(path)
-        except (OSError, ValueError):
-            return False
-        root = str(self.root)
-        return real == root or real.startswith(root.rstrip(os.sep) + os.sep)
+        return self._cache.get(key, stamp, build)
 
     def _file(self, path: Path, name: str) -> Path:
         """``path / name`` if it lies inside the root, else a path that does not exist."""
-        p = path / name
-        return p if self._own(p) else self.root / ".flocke-outside-root" / name
+        return rundirs.served_file(self.root, path, name)
 
     # ---------------------------------------------------------------- lookup
     def run_path(self, run_id: str) -> Path | None:
         """The run directory of ``run_id``, or None if it is not a run inside the root."""
-        if not isinstance(run_id, str) or not run_id or "\x00" in run_id or len(run_id) > MAX_ID:
-            return None
-        parts = PurePosixPath(run_id).parts
-        if any(len(p.encode("utf-8", "surrogatepass")) > NAME_MAX for p in parts):
-            return None
-        if PurePosixPath(run_id).is_absolute() or any(p.startswith(".") or p == "__pycache__" for p in parts):
-            return None  # no way up, and nothing the scan leaves out (hidden directories)
-        try:
-            path = (self.root / run_id).resolve()
-            if path != self.root and self.root not in path.parents:
-                return None
-            return path if self._is_run(path) else None
-        except (OSError, ValueError, RuntimeError):  # a name too long for the file system, a symlink loop
-            return None
+        return rundirs.run_path(self.root, run_id)
 
     def _is_run(self, path: Path) -> bool:
-        return is_run_dir(path) and self._own(path / CONFIG_FILE) and self._own(path / LOG_FILE)
+        return rundirs.is_served_run(self.root, path)
 
     def _status(self, path: Path) -> str:
-        log_st = _stamp(self._file(path, LOG_FILE))[0]
-        sum_st = _stamp(self._file(path, SUMMARY_FILE))[0]
+        log_st = file_stamp(self._file(path, LOG_FILE))[0]
+        sum_st = file_stamp(self._file(path, SUMMARY_FILE))[0]
         if sum_st is not None and (log_st is None or log_st[0] <= sum_st[0]):
             return "done"
         if sum_st is not None:  # log newer than the summary: copied files, or a resume under way
@@ -230,7 +104,7 @@ class Catalog:
 
     def _summary(self, path: Path) -> dict | None:
         f = self._file(path, SUMMARY_FILE)
-        return self._cached(("sum", path), _stamp(f), lambda: _read_json(f))
+        return self._cached(("sum", path), file_stamp(f), lambda: read_json(f))
 
     # ------------------------------------------------------------------- list
     def _latest_training(self, path: Path) -> tuple[dict, int, bool]:
@@ -244,14 +118,14 @@ class Catalog:
             frames = log.of_type(flog.TRAINING)
             return (dict(frames[-1]) if frames else {}), log.truncated
 
-        latest, truncated = self._cached(("latest", path), _stamp(f), build)
+        latest, truncated = self._cached(("latest", path), file_stamp(f), build)
         step = latest.get("step", 0)
         return latest, step if isinstance(step, int) and not isinstance(step, bool) else 0, truncated
 
     def run_row(self, path: Path, sweep: str | None) -> dict:
         """One row of the run list: identity, status and key metrics."""
         f = self._file(path, CONFIG_FILE)
-        cfg = self._cached(("cfg", path), _stamp(f), lambda: _read_json(f)) or {}
+        cfg = self._cached(("cfg", path), file_stamp(f), lambda: read_json(f)) or {}
         status = self._status(path)
         summary = self._summary(path)
         row: dict[str, Any] = {
@@ -318,7 +192,7 @@ class Catalog:
         store = self._file(path, RESULTS_FILE)
         if store.is_file():
             out["results"] = self._cached(
-                ("sqlite", path), _stamp(store, path / (RESULTS_FILE + "-wal")), lambda: _sqlite_tables(store)
+                ("sqlite", path), file_stamp(store, path / (RESULTS_FILE + WAL_SUFFIX)), lambda: table_counts(store)
             )
         return out
 
@@ -365,7 +239,7 @@ class Catalog:
             except Exception:  # the reader never raises on any bytes; this guards what is built from them
                 return None
 
-        return self._cached(("series", path), _stamp(f), build)
+        return self._cached(("series", path), file_stamp(f), build)
 
     def run_detail(self, run_id: str, max_points: int | None = None) -> dict | None:
         """Everything the page charts for one run (``/api/run``), or None for an unknown id.
@@ -378,14 +252,14 @@ class Catalog:
         if path is None:
             return None
         n = max(4, min(self.cfg.points_limit, int(max_points or self.cfg.max_points)))
-        stamp = _stamp(*(self._file(path, f) for f in (LOG_FILE, SUMMARY_FILE, CONFIG_FILE)))
+        stamp = file_stamp(*(self._file(path, f) for f in (LOG_FILE, SUMMARY_FILE, CONFIG_FILE)))
         body = self._cached(("detail", path, n), stamp, lambda: self._detail(path, n, stamp))
         return {**body, "status": self._status(path)}
 
     def _detail(self, path: Path, n: int, stamp: tuple) -> dict:
         s = self._series(path)
-        cfg = _read_json(self._file(path, CONFIG_FILE)) or {}
-        summary = _read_json(self._file(path, SUMMARY_FILE))
+        cfg = read_json(self._file(path, CONFIG_FILE)) or {}
+        summary = read_json(self._file(path, SUMMARY_FILE))
         out: dict[str, Any] = {
             "id": rel_id(self.root, path),
             "name": path.name,
@@ -412,7 +286,7 @@ class Catalog:
                 "trajectory": bool(len(s.phys_step)),
                 "falls": s.fall_steps[: self.cfg.max_points],
                 "resets": s.reset_steps[: self.cfg.max_points],
-                "figures": [_figure_json(f, n) for f in figures(s)],
+                "figures": [figure_json(f, n) for f in figures(s)],
                 "spikes": [
                     {
                         "index": k,
@@ -441,7 +315,7 @@ class Catalog:
         if path is None:
             return None
         n = max(4, min(self.cfg.points_limit, int(max_points or self.cfg.max_points)))  # bounded: the cache keys on it
-        stamp = _stamp(path / LOG_FILE)
+        stamp = file_stamp(path / LOG_FILE)
         return self._cached(("trajectory", path, n), stamp, lambda: self._trajectory(path, n, stamp))
 
     def _trajectory(self, path: Path, n: int, stamp: tuple) -> dict | None:
@@ -524,45 +398,3 @@ def _sub(d: dict, key: str, sub: str) -> Any:
 def _steps_of(summary: dict) -> int | None:
     v = summary.get("steps")
     return v if isinstance(v, int) and not isinstance(v, bool) else None
-
-
-def _line_json(line, n: int) -> dict:
-    x, y = downsample(line.x, line.y, n)
-    return {"label": line.label, "style": line.style, "n": len(line.x), "x": x, "y": compact(y)}
-
-
-def _figure_json(f, n: int) -> dict:
-    return {
-        "key": f.key,
-        "title": f.title,
-        "panels": [
-            {
-                "key": p.key,
-                "title": p.title,
-                "ylabel": p.ylabel,
-                "marks": p.marks,
-                "lines": [_line_json(line, n) for line in p.lines],
-            }
-            for p in f.panels
-        ],
-        "timelines": [{"key": t.key, "title": t.title, "segments": t.segments} for t in f.timelines],
-    }
-
-
-def _sqlite_tables(path: Path) -> dict | None:
-    """Row counts of every table of a results store (read-only; None if unreadable)."""
-    live = Path(str(path) + "-wal").exists()  # a sweep still writing: read its WAL too (its files exist)
-    uri = f"file:{quote(str(path))}?mode=ro" + ("" if live else "&immutable=1")  # immutable: creates no -wal/-shm
-    try:
-        con = sqlite3.connect(uri, uri=True, timeout=1.0)
-    except sqlite3.Error:
-        return None
-    try:
-        names = [r[0] for r in con.execute("SELECT name FROM sqlite_master WHERE type='table' ORDER BY name")]
-        return {
-            n: con.execute(f'SELECT COUNT(*) FROM "{n.replace(chr(34), chr(34) * 2)}"').fetchone()[0] for n in names
-        }
-    except sqlite3.Error:
-        return None
-    finally:
-        con.close()
