@@ -129,6 +129,31 @@ class Wiring:
     proj: np.ndarray
 
 
+_PAIRS_PER_DRAW = 1 << 20  # candidate pairs drawn at a time (bounds the memory a large projection needs)
+
+
+def _draw_pairs(
+    n_pre: int, n_post: int, p: float, blocks: int, rng: np.random.Generator
+) -> tuple[np.ndarray, np.ndarray]:
+    """(pre, post) indices (int32, row-major) of the pairs kept with probability ``p``: one uniform
+    draw per candidate pair, pre-major, drawn a band of rows at a time (the same numbers as one
+    (n_pre, n_post) draw). With ``blocks`` > 0 only pairs in the same topographic block count
+    (pre // (n_pre / blocks) = post // (n_post / blocks)), though every pair is drawn."""
+    rows = max(1, _PAIRS_PER_DRAW // max(1, n_post))
+    pb = np.arange(n_post) // (n_post // blocks) if blocks else None
+    pres, posts = [], []
+    for r0 in range(0, n_pre, rows):
+        r1 = min(n_pre, r0 + rows)
+        keep = rng.random((r1 - r0, n_post)) < p
+        if blocks:
+            pa = np.arange(r0, r1) // (n_pre // blocks)
+            keep &= pa[:, None] == pb[None, :]
+        ii, jj = np.nonzero(keep)
+        pres.append((ii + r0).astype(np.int32))
+        posts.append(jj.astype(np.int32))
+    return np.concatenate(pres), np.concatenate(posts)
+
+
 def draw_wiring(
     cfg: SNNConfig, plasticity: RSTDPConfig, n_channels: int, n_joints: int, rng: np.random.Generator
 ) -> Wiring:
@@ -147,13 +172,7 @@ def draw_wiring(
     names, gains, lo, hi, plastic = [], [], [], [], []
     for k, pr in enumerate(PROJECTIONS):
         a, b = pops[pr.pre], pops[pr.post]
-        if pr.topographic:
-            pa = np.arange(a.size) // (a.size // (2 * n_joints))
-            pb = np.arange(b.size) // (b.size // (2 * n_joints))
-            mask = (pa[:, None] == pb[None, :]) & (rng.random((a.size, b.size)) < cfg.connectivity)
-        else:
-            mask = rng.random((a.size, b.size)) < cfg.connectivity
-        ii, jj = np.nonzero(mask)
+        ii, jj = _draw_pairs(a.size, b.size, cfg.connectivity, 2 * n_joints if pr.topographic else 0, rng)
         if a.kind == "E":
             w = rng.uniform(0.0, cfg.w_exc_init, ii.size)
             lo.append(0.0)
@@ -162,9 +181,9 @@ def draw_wiring(
             w = rng.uniform(cfg.w_inh_init, 0.0, ii.size)
             lo.append(cfg.w_inh_min)
             hi.append(0.0)
-        pre_all.append(ii + a.start)
-        post_all.append(jj + b.start)
-        w_all.append(w)
+        pre_all.append(ii + np.int32(a.start))
+        post_all.append(jj + np.int32(b.start))
+        w_all.append(w.astype(np.float32))  # the network stores weights in float32
         proj_all.append(np.full(ii.size, k, dtype=np.uint8))
         # the gain is per 100 inputs: divided by the mean fan-in, projections of very
         # different sizes are set on one scale
