@@ -62,7 +62,7 @@ class SpikingNetwork:
         self.p_csr[:, 0] = P.pop("w")
         # … and by postsynaptic column: (Δw^LTP, ẽ^LTP)
         order = np.argsort(P["col"], kind="stable")
-        self._in_to_csr = order.astype(np.int64)
+        self._in_to_csr = order.astype(np.int32)
         self._in_pre = P["row_of"][order].astype(np.int32)
         self._in_col = P["col"][order].astype(np.int32)
         self._in_ptr = np.zeros(self.n + 1, dtype=np.int64)
