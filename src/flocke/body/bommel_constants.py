@@ -62,4 +62,7 @@ CONFIG_DEFAULTS = {
     # (slow roll drifts of ~1 s end in a fall): four times the Go2's rate damping of the
     # vestibulospinal righting stops them (docs/design-decisions.md)
     "brain.vestibular.rate_gain": 0.2,
+    # and its motor babbling with a quarter of the Go2's noise: babbling's noise tipped it over
+    # on hilly ground in the first 7,000 steps (docs/design-decisions.md)
+    "brain.babbling.noise": 0.1,
 }
