@@ -5,9 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from flocke.body.legs import QUADRUPED
 from flocke.config import ActorConfig, BabblingConfig, CriticConfig
 from flocke.neural.actor_critic import Actor, Critic
-from flocke.neural.encoding import PROPRIO_CHANNELS, SensoryEncoder
+from flocke.neural.encoding import SensoryEncoder, proprio_channels
 from flocke.spinal.babbling import MotorBabbling
 
 
@@ -63,7 +64,7 @@ def test_population_code_peaks_at_the_preferred_neuron():
     enc.currents(x, out)
     assert np.argmax(out[:10]) == 9 and np.argmax(out[10:20]) == 0
     assert out[9] == pytest.approx(14.0) and out[0] < 0.01
-    assert enc.n_channels == len(PROPRIO_CHANNELS) == 42
+    assert enc.n_channels == len(proprio_channels(QUADRUPED)) == 42
 
 
 def test_babbling_lasts_its_steps_with_reduced_amplitude_and_noise():
