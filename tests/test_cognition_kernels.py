@@ -132,9 +132,11 @@ def test_dream_stdp(seed, n, density, pair):
     x_pre = np.where(rng.random(n) < 0.5, rng.uniform(0, 3, n), 0.0)
     y_post = np.where(rng.random(n) < 0.5, rng.uniform(0, 3, n), 0.0)
     ltp = rng.normal(0, 0.01, col.size)
-    ref = R.dream_stdp(spikers, counts, x_pre, y_post, ptr, col, proj, w, w_lo, w_hi, in_ptr, in_pre, ltp, 0.02, 0.03,
-                       pair)  # fmt: skip
-    K.dream_stdp(spikers, counts, x_pre, y_post, ptr, col, proj, w, w_lo, w_hi, in_ptr, in_pre, ltp, 0.02, 0.03, pair)
+    from flocke.cognition.substrate import PlasticRows
+
+    rows = PlasticRows(ptr, col, proj, w, in_ptr, in_pre, ltp, w_lo, w_hi)
+    ref = R.dream_stdp(spikers, counts, x_pre, y_post, rows, 0.02, 0.03, pair)
+    K.dream_stdp(spikers, counts, x_pre, y_post, rows, 0.02, 0.03, pair)
     for got, want in zip((w, ltp, x_pre, y_post), ref, strict=True):
         np.testing.assert_allclose(got, want, **CLOSE)
 

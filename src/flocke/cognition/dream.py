@@ -142,9 +142,8 @@ class DreamMode(Step):
             x *= self.decay_plus
             y *= self.decay_minus
             dream_stdp(
-                spikers, counts, x, y, rows.ptr, rows.col, rows.proj, rows.w, rows.w_lo, rows.w_hi, rows.in_ptr,
-                rows.in_pre, rows.ltp, self.eta * self.a_minus * g[t], self.eta * self.a_plus * g[t], t > 0,
-            )  # fmt: skip
+                spikers, counts, x, y, rows, self.eta * self.a_minus * g[t], self.eta * self.a_plus * g[t], t > 0
+            )
 
     def state_dict(self) -> dict:
         """Counts (the generator is saved by the loop)."""

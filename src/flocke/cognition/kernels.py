@@ -183,8 +183,9 @@ def hebbian_rows(pres, ptr, col, proj, w, w_lo, w_hi, active, gate, eta, theta):
 
 # ------------------------------------------------------------------ step 14: dream replay
 @numba.njit(cache=True)
-def dream_stdp(spikers, counts, x_pre, y_post, ptr, col, proj, w, w_lo, w_hi, in_ptr, in_pre, ltp, ltd_k, ltp_k, pair):
-    """One replayed tick of R-STDP (Eq. 2) with the sequence's reward applied at once.
+def dream_stdp(spikers, counts, x_pre, y_post, rows, ltd_k, ltp_k, pair):
+    """One replayed tick of R-STDP (Eq. 2) with the sequence's reward applied at once, on the
+    plastic synapses ``rows`` (`flocke.cognition.substrate.PlasticRows`).
 
     Eligibility created now earns G = Σ_{k' ≥ k} R_k'·exp(−(t_k' − t_k)/τe) of the replayed
     sequence; so each spike pairing changes the weight directly by η·G·STDP (``ltd_k`` =
@@ -195,6 +196,7 @@ def dream_stdp(spikers, counts, x_pre, y_post, ptr, col, proj, w, w_lo, w_hi, in
     The traces jump after both pairings; with ``pair`` False (the first tick of a sequence, when
     no trace exists yet) only the traces jump.
     """
+    ptr, col, proj, w, in_ptr, in_pre, ltp, w_lo, w_hi = rows
     n_pair = spikers.shape[0] if pair else 0
     for s in range(n_pair):
         i = spikers[s]

@@ -85,15 +85,25 @@ def hebbian_rows(pres, ptr, col, proj, w, w_lo, w_hi, active, gate, eta, theta):
     return w, n
 
 
-def dream_stdp(spikers, counts, x_pre, y_post, ptr, col, proj, w, w_lo, w_hi, in_ptr, in_pre, ltp, ltd_k, ltp_k, pair):
-    """Step 14, one replayed tick: (w, ltp, x_pre, y_post) after LTD, LTP and the traces' jump.
+def dream_stdp(spikers, counts, x_pre, y_post, rows, ltd_k, ltp_k, pair):
+    """Step 14, one replayed tick: (w, ltp, x_pre, y_post) after LTD, LTP and the traces' jump,
+    on the plastic synapses ``rows`` (`flocke.cognition.substrate.PlasticRows`).
 
     A presynaptic spike of i (``counts[i]`` of them) moves each of its weights by
     −ltd_k·counts_i·y_j where y_j > 0 (clipped to the bounds); a postsynaptic spike of j adds
     ltp_k·counts_j·x_i to the pending LTP of each incoming synapse where x_i > 0; both pairings
     read the traces before they jump by the counts. Without ``pair`` only the traces jump.
     """
-    w, ltp, x_new, y_new = w.copy(), ltp.copy(), x_pre.copy(), y_post.copy()
+    ptr, col, proj, in_ptr, in_pre, w_lo, w_hi = (
+        rows.ptr,
+        rows.col,
+        rows.proj,
+        rows.in_ptr,
+        rows.in_pre,
+        rows.w_lo,
+        rows.w_hi,
+    )
+    w, ltp, x_new, y_new = rows.w.copy(), rows.ltp.copy(), x_pre.copy(), y_post.copy()
     if pair:
         for i in spikers:
             q = np.arange(ptr[i], ptr[i + 1])

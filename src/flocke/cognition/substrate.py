@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import dataclasses
 from contextlib import contextmanager
+from typing import NamedTuple
 
 import numpy as np
 
@@ -70,8 +71,7 @@ def restart_noise(net: SpikingNetwork, rng: np.random.Generator) -> None:
     net.noise_state[:] = seeded_state(rng)
 
 
-@dataclasses.dataclass
-class PlasticRows:
+class PlasticRows(NamedTuple):
     """The plastic synapses by presynaptic row (CSR) and postsynaptic column (CSC).
 
     Attributes:
