@@ -39,6 +39,7 @@ def heading(quat: np.ndarray) -> float:
     return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
 
 
+# positional arrays, not a record: passed as one NamedTuple they cost configuration A ~10 % of its steps/s
 @numba.njit(cache=True)
 def _pd_torque(action, stand, scale, lo, hi, kp, kd, gain, qpos, qvel, qj, vj, tau_max, tau_scale, target, ctrl):
     """target = clip(stand + clip(a)·scale); ctrl = tau_scale·clip(gain·(kp·(target − q) − kd·q̇), ±τ_max)."""
