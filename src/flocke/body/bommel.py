@@ -2,14 +2,23 @@
 
 from __future__ import annotations
 
-import math
-from dataclasses import asdict, dataclass, fields
+from dataclasses import asdict, dataclass
+from typing import ClassVar
 
 import mujoco
 import numpy as np
 
 from flocke.body import bommel_constants as C
 from flocke.body.morphology import LEG_NAMES, Morphology, add_motor, leg_signs
+from flocke.body.procedural import (
+    RangedGenome,
+    capsule_down,
+    ground_only,
+    hinge,
+    level_hip_height,
+    point_inertial,
+    standing_joint_angles,
+)
 
 _CAPSULE = mujoco.mjtGeom.mjGEOM_CAPSULE
 _BOX = mujoco.mjtGeom.mjGEOM_BOX
@@ -17,8 +26,10 @@ _SPHERE = mujoco.mjtGeom.mjGEOM_SPHERE
 
 
 @dataclass(frozen=True)
-class Genome:
+class Genome(RangedGenome):
     """Body plan of a Bommel; every field must lie in `bommel_constants.GENOME_RANGES`."""
+
+    RANGES: ClassVar[dict[str, tuple[float, float, float]]] = C.GENOME_RANGES
 
     body_length: float
     body_width: float
@@ -34,37 +45,10 @@ class Genome:
     knee_range: float
     standing_thigh_angle: float
 
-    def __post_init__(self) -> None:
-        for f in fields(self):
-            lo, hi, _ = C.GENOME_RANGES[f.name]
-            v = getattr(self, f.name)
-            if not (lo <= v <= hi) or not math.isfinite(v):
-                raise ValueError(f"genome.{f.name}={v} outside [{lo}, {hi}]")
-
-    @classmethod
-    def default(cls) -> Genome:
-        """The canonical Bommel used unless a genome seed is given."""
-        return cls(**{k: v[2] for k, v in C.GENOME_RANGES.items()})
-
-    @classmethod
-    def sample(cls, rng: np.random.Generator) -> Genome:
-        """A genome drawn uniformly inside the documented ranges."""
-        return cls(**{k: float(rng.uniform(lo, hi)) for k, (lo, hi, _) in C.GENOME_RANGES.items()})
-
     def leg(self, leg: str) -> tuple[float, float, float]:
         """(hip, thigh, shin) segment lengths of a leg (``FL`` … ``RR``)."""
         reach = self.front_leg_length * (1.0 if leg[0] == "F" else self.hind_leg_ratio)
         return self.hip_length, self.thigh_fraction * reach, (1.0 - self.thigh_fraction) * reach
-
-
-def standing_joint_angles(thigh: float, shin: float, hip_to_foot: float) -> tuple[float, float]:
-    """(thigh, knee) angles that put the foot ``hip_to_foot`` metres straight below the hip.
-
-    Two-link inverse kinematics by the law of cosines; the knee bends backward (negative).
-    """
-    cos_knee = (thigh**2 + shin**2 - hip_to_foot**2) / (2 * thigh * shin)
-    cos_hip = (thigh**2 + hip_to_foot**2 - shin**2) / (2 * thigh * hip_to_foot)
-    return math.acos(max(-1.0, min(1.0, cos_hip))), -(math.pi - math.acos(max(-1.0, min(1.0, cos_knee))))
 
 
 def standing_hip_height(g: Genome) -> float:
@@ -74,42 +58,11 @@ def standing_hip_height(g: Genome) -> float:
     equal-segment leg then has its thigh θ from the vertical and its knee at −2θ); every
     foot stands straight below its hip.
     """
-    legs = [g.leg(leg) for leg in LEG_NAMES]
-    reach = min(t + s for _, t, s in legs)
-    return math.cos(g.standing_thigh_angle) * reach + max(C.FOOT_RADIUS_FRACTION * s for _, _, s in legs)
+    return level_hip_height((g.leg(leg) for leg in LEG_NAMES), g.standing_thigh_angle, C.FOOT_RADIUS_FRACTION)
 
 
-def _capsule_down(body, length, radius, rgba, mass_free=True):
-    g = body.add_geom()
-    g.type = _CAPSULE
-    g.fromto = [0, 0, 0, 0, 0, -length]
-    g.size = [radius, 0, 0]
-    g.rgba = list(rgba)
-    g.friction = [0.7, 0.005, 0.0001]
-    g.condim = 1
-    _ground_only(g)
-    return g
-
-
-def _ground_only(geom) -> None:
-    """The body's parts touch the ground (contype 1, conaffinity 1) but not each other."""
-    geom.contype, geom.conaffinity = 2, 1
-
-
-def _hinge(body, name, axis, rng):
-    j = body.add_joint()
-    j.name, j.type, j.axis, j.range = name, mujoco.mjtJoint.mjJNT_HINGE, list(axis), list(rng)
-    j.limited = mujoco.mjtLimited.mjLIMITED_TRUE
-    j.damping, j.armature, j.frictionloss = [C.JOINT_DAMPING, 0, 0], C.JOINT_ARMATURE, C.JOINT_FRICTIONLOSS
-
-
-def _point_inertial(body, mass, com, radius):
-    """Solid-rod-like inertia: mass at ``com`` with a small isotropic spread."""
-    body.explicitinertial = True
-    body.mass = mass
-    body.ipos = list(com)
-    i = max(1e-6, 0.4 * mass * radius * radius)
-    body.inertia = [i, i, i]
+def _hinge(body, name, axis, limits):
+    hinge(body, name, axis, limits, C.JOINT_DAMPING, C.JOINT_ARMATURE, C.JOINT_FRICTIONLOSS)
 
 
 def _build(g: Genome, torque: tuple[float, float, float]):
@@ -130,12 +83,12 @@ def _build(g: Genome, torque: tuple[float, float, float]):
         box = trunk.add_geom()
         box.type, box.size, box.rgba = _BOX, [L / 2, W / 2, H / 2], [0.55, 0.38, 0.22, 1]
         box.friction, box.condim = [0.7, 0.005, 0.0001], 1
-        _ground_only(box)
+        ground_only(box)
         head = trunk.add_geom()
         head.type, head.size = _SPHERE, [0.7 * H, 0, 0]
         head.pos, head.rgba = [L / 2 + 0.5 * H, 0, 0.4 * H], [0.55, 0.38, 0.22, 1]
         head.friction, head.condim = [0.7, 0.005, 0.0001], 1
-        _ground_only(head)
+        ground_only(head)
         site = trunk.add_site()
         site.name = "imu"
         for leg in LEG_NAMES:
@@ -145,7 +98,7 @@ def _build(g: Genome, torque: tuple[float, float, float]):
             hip = trunk.add_body()
             hip.name = f"{leg}_hip"
             hip.pos = [sx * (L / 2 - 0.05 * L), sy * W / 2, 0]
-            _point_inertial(hip, mh, (0, sy * hl / 2, 0), hl)
+            point_inertial(hip, mh, (0, sy * hl / 2, 0), hl)
             _hinge(hip, f"{leg}_hip_joint", (1, 0, 0), (-g.abduction_range, g.abduction_range))
             link = hip.add_geom()
             link.type, link.fromto = _CAPSULE, [0, 0, 0, 0, sy * hl, 0]
@@ -154,21 +107,21 @@ def _build(g: Genome, torque: tuple[float, float, float]):
             thigh = hip.add_body()
             thigh.name = f"{leg}_thigh"
             thigh.pos = [0, sy * hl, 0]
-            _point_inertial(thigh, mt, (0, 0, -tl / 2), tl / 2)
+            point_inertial(thigh, mt, (0, 0, -tl / 2), tl / 2)
             _hinge(thigh, f"{leg}_thigh_joint", (0, 1, 0), (-g.hip_range, g.hip_range))
-            _capsule_down(thigh, tl, max(0.008, C.SEGMENT_RADIUS_FRACTION * tl), (0.75, 0.6, 0.45, 1))
+            capsule_down(thigh, tl, max(0.008, C.SEGMENT_RADIUS_FRACTION * tl), (0.75, 0.6, 0.45, 1))
             shin = thigh.add_body()
             shin.name = f"{leg}_calf"
             shin.pos = [0, 0, -tl]
-            _point_inertial(shin, ms, (0, 0, -sl / 2), sl / 2)
+            point_inertial(shin, ms, (0, 0, -sl / 2), sl / 2)
             _hinge(shin, f"{leg}_calf_joint", (0, 1, 0), (-g.knee_range, -0.1))
-            _capsule_down(shin, sl * 0.9, max(0.006, 0.7 * C.SEGMENT_RADIUS_FRACTION * sl), (0.75, 0.6, 0.45, 1))
+            capsule_down(shin, sl * 0.9, max(0.006, 0.7 * C.SEGMENT_RADIUS_FRACTION * sl), (0.75, 0.6, 0.45, 1))
             foot = shin.add_geom()
             foot.name = leg
             foot.type, foot.size = _SPHERE, [C.FOOT_RADIUS_FRACTION * sl, 0, 0]
             foot.pos, foot.rgba = [0, 0, -sl], [0.1, 0.1, 0.1, 1]
             foot.friction, foot.condim, foot.priority = list(C.FOOT_FRICTION), 3, 1
-            _ground_only(foot)
+            ground_only(foot)
         for leg in LEG_NAMES:
             for role, limit in zip(("hip", "thigh", "calf"), torque, strict=True):
                 add_motor(spec, f"{leg}_{role}_joint", limit)

@@ -2,17 +2,25 @@
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
-from dataclasses import asdict, dataclass, fields
+from dataclasses import asdict, dataclass
+from typing import ClassVar
 
 import mujoco
 import numpy as np
 
 from flocke.body import hexapod_constants as C
-from flocke.body.bommel import standing_joint_angles
 from flocke.body.legs import LegLayout
 from flocke.body.morphology import Morphology, add_motor
+from flocke.body.procedural import (
+    RangedGenome,
+    capsule_down,
+    ground_only,
+    hinge,
+    level_hip_height,
+    point_inertial,
+    standing_joint_angles,
+)
 
 LEG_NAMES = ("L1", "R1", "L2", "R2", "L3", "R3")  # controller order: row 1 front … row 3 hind, left first
 
@@ -34,8 +42,10 @@ def _side(leg: str) -> float:
 
 
 @dataclass(frozen=True)
-class Genome:
+class Genome(RangedGenome):
     """Body plan of a hexapod; every field must lie in `hexapod_constants.GENOME_RANGES`."""
+
+    RANGES: ClassVar[dict[str, tuple[float, float, float]]] = C.GENOME_RANGES
 
     body_length: float
     body_width: float
@@ -51,23 +61,6 @@ class Genome:
     hip_range: float
     knee_range: float
     standing_thigh_angle: float
-
-    def __post_init__(self) -> None:
-        for f in fields(self):
-            lo, hi, _ = C.GENOME_RANGES[f.name]
-            v = getattr(self, f.name)
-            if not (lo <= v <= hi) or not math.isfinite(v):
-                raise ValueError(f"genome.{f.name}={v} outside [{lo}, {hi}]")
-
-    @classmethod
-    def default(cls) -> Genome:
-        """The canonical hexapod used unless a genome seed is given."""
-        return cls(**{k: v[2] for k, v in C.GENOME_RANGES.items()})
-
-    @classmethod
-    def sample(cls, rng: np.random.Generator) -> Genome:
-        """A genome drawn uniformly inside the documented ranges."""
-        return cls(**{k: float(rng.uniform(lo, hi)) for k, (lo, hi, _) in C.GENOME_RANGES.items()})
 
     def reach(self, leg: str) -> float:
         """Thigh + shin length of a leg (``L1`` … ``R3``)."""
@@ -89,41 +82,11 @@ def standing_hip_height(g: Genome) -> float:
     The shortest leg pair stands at cos θ of its length (θ = ``standing_thigh_angle``);
     every foot stands straight below its hip, the longer legs a little more flexed.
     """
-    legs = [g.leg(leg) for leg in LEG_NAMES]
-    reach = min(t + s for _, t, s in legs)
-    return math.cos(g.standing_thigh_angle) * reach + max(C.FOOT_RADIUS_FRACTION * s for _, _, s in legs)
+    return level_hip_height((g.leg(leg) for leg in LEG_NAMES), g.standing_thigh_angle, C.FOOT_RADIUS_FRACTION)
 
 
-def _ground_only(geom: mujoco.MjsGeom) -> None:
-    """The body's parts touch the ground (contype 2, conaffinity 1) but not each other."""
-    geom.contype, geom.conaffinity = 2, 1
-
-
-def _capsule_down(body: mujoco.MjsBody, length: float, radius: float) -> None:
-    g = body.add_geom()
-    g.type = _CAPSULE
-    g.fromto = [0, 0, 0, 0, 0, -length]
-    g.size = [radius, 0, 0]
-    g.rgba = list(_LEG_RGBA)
-    g.friction = [0.7, 0.005, 0.0001]
-    g.condim = 1
-    _ground_only(g)
-
-
-def _hinge(body: mujoco.MjsBody, name: str, axis: tuple[float, float, float], rng: tuple[float, float]) -> None:
-    j = body.add_joint()
-    j.name, j.type, j.axis, j.range = name, mujoco.mjtJoint.mjJNT_HINGE, list(axis), list(rng)
-    j.limited = mujoco.mjtLimited.mjLIMITED_TRUE
-    j.damping, j.armature, j.frictionloss = [C.JOINT_DAMPING, 0, 0], C.JOINT_ARMATURE, C.JOINT_FRICTIONLOSS
-
-
-def _point_inertial(body: mujoco.MjsBody, mass: float, com: tuple[float, float, float], radius: float) -> None:
-    """Solid-rod-like inertia: mass at ``com`` with a small isotropic spread."""
-    body.explicitinertial = True
-    body.mass = mass
-    body.ipos = list(com)
-    i = max(1e-6, 0.4 * mass * radius * radius)
-    body.inertia = [i, i, i]
+def _hinge(body: mujoco.MjsBody, name: str, axis: tuple[float, float, float], limits: tuple[float, float]) -> None:
+    hinge(body, name, axis, limits, C.JOINT_DAMPING, C.JOINT_ARMATURE, C.JOINT_FRICTIONLOSS)
 
 
 def _add_trunk(spec: mujoco.MjSpec, g: Genome, spawn_height: float) -> mujoco.MjsBody:
@@ -143,12 +106,12 @@ def _add_trunk(spec: mujoco.MjSpec, g: Genome, spawn_height: float) -> mujoco.Mj
     box = trunk.add_geom()
     box.type, box.size, box.rgba = _BOX, [L / 2, W / 2, H / 2], list(_BODY_RGBA)
     box.friction, box.condim = [0.7, 0.005, 0.0001], 1
-    _ground_only(box)
+    ground_only(box)
     head = trunk.add_geom()
     head.type, head.size = _SPHERE, [0.6 * H, 0, 0]
     head.pos, head.rgba = [L / 2 + 0.4 * H, 0, 0.2 * H], list(_BODY_RGBA)
     head.friction, head.condim = [0.7, 0.005, 0.0001], 1
-    _ground_only(head)
+    ground_only(head)
     site = trunk.add_site()
     site.name = "imu"
     return trunk
@@ -161,7 +124,7 @@ def _add_leg(trunk: mujoco.MjsBody, g: Genome, leg: str) -> None:
     hip = trunk.add_body()
     hip.name = f"{leg}_hip"
     hip.pos = [g.hip_x(leg), sy * g.body_width / 2, 0]
-    _point_inertial(hip, mh, (0, sy * hl / 2, 0), hl)
+    point_inertial(hip, mh, (0, sy * hl / 2, 0), hl)
     _hinge(hip, f"{leg}_hip_joint", (1, 0, 0), (-g.abduction_range, g.abduction_range))
     link = hip.add_geom()
     link.type, link.fromto = _CAPSULE, [0, 0, 0, 0, sy * hl, 0]
@@ -170,21 +133,21 @@ def _add_leg(trunk: mujoco.MjsBody, g: Genome, leg: str) -> None:
     thigh = hip.add_body()
     thigh.name = f"{leg}_thigh"
     thigh.pos = [0, sy * hl, 0]
-    _point_inertial(thigh, mt, (0, 0, -tl / 2), tl / 2)
+    point_inertial(thigh, mt, (0, 0, -tl / 2), tl / 2)
     _hinge(thigh, f"{leg}_thigh_joint", (0, 1, 0), (-g.hip_range, g.hip_range))
-    _capsule_down(thigh, tl, max(0.007, C.SEGMENT_RADIUS_FRACTION * tl))
+    capsule_down(thigh, tl, max(0.007, C.SEGMENT_RADIUS_FRACTION * tl), _LEG_RGBA)
     shin = thigh.add_body()
     shin.name = f"{leg}_calf"
     shin.pos = [0, 0, -tl]
-    _point_inertial(shin, ms, (0, 0, -sl / 2), sl / 2)
+    point_inertial(shin, ms, (0, 0, -sl / 2), sl / 2)
     _hinge(shin, f"{leg}_calf_joint", (0, 1, 0), (-g.knee_range, -0.1))
-    _capsule_down(shin, sl * 0.9, max(0.005, 0.7 * C.SEGMENT_RADIUS_FRACTION * sl))
+    capsule_down(shin, sl * 0.9, max(0.005, 0.7 * C.SEGMENT_RADIUS_FRACTION * sl), _LEG_RGBA)
     foot = shin.add_geom()
     foot.name = leg
     foot.type, foot.size = _SPHERE, [C.FOOT_RADIUS_FRACTION * sl, 0, 0]
     foot.pos, foot.rgba = [0, 0, -sl], [0.1, 0.1, 0.1, 1]
     foot.friction, foot.condim, foot.priority = list(C.FOOT_FRICTION), 3, 1
-    _ground_only(foot)
+    ground_only(foot)
 
 
 def _build(g: Genome, torque: tuple[float, float, float]) -> Callable[[mujoco.MjSpec, float], None]:
