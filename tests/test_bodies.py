@@ -8,44 +8,13 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from bodyhold import PD_SCALE, hold, standing_qpos
 from conftest import reference_go2_dir
 from flocke.body import bommel_constants as BC
 from flocke.body.bommel import Genome, bommel_morphology
 from flocke.body.registry import BODIES, make_morphology
 from flocke.body.terrain import make_terrain
 from flocke.body.world import compose
-
-PD_SCALE = 0.4  # the environment's standing gain scale
-
-
-def _hold(
-    model: mujoco.MjModel,
-    qpos0: np.ndarray,
-    stand: np.ndarray,
-    kp: np.ndarray,
-    kd: np.ndarray,
-    qj: np.ndarray,
-    vj: np.ndarray,
-    seconds: float,
-) -> mujoco.MjData:
-    """PD hold of the standing pose for ``seconds`` at the model's timestep."""
-    d = mujoco.MjData(model)
-    d.qpos[:] = qpos0
-    mujoco.mj_forward(model, d)
-    lim = model.actuator_ctrlrange[:, 1]
-    for _ in range(round(seconds / model.opt.timestep)):
-        tau = kp * (stand - d.qpos[qj]) - kd * d.qvel[vj]
-        d.ctrl[:] = np.clip(tau, -lim, lim)
-        mujoco.mj_step(model, d)
-    return d
-
-
-def _standing_qpos(world) -> np.ndarray:
-    m = world.model
-    q = m.qpos0.copy()
-    q[2] = world.morphology.standing_height + 0.02
-    q[world.qpos_joints] = world.morphology.standing_pose
-    return q
 
 
 @pytest.mark.parametrize("name", sorted(BODIES))
@@ -56,9 +25,9 @@ def test_every_body_compiles_with_three_actuators_per_leg_and_stands(name):
     assert m.nu == morph.n_joints == 3 * morph.n_legs == len(world.qpos_joints)
     assert len(world.touch_adr) == len(world.foot_geoms) == morph.n_legs
     assert m.body_mass.sum() == pytest.approx(morph.mass, rel=1e-6)
-    d = _hold(
+    d = hold(
         m,
-        _standing_qpos(world),
+        standing_qpos(world),
         morph.standing_pose,
         PD_SCALE * morph.kp,
         PD_SCALE * morph.kd,
@@ -86,9 +55,9 @@ _GENOMES = st.builds(Genome, **{k: st.floats(lo, hi, allow_nan=False) for k, (lo
 def test_every_bommel_genome_in_range_compiles_and_stands_2s(genome):
     morph = bommel_morphology(genome=genome)
     world = compose(morph, make_terrain("flat", None, 0))
-    d = _hold(
+    d = hold(
         world.model,
-        _standing_qpos(world),
+        standing_qpos(world),
         morph.standing_pose,
         PD_SCALE * morph.kp,
         PD_SCALE * morph.kd,
@@ -172,6 +141,6 @@ def test_go2_settles_to_same_standing_height_as_reference(go2_pair):
         q0[2] = morph.standing_height + 0.02
         q0[3:7] = (1, 0, 0, 0)
         q0[qj] = morph.standing_pose
-        d = _hold(model, q0, morph.standing_pose, PD_SCALE * morph.kp, PD_SCALE * morph.kd, qj, vj, 2.0)
+        d = hold(model, q0, morph.standing_pose, PD_SCALE * morph.kp, PD_SCALE * morph.kd, qj, vj, 2.0)
         heights.append(d.qpos[2])
     assert heights[0] == pytest.approx(heights[1], abs=0.005)

@@ -10,49 +10,18 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from bodyhold import PD_SCALE, hold, standing_qpos
 from flocke.body import hexapod_constants as HC
 from flocke.body.hexapod import LEG_NAMES, Genome, hexapod_morphology
 from flocke.body.terrain import make_terrain
 from flocke.body.world import compose
 
-PD_SCALE = 0.4  # the environment's standing gain scale
-
-
-def _hold(
-    model: mujoco.MjModel,
-    qpos0: np.ndarray,
-    stand: np.ndarray,
-    kp: np.ndarray,
-    kd: np.ndarray,
-    qj: np.ndarray,
-    vj: np.ndarray,
-    seconds: float,
-) -> mujoco.MjData:
-    """PD hold of the standing pose for ``seconds`` at the model's timestep."""
-    d = mujoco.MjData(model)
-    d.qpos[:] = qpos0
-    mujoco.mj_forward(model, d)
-    lim = model.actuator_ctrlrange[:, 1]
-    for _ in range(round(seconds / model.opt.timestep)):
-        tau = kp * (stand - d.qpos[qj]) - kd * d.qvel[vj]
-        d.ctrl[:] = np.clip(tau, -lim, lim)
-        mujoco.mj_step(model, d)
-    return d
-
-
-def _standing_qpos(world) -> np.ndarray:
-    m = world.model
-    q = m.qpos0.copy()
-    q[2] = world.morphology.standing_height + 0.02
-    q[world.qpos_joints] = world.morphology.standing_pose
-    return q
-
 
 def _stand(morph, seconds: float = 2.0) -> mujoco.MjData:
     world = compose(morph, make_terrain("flat", None, 0))
-    return _hold(
+    return hold(
         world.model,
-        _standing_qpos(world),
+        standing_qpos(world),
         morph.standing_pose,
         PD_SCALE * morph.kp,
         PD_SCALE * morph.kd,
@@ -94,7 +63,7 @@ def test_default_hexapod_standing_pose_puts_every_foot_below_its_hip():
     world = compose(morph, make_terrain("flat", None, 0))
     m = world.model
     d = mujoco.MjData(m)
-    d.qpos[:] = _standing_qpos(world)
+    d.qpos[:] = standing_qpos(world)
     mujoco.mj_forward(m, d)
     for leg in LEG_NAMES:
         foot = d.geom_xpos[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, leg)]
