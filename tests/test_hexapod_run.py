@@ -73,3 +73,15 @@ def test_a_hexapod_run_replays(b_run):
         main(["replay", str(root / "b"), "--still", str(png), "--at", "300", "--width", "320", "--height", "180"]) == 0
     )
     assert png.stat().st_size > 1000
+
+
+def test_an_injury_weakens_the_hexapods_own_hind_right_leg():
+    from flocke.body.env import LeggedEnv
+    from flocke.body.perturb import Perturbations
+
+    cfg = resolve("A", **{"body.name": "hexapod", "perturb.injury.onset": 10})
+    env = LeggedEnv(body="hexapod")
+    env.reset(seed=0)
+    detail = Perturbations(cfg.perturb).apply(env, "injury")
+    assert detail["joints"] == ["R3_hip_joint", "R3_thigh_joint", "R3_calf_joint"]
+    assert (env.torque_scale[15:] == 0.4).all() and (env.torque_scale[:15] == 1.0).all()

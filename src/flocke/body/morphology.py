@@ -92,7 +92,7 @@ def add_motor(spec: mujoco.MjSpec, joint: str, limit: float) -> None:
     act.ctrlrange = [-limit, limit]
 
 
-def joints_named(spec: str, legs: LegLayout = QUADRUPED) -> list[int]:
+def joints_named(spec: str, legs: LegLayout) -> list[int]:
     """Controller indices of the joints a comma-separated spec names: legs (``RR``) or joints (``RR_calf_joint``).
 
     Args:

@@ -87,7 +87,7 @@ class Perturbations:
     def _change(self, env, name: str) -> dict:
         model, c = env.model, getattr(self.cfg, name)
         if name == "injury":
-            idx = joints_named(c.joints)
+            idx = joints_named(c.joints, env.morphology.legs)
             env.torque_scale[idx] = c.torque_scale
             return {"joints": [env.morphology.joint_names[i] for i in idx], "torque_scale": c.torque_scale}
         if name == "payload":
