@@ -8,13 +8,19 @@ loading it never executes code (unlike pickle). The file is::
 `load` refuses (`CheckpointError`, one line) a file that is empty, cut, padded, zeroed,
 flipped anywhere or written without the checksum; `save` writes a temporary file, syncs
 it to the disk and renames it into place, and leaves no temporary file when it fails.
+
+`save` streams the payload to the file piece by piece (an array's bytes straight from its
+memory) and writes the header last, so a checkpoint costs no memory beyond the state it
+is given; the bytes are those of `encode`, which builds them with the same writer.
 """
 
 from __future__ import annotations
 
 import hashlib
+import io
 import os
 import struct
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -69,10 +75,77 @@ def _ext(code: int, data: bytes) -> Any:
     return msgpack.ExtType(code, data)
 
 
+def _ext_head(code: int, n: int) -> bytes:
+    """MessagePack's header of an extension value of ``n`` bytes (fixext, ext 8/16/32)."""
+    fixed = {1: 0xD4, 2: 0xD5, 4: 0xD6, 8: 0xD7, 16: 0xD8}
+    if n in fixed:
+        return struct.pack(">Bb", fixed[n], code)
+    if n <= 0xFF:
+        return struct.pack(">BBb", 0xC7, n, code)
+    if n <= 0xFFFF:
+        return struct.pack(">BHb", 0xC8, n, code)
+    return struct.pack(">BIb", 0xC9, n, code)
+
+
+def _bin_head(n: int) -> bytes:
+    """MessagePack's header of a binary value of ``n`` bytes (bin 8/16/32)."""
+    if n <= 0xFF:
+        return struct.pack(">BB", 0xC4, n)
+    if n <= 0xFFFF:
+        return struct.pack(">BH", 0xC5, n)
+    return struct.pack(">BI", 0xC6, n)
+
+
+def _stream(x: Any, emit: Callable[[bytes | memoryview], None], packer: msgpack.Packer) -> None:
+    """Emits the MessagePack bytes of ``x`` in pieces: maps and lists by their headers, arrays by
+    their extension header, (dtype, shape) head and raw memory; everything else whole."""
+    if isinstance(x, dict):
+        emit(packer.pack_map_header(len(x)))
+        for k, v in x.items():
+            _stream(k, emit, packer)
+            _stream(v, emit, packer)
+    elif isinstance(x, list):
+        emit(packer.pack_array_header(len(x)))
+        for v in x:
+            _stream(v, emit, packer)
+    elif isinstance(x, np.ndarray):
+        a = np.ascontiguousarray(x)
+        head = packer.pack_array_header(3) + packer.pack(a.dtype.str) + packer.pack(list(a.shape))
+        head += _bin_head(a.nbytes)
+        emit(_ext_head(_ARRAY, len(head) + a.nbytes))
+        emit(head)
+        if a.nbytes:
+            emit(memoryview(a.reshape(-1).view(np.uint8)))
+    else:
+        emit(packer.pack(_prepare(x)))
+
+
+def _packer() -> msgpack.Packer:
+    return msgpack.Packer(default=_default, use_bin_type=True, strict_types=True)
+
+
+def write_payload(state: dict, emit: Callable[[bytes | memoryview], None]) -> tuple[int, bytes]:
+    """Emits the payload of a checkpoint holding ``state``; returns its length and SHA-256."""
+    digest, n = hashlib.sha256(), 0
+
+    def piece(b: bytes | memoryview) -> None:
+        nonlocal n
+        digest.update(b)
+        n += len(b)
+        emit(b)
+
+    _stream(state, piece, _packer())
+    return n, digest.digest()
+
+
 def encode(state: dict) -> bytes:
     """The bytes of a checkpoint file holding ``state``."""
-    payload = msgpack.packb(_prepare(state), default=_default, use_bin_type=True, strict_types=True)
-    return HEAD.pack(MAGIC, VERSION, len(payload), hashlib.sha256(payload).digest()) + payload
+    buf = io.BytesIO()
+    buf.write(bytes(HEAD.size))
+    n, digest = write_payload(state, buf.write)
+    buf.seek(0)
+    buf.write(HEAD.pack(MAGIC, VERSION, n, digest))
+    return buf.getvalue()
 
 
 def decode(blob: bytes, name: str = "checkpoint") -> dict:
@@ -90,7 +163,7 @@ def decode(blob: bytes, name: str = "checkpoint") -> dict:
     _, version, n, digest = HEAD.unpack_from(blob)
     if version != VERSION:
         raise CheckpointError(f"{name} has unsupported version {version}")
-    payload = blob[HEAD.size :]
+    payload = memoryview(blob)[HEAD.size :]
     if len(payload) != n:
         raise CheckpointError(f"{name} holds {len(payload)} bytes of payload, its header says {n} (cut or padded)")
     if hashlib.sha256(payload).digest() != digest:
@@ -112,10 +185,12 @@ def save(path: str | Path, state: dict) -> None:
     """
     p = Path(path)
     tmp = p.with_suffix(p.suffix + ".tmp")
-    blob = encode(state)
     try:
         with open(tmp, "wb") as f:
-            f.write(blob)
+            f.write(bytes(HEAD.size))  # the header, once the payload's length and checksum are known
+            n, digest = write_payload(state, f.write)
+            f.seek(0)
+            f.write(HEAD.pack(MAGIC, VERSION, n, digest))
             f.flush()
             os.fsync(f.fileno())
         os.replace(tmp, p)
