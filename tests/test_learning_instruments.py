@@ -234,6 +234,23 @@ def test_actor_credit_competence_of_a_noise_actor_is_about_zero(tmp_path, monkey
     assert s["actor_credit_competence"] < 0.05
 
 
+def test_credit_evaluation_restores_the_run_exactly():
+    from flocke import checkpoint
+    from flocke.learning_curve import credit_evaluation
+
+    cfg = _cfg("B", 10**6, **CORE, **{"brain.babbling.enabled": False})
+    run, twin = Run(cfg, None), Run(cfg, None)
+    for r in (run, twin):
+        r.advance(400, _Null())
+    before = checkpoint.encode(run.state_dict())
+    out = credit_evaluation(run, 150)
+    assert out["credit_speed_full"] != 0.0
+    assert checkpoint.encode(run.state_dict()) == before  # weights, traces, generators, env: as they were
+    for r in (run, twin):  # and it goes on as a run that was never evaluated
+        r.advance(600, _Null())
+    assert checkpoint.encode(run.state_dict()) == checkpoint.encode(twin.state_dict())
+
+
 # ------------------------------------------------------------------ blind control
 def test_blind_b_receives_no_smell_or_sound(monkeypatch):
     from flocke.behavior import BehaviorLayer

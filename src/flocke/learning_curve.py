@@ -20,6 +20,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from flocke.config import FREEZABLE
+from flocke.neural.network import IN_PLACE_STATE
 
 if TYPE_CHECKING:
     from flocke.train import Run
@@ -112,19 +113,27 @@ def _evaluate(run: Run, steps: int, relay: bool) -> float:
     return v
 
 
+def _snapshot(state: dict) -> dict:
+    """A deep copy of a run's state that shares the network's weight arrays (restored in place,
+    never held: `flocke.neural.network.IN_PLACE_STATE`), which are most of its memory."""
+    net = state.get("brain", {}).get("neural", {}).get("net", {})
+    memo = {id(net[k]): net[k] for k in IN_PLACE_STATE if k in net}
+    return copy.deepcopy(state, memo)
+
+
 def credit_evaluation(run: Run, steps: int) -> dict:
     """The actor's credit from the run's final state (see the module docstring); the run is restored after."""
     brain = run.brain
     if steps <= 0 or not brain.has_actor:
         return {}
-    saved = copy.deepcopy(run.state_dict())
+    saved = _snapshot(run.state_dict())
     relay_before, frozen_before = brain.relay_only, set(brain.frozen)
     out = {}
     for name, relay in (("full", False), ("relay", True)):
         out[name] = _evaluate(run, steps, relay)
         brain.thaw()
         brain.relay_only = relay_before
-        run.load_state_dict(copy.deepcopy(saved))
+        run.load_state_dict(_snapshot(saved))
     for element in frozen_before:
         brain.freeze(element)
     dv = out["full"] - out["relay"]

@@ -96,6 +96,7 @@ class Run:
         self.behavior_steps = Counter(s["behavior_steps"])
         self.window.__dict__.update(s["window"])
         self.obs, self.info, self.reward = s["obs"], dict(s["info"]), float(s["reward"])
+        self._competence_tail.clear()
         self._competence_tail.extend(s["competence_tail"])
         self._window_start = int(s["window_start"])
         self.curve.load_state_dict(s["curve"])

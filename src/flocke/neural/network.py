@@ -17,6 +17,10 @@ from flocke.neural import kernels
 from flocke.neural.noise import fill_standard_normal, normal_table, seeded_state
 from flocke.neural.wiring import PROJECTIONS, Wiring, draw_wiring
 
+# `SpikingNetwork.state_dict`'s weight arrays: fresh copies that `load_state_dict` copies into
+# place, so one snapshot of them can be restored any number of times without copying it again
+IN_PLACE_STATE = ("p_csr", "p_csc", "w_static")
+
 
 class SpikingNetwork:
     """Izhikevich network with sparse synapses and event-driven R-STDP (see `kernels`)."""
