@@ -60,3 +60,13 @@ def test_bench_reliability_times_a_run_with_and_without_checkpoints(tmp_path):
 
     data = bytes(range(256)) * 4
     assert any(bench._mutate(data, random.Random(k)) != data for k in range(5))
+
+
+def test_bench_memory_worker_measures_a_save_both_ways():
+    bench = _module("bench_memory")
+    out = subprocess.run(
+        [sys.executable, "-c", bench.WORKER, "save", "A", "20", "0"], capture_output=True, text=True, check=True
+    )
+    res = __import__("json").loads(out.stdout.strip().splitlines()[-1])
+    assert res["peak_rss_mb"] > 0 and res["checkpoint_mb"] > 0
+    assert res["one_piece_rise_mb"] > res["streamed_rise_mb"]  # the one-piece encoding holds the payload twice
