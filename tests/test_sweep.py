@@ -111,3 +111,15 @@ def test_eta_is_list_scheduling_on_the_workers():
     eta = eta_seconds(running, [("go2", "A", 10_000)] * 3, cost, workers=2)
     assert eta == pytest.approx(200.0)
     assert eta_seconds([], [("go2", "A", 100)], CostModel(), workers=2) is None
+
+
+@pytest.mark.parametrize("path", sorted((__import__("pathlib").Path(__file__).parents[1] / "examples").glob("*.toml")))
+def test_every_example_file_resolves(path):
+    from flocke.configure import load_config_file
+
+    data = load_config_file(path)
+    if "configs" in data or "ablation" in data:  # a sweep file
+        runs = sw.load_sweep_file(path).runs()  # an ablation that changes nothing, or an invalid setting, raises
+        assert runs and all(r.cfg.steps > 0 for r in runs)
+    else:  # a configuration file for --config-file
+        assert resolve("A", path).config == "A"
