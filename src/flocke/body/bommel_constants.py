@@ -65,4 +65,7 @@ CONFIG_DEFAULTS = {
     # and its motor babbling with a quarter of the Go2's noise: babbling's noise tipped it over
     # on hilly ground in the first 7,000 steps (docs/design-decisions.md)
     "brain.babbling.noise": 0.1,
+    # and its righting reflex may extend a leg half as far again as the Go2's (0.45 instead of 0.3):
+    # on side slopes of hilly ground the Go2's limit saturated while the roll still grew
+    "brain.vestibular.limit": 0.45,
 }
