@@ -1,7 +1,7 @@
 """Peak memory of a whole run against the tick alone, and of a checkpoint save, one core.
 
-Prints JSON. Each figure is the peak resident set (`ru_maxrss`) of a fresh single-threaded
-process:
+Prints JSON. Each figure is the peak resident set (``VmHWM``, Linux) of a fresh
+single-threaded process:
 
 - ``tick``: the run built and stepped ``--steps`` steps, nothing written but the log (what
   `bench_brain.py` measures) — the baseline;
@@ -26,18 +26,21 @@ import textwrap
 
 WORKER = textwrap.dedent(
     """
-    import hashlib, json, resource, sys, tempfile
+    import hashlib, json, sys, tempfile
     from pathlib import Path
 
-    def peak_mb():
-        return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
-
-    def rss_mb():
+    def status_mb(field):
         with open("/proc/self/status") as f:
             for line in f:
-                if line.startswith("VmRSS"):
+                if line.startswith(field):
                     return int(line.split()[1]) / 1024
-        return 0.0
+        raise RuntimeError(field + " not in /proc/self/status")
+
+    def peak_mb():  # VmHWM, not ru_maxrss: that one keeps the parent's peak across fork and exec
+        return status_mb("VmHWM")
+
+    def rss_mb():
+        return status_mb("VmRSS")
 
     def reset_peak():
         with open("/proc/self/clear_refs", "w") as f:
