@@ -123,6 +123,12 @@ def test_claims_are_decided_from_the_data():
     assert "Measured at 1,000 steps" in md
 
 
+def test_zero_falls_names_each_seed_in_numeric_order():
+    rows = [(_summary("B", "hilly", seed, 20.0, falls=2 if seed == 42 else 0), "") for seed in (123, 42, 7, 1337)]
+    z = _claim(claims.evaluate(tables.group(_results(rows)))[0], "Zero falls")
+    assert z.verdict == claims.FAILS and "falls per seed 7: 0, 42: 2, 123: 0, 1337: 0" in z.evidence
+
+
 def test_claims_without_their_conditions_are_not_measured():
     cs, _ = claims.evaluate(tables.group(_results([(_summary("A", "flat", 7, 10.0), "")])))
     assert {c.verdict for c in cs} == {claims.NOT_MEASURED}

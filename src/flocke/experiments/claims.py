@@ -122,9 +122,9 @@ def evaluate(conds: list[Condition]) -> tuple[list[Claim], int | None]:
     rule = "no seed of B1 or B2 falls"
     paper = "B1 0.0 ± 0.0, B2 0.0 ± 0.0 falls"
     if bs:
-        falls = {c.label: [r.summary["falls"] for r in c.runs] for c in bs}
-        verdict = HOLDS if all(f == 0 for v in falls.values() for f in v) else FAILS
-        ev = "; ".join(f"{k}: falls per seed {v}" for k, v in falls.items())
+        falls = {c.label: sorted((r.summary["seed"], r.summary["falls"]) for r in c.runs) for c in bs}
+        verdict = HOLDS if all(f == 0 for v in falls.values() for _, f in v) else FAILS
+        ev = "; ".join(f"{k}: falls per seed {', '.join(f'{s}: {f}' for s, f in v)}" for k, v in falls.items())
         claims.append(Claim("Zero falls in B", rule, verdict, ev, paper))
     else:
         claims.append(Claim("Zero falls in B", rule, NOT_MEASURED, "B was not run", paper))
