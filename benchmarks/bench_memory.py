@@ -24,9 +24,11 @@ import subprocess
 import sys
 import textwrap
 
+from flocke.experiments.worker import THREAD_ENV  # the sweep workers' single-thread settings
+
 WORKER = textwrap.dedent(
     """
-    import hashlib, json, sys, tempfile
+    import json, sys, tempfile
     from pathlib import Path
 
     def status_mb(field):
@@ -55,7 +57,6 @@ WORKER = textwrap.dedent(
                        "--set", f"log.checkpoint_every={every}"])
             assert rc == 0, rc
         else:
-            import msgpack
             from flocke import checkpoint, flog
             from flocke.configure import resolve
             from flocke.train import Run
@@ -71,20 +72,13 @@ WORKER = textwrap.dedent(
                     if name == "streamed":
                         checkpoint.save(Path(tmp) / "c.msgpack", state)
                     else:
-                        payload = msgpack.packb(checkpoint._prepare(state), default=checkpoint._default,
-                                                use_bin_type=True, strict_types=True)
-                        head = checkpoint.HEAD.pack(checkpoint.MAGIC, checkpoint.VERSION, len(payload),
-                                                    hashlib.sha256(payload).digest())
-                        blob = head + payload
-                        del payload, head, blob
+                        checkpoint.encode_in_one_piece(state)  # built whole, then dropped
                     out[name + "_rise_mb"] = peak_mb() - base
                 out["checkpoint_mb"] = (Path(tmp) / "c.msgpack").stat().st_size / 2**20
     out["peak_rss_mb"] = peak_mb()
     print(json.dumps(out))
     """
 )
-
-SINGLE_THREAD = {k: "1" for k in ("NUMBA_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS")}
 
 
 def measure(mode: str, args) -> dict:
@@ -93,7 +87,7 @@ def measure(mode: str, args) -> dict:
         [sys.executable, "-c", WORKER, mode, args.config, str(args.steps), str(args.checkpoint_every)],
         capture_output=True,
         text=True,
-        env={**os.environ, **SINGLE_THREAD},
+        env={**os.environ, **THREAD_ENV},
         check=True,
     )
     return json.loads(r.stdout.strip().splitlines()[-1])

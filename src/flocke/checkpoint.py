@@ -120,10 +120,6 @@ def _stream(x: Any, emit: Callable[[bytes | memoryview], None], packer: msgpack.
         emit(packer.pack(_prepare(x)))
 
 
-def _packer() -> msgpack.Packer:
-    return msgpack.Packer(default=_default, use_bin_type=True, strict_types=True)
-
-
 def write_payload(state: dict, emit: Callable[[bytes | memoryview], None]) -> tuple[int, bytes]:
     """Emits the payload of a checkpoint holding ``state``; returns its length and SHA-256."""
     digest, n = hashlib.sha256(), 0
@@ -134,8 +130,15 @@ def write_payload(state: dict, emit: Callable[[bytes | memoryview], None]) -> tu
         n += len(b)
         emit(b)
 
-    _stream(state, piece, _packer())
+    _stream(state, piece, msgpack.Packer(default=_default, use_bin_type=True, strict_types=True))
     return n, digest.digest()
+
+
+def encode_in_one_piece(state: dict) -> bytes:
+    """The same bytes as `encode`, built whole in memory by MessagePack's ``packb`` (the plain
+    reference the streamed writer is tested and benchmarked against; holds the payload twice)."""
+    payload = msgpack.packb(_prepare(state), default=_default, use_bin_type=True, strict_types=True)
+    return HEAD.pack(MAGIC, VERSION, len(payload), hashlib.sha256(payload).digest()) + payload
 
 
 def encode(state: dict) -> bytes:
