@@ -41,6 +41,8 @@ def _learnt(run: Run) -> dict:
     }
     if b.cerebellum is not None:
         out["W_PF"] = b.cerebellum.fm.W.copy()
+    if b.residual is not None:
+        out["residual"] = b.residual.theta.copy()
     loop = b.cognition
     if loop is not None:
         if (wm := loop.pipeline.get("world_model")) is not None:
@@ -50,7 +52,7 @@ def _learnt(run: Run) -> dict:
     return out
 
 
-@pytest.mark.parametrize("letter", ["B", "C"])
+@pytest.mark.parametrize("letter", ["B", "C", "Bwp"])
 def test_freeze_all_keeps_every_learnt_state_bit_identical_while_the_rest_runs(letter):
     changes = dict(CORE)
     if letter == "C":
@@ -76,6 +78,9 @@ def test_freeze_all_keeps_every_learnt_state_bit_identical_while_the_rest_runs(l
     moved = _learnt(plastic)
     assert any(not np.array_equal(before[k], moved[k]) for k in ("w_plastic", "critic_w", "W_PF"))
     assert not np.array_equal(frozen["W_PF"], moved["W_PF"])
+    if letter == "Bwp":
+        assert "actor_learning" in run.brain.frozen
+        assert not np.array_equal(frozen["residual"], moved["residual"])
 
 
 def test_each_freeze_switch_freezes_only_its_element():
@@ -323,3 +328,20 @@ def test_a_payload_branch_continues_a_run_that_had_no_payload_body(tmp_path):
     train(_cfg("A", 200), pre)
     s = branch(pre, _cfg("A", 400, **{"perturb.payload.onset": 200}), out)
     assert s["events"][0]["name"] == "payload" and s["events"][0]["step"] == 200
+
+
+def test_block_noise_is_the_sd_of_the_block_mean_speeds():
+    from flocke.learning_curve import BLOCK, LearningCurve
+
+    curve = LearningCurve(window=1000)
+    means = [0.5, 0.7, 0.4, 0.6, 0.9]
+    for m in means:
+        for k in range(BLOCK):
+            curve.add(m + (0.3 if k % 2 else -0.3))  # the within-block oscillation averages out
+    assert math.isclose(curve.block_sd(0, 5 * BLOCK), float(np.std(means, ddof=1)), rel_tol=1e-9)
+    assert math.isclose(curve.block_sd(2 * BLOCK, 5 * BLOCK), float(np.std(means[2:], ddof=1)), rel_tol=1e-9)
+    assert curve.block_sd(0, BLOCK) is None  # one block has no spread
+    run = Run(_cfg("A", 10**6), None)
+    run.advance(1200, _Null())
+    s = run.learning_summary()
+    assert s["speed_block_sd"] is not None and s["speed_block_sd"] > 0

@@ -40,6 +40,7 @@ from flocke.cognition.loop import CognitiveLoop, wanted
 from flocke.cognition.state import CognitiveState
 from flocke.config import BrainConfig
 from flocke.neural import NeuralCore
+from flocke.neural.actor_learning import PerturbationResidual
 from flocke.neural.cerebellum import Cerebellum
 from flocke.spinal.babbling import MotorBabbling
 from flocke.spinal.cpg import CPG
@@ -48,6 +49,7 @@ from flocke.spinal.reflexes import SpinalReflexes
 from flocke.spinal.vestibular import Vestibular
 
 RNG_STREAMS = ("cpg", "snn", "behavior", "cognition", "babbling")
+ACTOR_LEARNING_STREAM = len(RNG_STREAMS)  # spawned only when the actor's residual learns
 GAIT_ROLES = ("thigh", "calf")  # the joints the CPG drives (hip abduction only turns and steers)
 BLIND_PERCEPTS = {  # what the blind control's brain receives instead of the sensory world's percepts
     "smell": 0.0,
@@ -75,8 +77,10 @@ class Brain:
         self.layout = ObservationLayout(morphology.n_joints)
         self._stand = morphology.standing_pose.copy()
         self._inv_scale = 1.0 / morphology.action_scale
-        streams = np.random.SeedSequence(seed, spawn_key=(1,)).spawn(len(RNG_STREAMS))
-        self.rngs = {name: np.random.default_rng(s) for name, s in zip(RNG_STREAMS, streams, strict=True)}
+        streams = np.random.SeedSequence(seed, spawn_key=(1,)).spawn(len(RNG_STREAMS) + 1)
+        self.rngs = {
+            name: np.random.default_rng(s) for name, s in zip(RNG_STREAMS, streams[: len(RNG_STREAMS)], strict=True)
+        }
         self.cpg = CPG(cfg.cpg, self.rngs["cpg"], morphology.legs)
         self.reflexes = SpinalReflexes(cfg.reflexes, dt, morphology.torque_limit, morphology.legs)
         self.vestibular = Vestibular(cfg.vestibular, morphology.legs)
@@ -96,6 +100,13 @@ class Brain:
         self._extra = np.zeros(n_extra) if n_extra else None
         self.neural = NeuralCore(cfg, morphology, dt, self.rngs["snn"], n_extra_channels=n_extra)
         self.has_actor = cfg.actor.enabled and cfg.snn.driven
+        self.residual = (
+            PerturbationResidual(
+                cfg.actor_learning, morphology.legs, dt, np.random.default_rng(streams[ACTOR_LEARNING_STREAM])
+            )
+            if cfg.actor_learning.enabled and self.has_actor
+            else None
+        )
         self.gate = CompetenceGate(cfg.gate, dt, has_actor=self.has_actor)
         self.cerebellum = (
             Cerebellum(cfg.cerebellum, self._stand, morphology.action_scale) if cfg.cerebellum.enabled else None
@@ -148,6 +159,10 @@ class Brain:
             if not self.neural.driven:
                 return False
             self.neural.critic.frozen = True
+        elif element == "actor_learning":
+            if self.residual is None:
+                return False
+            self.residual.frozen = True
         elif element == "cerebellum":
             if self.cerebellum is None:
                 return False
@@ -203,6 +218,10 @@ class Brain:
         else:
             self.substrate(None, obs, reward)
         m_actor = self.neural.m_actor
+        res = self.residual
+        if res is not None:  # the learnt residual: learns from this tick's R(t), then acts
+            res.learn(self.neural.reward_signal)
+            m_actor = m_actor + res.act(self.cpg.phase, self.m_cpg)
         if self.relay_only and self.has_actor:  # the residual cut: the actor's output is its relay of the CPG
             m_actor = self.attribution.relay(self.m_cpg)
         noise = self._noise
@@ -240,6 +259,8 @@ class Brain:
         if self.neural.driven:
             self.neural.net.learning = self.cfg.rstdp.enabled
             self.neural.critic.frozen = False
+        if self.residual is not None:
+            self.residual.frozen = False
         if self.cerebellum is not None:
             self.cerebellum.frozen = False
         if self.cognition is not None:
@@ -323,6 +344,8 @@ class Brain:
             out.update({"pred_error": e, "correction_mag": corr, "cf_pulses": self.cerebellum.fm.pulses})
         if self.cognition is not None:
             out.update(self.cognition.window_stats())
+        if self.residual is not None:
+            out.update(self.residual.telemetry())
         if self.has_actor:
             out.update(self.attribution.take_window())
         return out
@@ -355,6 +378,8 @@ class Brain:
             out["behavior_layer"] = self.behavior_layer.state_dict()
         if self.cerebellum is not None:
             out["cerebellum"] = self.cerebellum.state_dict()
+        if self.residual is not None:
+            out["actor_learning"] = self.residual.state_dict()
         if self.cognition is not None:
             out["cognition"] = self.cognition.state_dict()
         return out
@@ -377,5 +402,7 @@ class Brain:
             self.behavior_layer.load_state_dict(s["behavior_layer"])
         if self.cerebellum is not None:
             self.cerebellum.load_state_dict(s["cerebellum"])
+        if self.residual is not None:
+            self.residual.load_state_dict(s["actor_learning"])
         if self.cognition is not None:
             self.cognition.load_state_dict(s["cognition"])

@@ -1,6 +1,9 @@
 """Learning curves, recovery after a perturbation, and the actor's credit (paper-external instruments).
 
 * Learning curve: mean forward speed per block of ``BLOCK`` steps, reported per stats window.
+* Block noise: the standard deviation of those block means over the run's last
+  ``recovery_after`` steps — the stride-to-stride noise (a block is one 2 Hz walk stride)
+  that any learner judging its changes by their speed has to see through.
 * Recovery: mean forward speed over the run's last ``recovery_after`` steps ÷ mean forward
   speed over the ``recovery_before`` steps before the first perturbation's onset.
 * Actor credit: two evaluations from the run's final state, every plastic element frozen,
@@ -54,6 +57,13 @@ class LearningCurve:
         if b <= a:
             return None
         return float(np.sum(self.blocks[a:b]) / ((b - a) * BLOCK))
+
+    def block_sd(self, start: int, stop: int) -> float | None:
+        """Sample standard deviation of the block mean speeds in steps [start, stop) (None under two blocks)."""
+        a, b = max(0, start // BLOCK), min(len(self.blocks), stop // BLOCK)
+        if b - a < 2:
+            return None
+        return float(np.std(np.asarray(self.blocks[a:b]) / BLOCK, ddof=1))
 
     def mean_of_all(self) -> float:
         """Mean forward speed over every step added so far (0 if none)."""

@@ -11,6 +11,7 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TaskID, TextC
 from rich.table import Table
 
 from flocke.cli._common import console
+from flocke.config import LEARNING_PRESETS
 
 
 def add_parser(sub, name: str) -> None:
@@ -47,7 +48,7 @@ def add_parser(sub, name: str) -> None:
 
 # the standard controls (docs/learning.md); the gain-matched A needs B's measured gain per seed: `flocke learn`
 CONTROLS = {"blind": {"brain.blind": True}, "frozen": {"freeze.all": 0}}
-LEARNING_CONFIGS = ("B", "C", "Bff")
+LEARNING_CONFIGS = ("B", "C", *LEARNING_PRESETS)
 
 
 def _list(value: str | None, flag: str) -> tuple[str, ...] | None:

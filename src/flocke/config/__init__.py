@@ -13,6 +13,7 @@ from flocke.config.defaults import (
     POPULATION_NAMES,
     STEP_NAMES,
     ActorConfig,
+    ActorLearningConfig,
     AttributionConfig,
     BabblingConfig,
     BehaviorConfig,
@@ -61,7 +62,7 @@ from flocke.config.defaults import (
     WorkspaceConfig,
     WorldModelConfig,
 )
-from flocke.config.presets import BASELINES, PRESETS, config_changes, config_names
+from flocke.config.presets import BASELINES, LEARNING_PRESETS, PRESETS, config_changes, config_names
 from flocke.config.resolution import (
     STEERING_MODES,
     check,
@@ -79,11 +80,13 @@ __all__ = [
     "COGNITION_C",
     "COGNITIVE_STEPS",
     "FREEZABLE",
+    "LEARNING_PRESETS",
     "POPULATION_NAMES",
     "PRESETS",
     "STEERING_MODES",
     "STEP_NAMES",
     "ActorConfig",
+    "ActorLearningConfig",
     "AttributionConfig",
     "BabblingConfig",
     "BehaviorConfig",

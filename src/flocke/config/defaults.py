@@ -275,6 +275,33 @@ class ActorConfig:
 
 
 @dataclass(frozen=True)
+class ActorLearningConfig:
+    """The actor's learnt residual: coefficients of basis commands learnt by reward-modulated perturbation.
+
+    flocke's, not the paper's (docs/learning.md): the coefficients are tried with a held ±
+    perturbation and learnt from the critic's TD error as the third factor, Δθ = rate · R(t) ·
+    e(t) with e the perturbation's trace (`flocke.neural.actor_learning`).
+    """
+
+    enabled: bool = setting(False, doc="on in the learning preset Bwp")
+    basis: str = setting(
+        "synergy",
+        choices=("synergy", "fourier"),
+        doc="synergy: posture offsets and CPG gains in four leg patterns; fourier: per joint, of its leg's phase",
+    )
+    harmonics: int = setting(1, ge=0, le=4, doc="fourier basis: harmonics of the leg phase per joint (0 = an offset)")
+    sigma: float = setting(0.08, ge=0.0, le=0.5, doc="size of each coefficient's perturbation")
+    window: int = setting(
+        100, ge=1, le=100_000, doc="control steps each sign of a perturbation is held (100 = a walk stride)"
+    )
+    trace_tau: float = setting(0.1, gt=0.0, le=10.0, doc="s, time constant of the eligibility trace e(t)")
+    rate: float = setting(
+        0.003, ge=0.0, le=10.0, doc="step along the gradient estimate per perturbation pair (Δθ = rate·ĝ)"
+    )
+    limit: float = setting(0.3, ge=0.0, le=2.0, doc="largest learnt coefficient")
+
+
+@dataclass(frozen=True)
 class CriticConfig:
     """Critic readout and its reward-prediction error (the modulatory signal R(t) in B)."""
 
@@ -816,6 +843,7 @@ class BrainConfig:
     rstdp: RSTDPConfig = field(default_factory=RSTDPConfig)
     actor: ActorConfig = field(default_factory=ActorConfig)
     critic: CriticConfig = field(default_factory=CriticConfig)
+    actor_learning: ActorLearningConfig = field(default_factory=ActorLearningConfig)
     cerebellum: CerebellumConfig = field(default_factory=CerebellumConfig)
     behavior: BehaviorConfig = field(default_factory=BehaviorConfig)
     cognition: CognitionConfig = field(default_factory=CognitionConfig)
@@ -823,7 +851,7 @@ class BrainConfig:
 
 
 # --------------------------------------------------------------------------- learning controls
-FREEZABLE = ("rstdp", "critic", "cerebellum", "hebbian", "synaptogenesis", "world_model")
+FREEZABLE = ("rstdp", "critic", "actor_learning", "cerebellum", "hebbian", "synaptogenesis", "world_model")
 
 
 @dataclass(frozen=True)
@@ -838,6 +866,7 @@ class FreezeConfig:
     all: int | None = setting(None, ge=0, doc="step from which every plastic element below is frozen")
     rstdp: int | None = setting(None, ge=0, doc="R-STDP (Eq. 2): plastic weights, also in dream replay")
     critic: int | None = setting(None, ge=0, doc="the critic's value readout and its average reward R̄")
+    actor_learning: int | None = setting(None, ge=0, doc="the actor's learnt residual (its perturbations go on)")
     cerebellum: int | None = setting(
         None, ge=0, doc="the forward model W_PF (Eq. 3) and the phase feedforward; corrections read the frozen model"
     )
@@ -949,7 +978,7 @@ class RunConfig:
     """One run: a body on a terrain driven by a brain configuration for a number of steps."""
 
     # the names are those of `flocke.config.presets` (`flocke.config.check` checks them)
-    config: str = setting("B", doc="preset (A | B | C | Bff) or baseline (ppo)")
+    config: str = setting("B", doc="preset (A | B | C | Bff | Bwp) or baseline (ppo)")
     steps: int = setting(10_000, ge=1, le=SEED_MAX, doc="simulation steps (5 ms each)")
     seed: int = setting(0, ge=0, le=SEED_MAX, doc="seeds every random draw of the run")
     body: BodyConfig = field(default_factory=BodyConfig)

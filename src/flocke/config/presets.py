@@ -47,6 +47,11 @@ PRESETS: dict[str, dict[str, Any]] = {
 # made learning after an injury worse than freezing). The forward model still learns (Eq. 3).
 PRESETS["Bff"] = {**PRESETS["B"], "brain.cerebellum.feedforward": True, "brain.cerebellum.dcn_gain": 0.0}
 
+# The second learning preset (flocke's; docs/learning.md): B whose actor adds a phase-locked residual
+# learnt by reward-modulated perturbation, the critic's TD error as the third factor.
+PRESETS["Bwp"] = {**PRESETS["B"], "brain.actor_learning.enabled": True}
+LEARNING_PRESETS = ("Bff", "Bwp")  # flocke's, not the paper's
+
 # Baselines: controllers other than the brain, run by `flocke.learners.train` on the same
 # environment and measured by the same metrics (the PPO baseline, paper §4.3).
 BASELINES: dict[str, dict[str, Any]] = {

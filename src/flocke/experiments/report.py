@@ -13,6 +13,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from flocke import flog
+from flocke.config import LEARNING_PRESETS
 from flocke.experiments import claims, tables
 from flocke.experiments.report_figures import behavior_plot, final_distance_plot, line_plot
 from flocke.experiments.store import RunRow, Store
@@ -209,7 +210,7 @@ def _differences(conds: list[Condition]) -> list[str]:
     """Footnotes: where the measured B and C differ from the paper's by construction."""
     configs = {c.config for c in conds}
     notes = []
-    if configs & {"B", "C", "Bff"}:
+    if configs & {"B", "C", *LEARNING_PRESETS}:
         notes.append(
             "Olfactory steering enters before the cerebellar pathway (`snn_input`, the fix the paper proposes in "
             "§6.2/§7); the paper's measured v0.4.0 steered after it (`post_cerebellar`, selectable)."
@@ -223,8 +224,8 @@ def _differences(conds: list[Condition]) -> list[str]:
             "C switches on the two couplings of §6.1/§7 (dopamine → R-STDP learning rate, confidence → "
             "exploration), which the paper names as missing from its C."
         )
-    if "Bff" in configs:
-        notes.append("`Bff` is flocke's learning preset, not the paper's (docs/learning.md).")
+    for name in sorted(configs & set(LEARNING_PRESETS)):
+        notes.append(f"`{name}` is flocke's learning preset, not the paper's (docs/learning.md).")
     if not notes:
         return []
     return ["## Where these configurations differ from the paper's", "", *[f"- {n}" for n in notes], ""]
