@@ -104,6 +104,20 @@ def test_phase_feedforward_learns_to_cancel_a_phase_locked_shortfall():
     assert np.array_equal(V, ff.V)
 
 
+def test_ff_hips_off_leaves_the_hip_rows_of_the_feedforward_at_zero():
+    cfg = CerebellumConfig(enabled=True, feedforward=True, ff_hips=False, ff_delay=0)
+    cb = Cerebellum(cfg, np.zeros(12), np.ones(12))
+    obs = np.zeros(35)
+    obs[24] = 1.0
+    for k in range(40):
+        cb.learn(obs + 0.01 * k)
+        cmd = np.full(12, 0.5)
+        cb.efference_copy(cmd + cb.correct(cmd, 1.0, np.full(4, 0.1 * k)))
+    hips = np.arange(0, 12, 3)
+    assert not cb.ff.V[hips].any()
+    assert np.abs(np.delete(cb.ff.V, hips, axis=0)).sum() > 0  # thigh and calf learnt
+
+
 def test_the_cerebellum_does_not_learn_below_its_uprightness_floor():
     cfg = CerebellumConfig(enabled=True, feedforward=True, learn_min_upright=0.7, ff_delay=0)
     cb = Cerebellum(cfg, np.zeros(12), np.ones(12))

@@ -343,6 +343,10 @@ class CerebellumConfig:
     ff_delay: int = setting(6, ge=0, le=1000, doc="ticks between a command and the joint position it is compared with")
     ff_limit: float = setting(0.3, ge=0.0, le=2.0, doc="normalised units, largest learnt correction per joint")
     ff_decay: float = setting(0.0, ge=0.0, le=1.0, doc="leak of the feedforward table per learning tick")
+    ff_hips: bool = setting(
+        True,
+        doc="hip abduction learns a feedforward too (False: thigh and calf only; the righting reflex's lever)",
+    )
 
 
 # --------------------------------------------------------------------------- behavior layer

@@ -158,7 +158,15 @@ class PhaseFeedforward:
     """
 
     def __init__(
-        self, n_joints: int, legs: np.ndarray, bins: int, rate: float, delay: int, limit: float, decay: float = 0.0
+        self,
+        n_joints: int,
+        legs: np.ndarray,
+        bins: int,
+        rate: float,
+        delay: int,
+        limit: float,
+        decay: float = 0.0,
+        learns: np.ndarray | None = None,
     ):
         """Args:
         n_joints: joints.
@@ -168,6 +176,7 @@ class PhaseFeedforward:
         delay: ticks between the command and the error.
         limit: largest correction per joint.
         decay: leak of the table per learning tick (V ← (1 − decay)·V before the update).
+        learns: per joint, whether it learns a correction (default: every joint); the others keep 0.
         """
         self.V = np.zeros((n_joints, bins))
         self.decay = decay
@@ -178,6 +187,7 @@ class PhaseFeedforward:
         self._head = 0
         self.correction = np.zeros(n_joints)
         self._rows = np.arange(n_joints)
+        self._learns = None if learns is None or np.all(learns) else np.asarray(learns, dtype=float)
 
     def _basis(self, phase: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         x = (phase[self.legs] / (2.0 * math.pi)) * self.bins
@@ -191,6 +201,8 @@ class PhaseFeedforward:
             return
         old = (self._head - self.delay - 1) % (self.delay + 1)
         e = self._cmd[old] - q
+        if self._learns is not None:
+            e = e * self._learns
         k0, k1, f = self._basis(self._phase[old])
         r = self._rows
         if self.decay:
@@ -251,7 +263,16 @@ class Cerebellum:
         self.error_count = 0
         legs = np.arange(n) // len(JOINT_ROLES)
         self.ff = (
-            PhaseFeedforward(n, legs, cfg.ff_bins, cfg.ff_rate, cfg.ff_delay, cfg.ff_limit, cfg.ff_decay)
+            PhaseFeedforward(
+                n,
+                legs,
+                cfg.ff_bins,
+                cfg.ff_rate,
+                cfg.ff_delay,
+                cfg.ff_limit,
+                cfg.ff_decay,
+                learns=None if cfg.ff_hips else np.arange(n) % len(JOINT_ROLES) != JOINT_ROLES.index("hip"),
+            )
             if cfg.feedforward
             else None
         )
