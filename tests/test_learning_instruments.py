@@ -345,3 +345,24 @@ def test_block_noise_is_the_sd_of_the_block_mean_speeds():
     run.advance(1200, _Null())
     s = run.learning_summary()
     assert s["speed_block_sd"] is not None and s["speed_block_sd"] > 0
+
+
+def test_compare_filters_runs_by_their_settings(tmp_path, capsys):
+    from flocke.cli import main
+
+    for arm, hips, vals in (("on", True, [1.0, 2.0, 4.0]), ("off", False, [3.0, 3.0, 9.0])):
+        for seed, v in zip((1, 2, 3), vals, strict=True):
+            d = tmp_path / "sweep" / f"{arm}-s{seed}"
+            d.mkdir(parents=True)
+            (d / "summary.json").write_text(json.dumps({"seed": seed, "distance_m": v}))
+            (d / "config.json").write_text(json.dumps({"brain": {"cerebellum": {"ff_hips": hips}}}))
+    sweep = str(tmp_path / "sweep")
+    key = "settings.brain.cerebellum.ff_hips"
+    args = ["compare", sweep, sweep, "--where-a", f"{key}=true", "--where-b", f"{key}=False", "--json", "--boot", "500"]
+    assert main(args) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out[0]["n"] == 3 and math.isclose(out[0]["delta"], 8 / 3, rel_tol=1e-5)
+    from flocke.cli import UsageError
+
+    with pytest.raises(UsageError, match="more than one run"):  # unfiltered, each seed appears twice
+        main(["compare", sweep, sweep, "--json"])

@@ -33,8 +33,20 @@ def add_parser(sub, name: str) -> None:
     p.add_argument("a", type=Path, help="directory of condition A's runs")
     p.add_argument("b", type=Path, help="directory of condition B's runs (may equal A with other filters)")
     p.add_argument("--metric", action="append", default=[], help="summary field or speed@START-STOP (repeatable)")
-    p.add_argument("--where-a", action="append", default=[], metavar="KEY=VALUE", help="filter on A's summaries")
-    p.add_argument("--where-b", action="append", default=[], metavar="KEY=VALUE", help="filter on B's summaries")
+    p.add_argument(
+        "--where-a",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="filter on A's summaries, or settings.<key> on its configuration",
+    )
+    p.add_argument(
+        "--where-b",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="filter on B's summaries, or settings.<key> on its configuration",
+    )
     p.add_argument("--boot", type=int, default=10_000, help="bootstrap resamples (default 10000)")
     p.add_argument("--json", action="store_true", help="print JSON instead of a table")
     p.set_defaults(handler=main)

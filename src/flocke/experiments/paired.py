@@ -21,7 +21,7 @@ from typing import Any
 
 import numpy as np
 
-from flocke.rundir import SUMMARY_FILE
+from flocke.rundir import CONFIG_FILE, SUMMARY_FILE
 
 SPEED = re.compile(r"^speed@(\d+)-(\d+)$")
 N_BOOT = 10_000
@@ -97,7 +97,11 @@ def metric_value(summary: dict, metric: str) -> float | None:
 
 
 def load_summaries(directory: str | Path) -> list[dict]:
-    """Every run summary under ``directory`` (its own ``summary.json`` and those below it)."""
+    """Every run summary under ``directory`` (its own ``summary.json`` and those below it).
+
+    Each carries its run's resolved configuration (``config.json``) as ``settings``, so that
+    runs can be filtered by any setting (``settings.brain.cerebellum.ff_hips=false``).
+    """
     out = []
     for p in sorted(Path(directory).rglob(SUMMARY_FILE)):
         try:
@@ -106,17 +110,30 @@ def load_summaries(directory: str | Path) -> list[dict]:
             continue
         if isinstance(s, dict) and "seed" in s:
             s.setdefault("_dir", str(p.parent))
+            try:
+                s.setdefault("settings", json.loads((p.parent / CONFIG_FILE).read_text()))
+            except (OSError, ValueError):
+                pass
             out.append(s)
     return out
 
 
+def _is(x: Any, v: str) -> bool:
+    """Whether the value ``x`` reads as ``v`` (booleans as true/false in any case, None as null or None)."""
+    if isinstance(x, bool):
+        return v.lower() == ("true" if x else "false")
+    if x is None:
+        return v in ("null", "None")
+    return str(x) == v
+
+
 def matches(summary: dict, where: dict[str, str]) -> bool:
-    """True if every ``key=value`` filter holds (values compared as strings)."""
+    """True if every ``key=value`` filter holds (values compared as text)."""
     for k, v in where.items():
         x: Any = summary
         for part in k.split("."):
             x = x.get(part) if isinstance(x, dict) else None
-        if str(x) != v:
+        if not _is(x, v):
             return False
     return True
 
