@@ -362,7 +362,7 @@ def test_compare_filters_runs_by_their_settings(tmp_path, capsys):
     assert main(args) == 0
     out = json.loads(capsys.readouterr().out)
     assert out[0]["n"] == 3 and math.isclose(out[0]["delta"], 8 / 3, rel_tol=1e-5)
-    from flocke.cli import UsageError
-
-    with pytest.raises(UsageError, match="more than one run"):  # unfiltered, each seed appears twice
+    with pytest.raises(SystemExit) as exit_:  # unfiltered, each seed appears twice
         main(["compare", sweep, sweep, "--json"])
+    assert exit_.value.code == 2
+    assert "more than one run" in capsys.readouterr().err
