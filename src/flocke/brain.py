@@ -33,6 +33,7 @@ import numpy as np
 from flocke.attribution import Attribution
 from flocke.behavior import BehaviorLayer
 from flocke.behavior.steering import SNN_INPUT
+from flocke.body.legs import GAIT_ROLES
 from flocke.body.morphology import JOINT_ROLES, Morphology
 from flocke.body.observation import ObservationLayout
 from flocke.body.sensory import SensoryObservation
@@ -50,7 +51,6 @@ from flocke.spinal.vestibular import Vestibular
 
 RNG_STREAMS = ("cpg", "snn", "behavior", "cognition", "babbling")
 ACTOR_LEARNING_STREAM = len(RNG_STREAMS)  # spawned only when the actor's residual learns
-GAIT_ROLES = ("thigh", "calf")  # the joints the CPG drives (hip abduction only turns and steers)
 BLIND_PERCEPTS = {  # what the blind control's brain receives instead of the sensory world's percepts
     "smell": 0.0,
     "smell_direction": 0.0,

@@ -65,6 +65,11 @@ class LearningCurve:
             return None
         return float(np.std(np.asarray(self.blocks[a:b]) / BLOCK, ddof=1))
 
+    def noise(self, steps: int, after: int) -> dict:
+        """``speed_block_sd``: `block_sd` over the last ``after`` of ``steps`` steps, rounded for the summary."""
+        sd = self.block_sd(steps - after, steps)
+        return {"speed_block_sd": None if sd is None else round(sd, 5)}
+
     def mean_of_all(self) -> float:
         """Mean forward speed over every step added so far (0 if none)."""
         n = len(self.blocks) * BLOCK + self._n

@@ -181,7 +181,7 @@ class Run:
             "learning_curve": {"window": self.cfg.log.stats_every, "v_forward": self.curve.curve()},
             "perturbation_onset": self.perturbations.first_onset,
             **self.curve.recovery(self.step, self.perturbations.first_onset, a.recovery_before, a.recovery_after),
-            "speed_block_sd": _rounded(self.curve.block_sd(self.step - a.recovery_after, self.step)),
+            **self.curve.noise(self.step, a.recovery_after),
             "events": list(self.events),
         }
         if self.brain.has_actor:
@@ -380,7 +380,3 @@ def read_checkpoint(out: str | Path, cfg: RunConfig, same_config: bool = True) -
             f"({log_bytes} bytes expected, {reach} intact)"
         )
     return state
-
-
-def _rounded(x: float | None, digits: int = 5) -> float | None:
-    return None if x is None else round(x, digits)

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 JOINT_ROLES = ("hip", "thigh", "calf")  # abduction, hip flexion, knee per leg
+GAIT_ROLES = ("thigh", "calf")  # the joints the CPG drives (hip abduction only turns and steers)
 
 
 @dataclass(frozen=True)

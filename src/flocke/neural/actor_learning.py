@@ -32,10 +32,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from flocke.body.legs import JOINT_ROLES, LegLayout
+from flocke.body.legs import GAIT_ROLES, JOINT_ROLES, LegLayout
 from flocke.config import ActorLearningConfig
-
-GAIT_ROLES = ("thigh", "calf")  # the joints whose CPG command a synergy's gain scales
 
 
 def phase_basis(phase: np.ndarray, harmonics: int, out: np.ndarray) -> np.ndarray:
@@ -88,8 +86,11 @@ class PerturbationResidual:
             self._offsets, self._gains = synergy_basis(legs)
             n_coef = self._offsets.shape[1]
         else:
-            n_coef = n_joints * (1 + 2 * cfg.harmonics)
-            self._phase_b = np.zeros((n_joints, 1 + 2 * cfg.harmonics))
+            k = 1 + 2 * cfg.harmonics
+            n_coef = n_joints * k
+            self._phase_b = np.zeros((n_joints, k))
+            self._block = (np.repeat(np.arange(n_joints), k), np.arange(n_coef))  # joint j's own k columns
+        self._B = np.zeros((n_joints, n_coef))  # B(t), filled in place each tick
         self.theta = np.zeros(n_coef)  # θ, learnt
         self.xi = np.zeros(n_coef)  # ξ, this pair's perturbation direction
         self.trace = np.zeros(n_coef)  # e(t)
@@ -102,15 +103,15 @@ class PerturbationResidual:
         self._step = cfg.rate / (2.0 * cfg.window * cfg.sigma) if cfg.sigma > 0 else 0.0
 
     def basis(self, phase: np.ndarray, m_cpg: np.ndarray) -> np.ndarray:
-        """B(t), (n_joints, n_coef), at the legs' CPG phases ``phase`` and CPG command ``m_cpg``."""
+        """B(t), (n_joints, n_coef), at the legs' CPG phases ``phase`` and CPG command ``m_cpg``
+        (the residual's own buffer, overwritten by the next call)."""
+        B = self._B
         if self.cfg.basis == "synergy":
-            return self._offsets + self._gains * m_cpg[:, None]
-        b = phase_basis(phase[self._leg_of], self.cfg.harmonics, self._phase_b)
-        n_joints, k = b.shape
-        out = np.zeros((n_joints, n_joints * k))
-        for j in range(n_joints):
-            out[j, j * k : (j + 1) * k] = b[j]
-        return out
+            np.multiply(self._gains, m_cpg[:, None], out=B)
+            B += self._offsets
+        else:
+            B[self._block] = phase_basis(phase[self._leg_of], self.cfg.harmonics, self._phase_b).ravel()
+        return B
 
     def act(self, phase: np.ndarray, m_cpg: np.ndarray) -> np.ndarray:
         """m_res for this tick: θ plus this tick's perturbation, through the basis at ``phase``, ``m_cpg``."""
