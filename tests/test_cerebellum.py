@@ -4,9 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from flocke.body.legs import QUADRUPED
 from flocke.config import CerebellumConfig
 from flocke.configure import resolve
-from flocke.neural.cerebellum import Cerebellum, ForwardModel
+from flocke.neural.cerebellum import Cerebellum, ForwardModel, TiltAdaptation
+from flocke.spinal.vestibular import tilt as trunk_tilt
 from flocke.train import Run
 
 
@@ -130,3 +132,56 @@ def test_the_cerebellum_does_not_learn_below_its_uprightness_floor():
             cmd = np.full(12, 0.5)
             cb.efference_copy(cmd + cb.correct(cmd, 1.0, np.zeros(4)))
         assert (not np.array_equal(W, cb.fm.W) or not np.array_equal(V, cb.ff.V)) == learns
+
+
+def _quat(roll: float, pitch: float) -> np.ndarray:
+    """The trunk quaternion (w, x, y, z) of a roll about x, then a pitch about y."""
+    cr, sr, cp, sp = np.cos(roll / 2), np.sin(roll / 2), np.cos(pitch / 2), np.sin(pitch / 2)
+    return np.array([cr * cp, sr * cp, cr * sp, -sr * sp])
+
+
+def test_tilt_adaptation_extends_the_low_side_and_cancels_a_standing_tilt():
+    legs = QUADRUPED
+    ta = TiltAdaptation(legs, rate=0.01, limit=0.3, min_upright=0.7, pitch=True, n_joints=12)
+    roll_bias, pitch_bias, k = 0.2, -0.1, 1.0  # a plant whose tilt the learnt drive reduces
+    _, r0, p0 = trunk_tilt(_quat(roll_bias, pitch_bias))
+    assert r0 > 0.19 and p0 < -0.09  # the vestibular readout of the standing tilt
+    for _ in range(5000):
+        ta.learn(_quat(roll_bias - k * ta.drive[0], pitch_bias - k * ta.drive[1]), plastic=True)
+    _, r, p = trunk_tilt(_quat(roll_bias - k * ta.drive[0], pitch_bias - k * ta.drive[1]))
+    assert abs(r) < 1e-3 and abs(p) < 1e-3
+    ext = ta.correct()
+    right = np.array([s < 0 for s in legs.sides])  # roll > 0: the right side is low and extends
+    knees = ext[2::3]
+    assert np.all(ext[0::3] == 0.0) and np.allclose(ext[1::3], -0.5 * knees)
+    front = legs.lever_array() > 0  # pitch < 0 (nose up): the front legs flex, the hind extend
+    assert knees[right & ~front].min() > knees[~right & front].max()
+
+
+def test_tilt_adaptation_is_bounded_frozen_when_told_and_blind_while_fallen():
+    ta = TiltAdaptation(QUADRUPED, rate=0.5, limit=0.3, min_upright=0.7, pitch=False, n_joints=12)
+    ta.learn(_quat(0.3, 0.2), plastic=False)
+    assert not ta.drive.any()
+    ta.learn(_quat(1.4, 0.0), plastic=True)  # lying on its side: uprightness cos 1.4 ≈ 0.17
+    assert not ta.drive.any()
+    for _ in range(10):
+        ta.learn(_quat(0.3, 0.2), plastic=True)
+    assert ta.drive[0] == 0.3 and ta.drive[1] == 0.0  # clipped; pitch not learnt
+    assert np.abs(ta.correct()).max() <= 0.3
+
+
+def test_the_cerebellum_restores_its_tilt_drive_and_the_feedforward_tracks_the_posture_asked_for():
+    cfg = CerebellumConfig(enabled=True, feedforward=True, tilt=True, tilt_rate=0.05, ff_delay=0)
+    cb = Cerebellum(cfg, np.zeros(12), np.ones(12))
+    obs = np.zeros(35)
+    obs[24:28] = _quat(0.2, 0.0)
+    for _ in range(20):
+        cb.learn(obs)
+        cmd = np.zeros(12)
+        cb.efference_copy(cmd + cb.correct(cmd, 1.0, np.zeros(4)))
+    assert cb.tilt.drive[0] > 0
+    twin = Cerebellum(cfg, np.zeros(12), np.ones(12))
+    twin.load_state_dict(cb.state_dict())
+    assert np.array_equal(twin.tilt.drive, cb.tilt.drive)
+    # the feedforward's desired command includes the tonic drive: joints that hold it are on target
+    assert np.allclose(cb.ff._cmd[-1], cb.tilt.correction)

@@ -41,6 +41,10 @@ def _learnt(run: Run) -> dict:
     }
     if b.cerebellum is not None:
         out["W_PF"] = b.cerebellum.fm.W.copy()
+        if b.cerebellum.ff is not None:
+            out["feedforward"] = b.cerebellum.ff.V.copy()
+        if b.cerebellum.tilt is not None:
+            out["tilt"] = b.cerebellum.tilt.drive.copy()
     if b.residual is not None:
         out["residual"] = b.residual.theta.copy()
     loop = b.cognition
@@ -52,9 +56,12 @@ def _learnt(run: Run) -> dict:
     return out
 
 
-@pytest.mark.parametrize("letter", ["B", "C", "Bwp"])
+@pytest.mark.parametrize("letter", ["B", "C", "Bwp", "Bff+tilt"])
 def test_freeze_all_keeps_every_learnt_state_bit_identical_while_the_rest_runs(letter):
     changes = dict(CORE)
+    if letter == "Bff+tilt":
+        letter = "Bff"
+        changes["brain.cerebellum.tilt"] = True
     if letter == "C":
         changes["brain.cognition.synaptogenesis.window_ticks"] = 20
     run = Run(_cfg(letter, 10**6, **changes, **{"freeze.all": 400}), None)
@@ -81,6 +88,9 @@ def test_freeze_all_keeps_every_learnt_state_bit_identical_while_the_rest_runs(l
     if letter == "Bwp":
         assert "actor_learning" in run.brain.frozen
         assert not np.array_equal(frozen["residual"], moved["residual"])
+    if letter == "Bff":
+        for k in ("feedforward", "tilt"):
+            assert not np.array_equal(frozen[k], moved[k]), k
 
 
 def test_each_freeze_switch_freezes_only_its_element():

@@ -109,7 +109,9 @@ class Brain:
         )
         self.gate = CompetenceGate(cfg.gate, dt, has_actor=self.has_actor)
         self.cerebellum = (
-            Cerebellum(cfg.cerebellum, self._stand, morphology.action_scale) if cfg.cerebellum.enabled else None
+            Cerebellum(cfg.cerebellum, self._stand, morphology.action_scale, morphology.legs)
+            if cfg.cerebellum.enabled
+            else None
         )
         self.behavior = "walk"
         nj = morphology.n_joints

@@ -347,6 +347,15 @@ class CerebellumConfig:
         True,
         doc="hip abduction learns a feedforward too (False: thigh and calf only; the righting reflex's lever)",
     )
+    # tonic tilt adaptation in the nuclei (flocke's, not the paper's; docs/learning.md): a learnt
+    # roll and pitch drive through the righting reflex's leg pattern, trained on the trunk's tilt
+    tilt: bool = setting(False, doc="the nuclei add a tonic righting drive learnt from the trunk's mean tilt")
+    tilt_rate: float = setting(0.002, ge=0.0, le=1.0, doc="learning rate per tick and rad of roll or pitch")
+    tilt_limit: float = setting(0.3, ge=0.0, le=2.0, doc="normalised units, largest learnt extension per leg")
+    tilt_min_upright: float = setting(
+        0.7, ge=0.0, le=1.0, doc="the tilt drive learns only at this uprightness or above (a fall is no posture)"
+    )
+    tilt_pitch: bool = setting(True, doc="pitch is learnt as well as roll (False: roll only)")
 
 
 # --------------------------------------------------------------------------- behavior layer

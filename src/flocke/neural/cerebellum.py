@@ -28,9 +28,10 @@ import math
 import numba
 import numpy as np
 
-from flocke.body.legs import JOINT_ROLES
+from flocke.body.legs import JOINT_ROLES, QUADRUPED, LegLayout
 from flocke.body.observation import ObservationLayout
 from flocke.config import CerebellumConfig
+from flocke.spinal.vestibular import leg_extensions, tilt
 
 
 @numba.njit(cache=True)
@@ -234,13 +235,72 @@ class PhaseFeedforward:
         self._filled, self._head = int(s["filled"]), int(s["head"])
 
 
+class TiltAdaptation:
+    """Tonic righting drive learnt from the trunk's tilt (flocke's addition; docs/learning.md).
+
+    The vestibulospinal reflex answers a tilt in proportion to it, so a constant load (a payload
+    off the midline, a weak leg) leaves a standing tilt the reflex only halves. The nuclei add a
+    tonic roll and pitch drive d through the reflex's own leg pattern (the low side extends),
+    learnt with the tilt as the climbing-fibre error, d ← clip(d + rate·(roll, pitch)), only while
+    the trunk is upright enough for its tilt to be a posture: the mean tilt goes to zero, and a
+    frozen d keeps the posture it was learnt on.
+    """
+
+    def __init__(self, legs: LegLayout, rate: float, limit: float, min_upright: float, pitch: bool, n_joints: int):
+        """Args:
+        legs: the body's legs (their fore-aft levers and sides).
+        rate: learning rate per tick and rad of tilt.
+        limit: largest learnt extension per leg (normalised units), also the bound of each drive.
+        min_upright: learn only at this uprightness or above.
+        pitch: learn pitch as well as roll.
+        n_joints: joints (the correction's length).
+        """
+        self.rate, self.limit, self.min_upright, self.pitch = rate, limit, min_upright, pitch
+        self.drive = np.zeros(2)  # (roll, pitch) in the reflex's units of rad
+        self._front = legs.lever_array()
+        self._right = -legs.side_array()
+        self.correction = np.zeros(n_joints)
+
+    def learn(self, quat: np.ndarray, plastic: bool) -> None:
+        """One climbing-fibre step on this tick's tilt."""
+        if not plastic:
+            return
+        upright, roll, pitch = tilt(quat)
+        if upright < self.min_upright:
+            return
+        d = self.drive
+        d[0] = min(self.limit, max(-self.limit, d[0] + self.rate * roll))
+        if self.pitch:
+            d[1] = min(self.limit, max(-self.limit, d[1] + self.rate * pitch))
+
+    def correct(self) -> np.ndarray:
+        """The learnt drive as per-joint extensions (the righting reflex's pattern)."""
+        return leg_extensions(float(self.drive[0]), float(self.drive[1]), self.limit, self._front, self._right,
+                              self.correction)  # fmt: skip
+
+    def state_dict(self) -> dict:
+        """The drive (for checkpoints)."""
+        return {"drive": self.drive.copy()}
+
+    def load_state_dict(self, s: dict) -> None:
+        """Restores `state_dict` output."""
+        self.drive[:] = s["drive"]
+
+
 class Cerebellum:
     """Forward model + deep-nuclei correction with vestibular gating."""
 
-    def __init__(self, cfg: CerebellumConfig, standing_pose: np.ndarray, action_scale: np.ndarray):
+    def __init__(
+        self,
+        cfg: CerebellumConfig,
+        standing_pose: np.ndarray,
+        action_scale: np.ndarray,
+        legs: LegLayout = QUADRUPED,
+    ):
         """Args:
         cfg: cerebellum settings.
         standing_pose, action_scale: to express joint angles in normalised units.
+        legs: the body's legs (for the tilt adaptation's leg pattern).
         """
         self.cfg = cfg
         self.n_joints = n = standing_pose.shape[0]
@@ -261,11 +321,11 @@ class Cerebellum:
         self._n = 0
         self.error_total = 0.0  # Σ e_FM over the run
         self.error_count = 0
-        legs = np.arange(n) // len(JOINT_ROLES)
+        leg_of = np.arange(n) // len(JOINT_ROLES)
         self.ff = (
             PhaseFeedforward(
                 n,
-                legs,
+                leg_of,
                 cfg.ff_bins,
                 cfg.ff_rate,
                 cfg.ff_delay,
@@ -274,6 +334,11 @@ class Cerebellum:
                 learns=None if cfg.ff_hips else np.arange(n) % len(JOINT_ROLES) != JOINT_ROLES.index("hip"),
             )
             if cfg.feedforward
+            else None
+        )
+        self.tilt = (
+            TiltAdaptation(legs, cfg.tilt_rate, cfg.tilt_limit, cfg.tilt_min_upright, cfg.tilt_pitch, n)
+            if cfg.tilt
             else None
         )
         self.frozen = False  # freeze switch: W_PF fixed, predictions and DCN corrections go on
@@ -295,6 +360,8 @@ class Cerebellum:
         err = self.fm.learn(s, plastic=self.cfg.learn and plastic)
         if self.ff is not None:
             self.ff.learn(s[: self.n_joints], plastic=plastic)
+        if self.tilt is not None:
+            self.tilt.learn(obs[self._quat : self._quat + 4], plastic=not self.frozen)
         if had_prediction:
             self._sum_error += err
             self.error_total += err
@@ -306,8 +373,14 @@ class Cerebellum:
         c = self.cfg
         predicted = self.fm.predict(command, self.state)
         total = _dcn(command, predicted, c.dcn_gain, c.correction_limit, gate, self.correction)
+        desired = command
+        if self.tilt is not None:  # the posture the nuclei ask for is part of what the joints should track
+            tonic = self.tilt.correct()
+            self.correction += gate * tonic
+            desired = command + tonic
+            total = float(np.abs(self.correction).mean())
         if self.ff is not None and phase is not None:
-            ff = self.ff.correct(command, phase)
+            ff = self.ff.correct(desired, phase)
             self.correction += gate * ff
             total = float(np.abs(self.correction).mean())
         self._sum_correction += total
@@ -334,6 +407,7 @@ class Cerebellum:
             "predicted_joints": self.predicted_joints.copy(),
             "sums": [self._sum_error, self._sum_correction, self._n, self.error_total, self.error_count],
             "ff": self.ff.state_dict() if self.ff is not None else None,
+            "tilt": self.tilt.state_dict() if self.tilt is not None else None,
         }
 
     def load_state_dict(self, s: dict) -> None:
@@ -345,3 +419,5 @@ class Cerebellum:
         self.error_total, self.error_count = float(total), int(count)
         if self.ff is not None:
             self.ff.load_state_dict(s["ff"])
+        if self.tilt is not None:
+            self.tilt.load_state_dict(s["tilt"])

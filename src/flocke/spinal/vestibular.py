@@ -35,6 +35,15 @@ def _righting(roll_drive, pitch_drive, limit, front, right, out):
         out[3 * leg + 2] = ext  # knee extends
 
 
+def leg_extensions(
+    roll_drive: float, pitch_drive: float, limit: float, front: np.ndarray, right: np.ndarray, out: np.ndarray
+) -> np.ndarray:
+    """The righting pattern for a roll and a pitch drive: per leg ext = clip(pitch·front + roll·right),
+    thigh −ext/2 toward the vertical, knee +ext, hip 0 (normalised units, written into ``out``)."""
+    _righting(roll_drive, pitch_drive, limit, front, right, out)
+    return out
+
+
 class Vestibular:
     """Upright estimate, vestibulospinal righting reflex and the cerebellar gate."""
 
