@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 
 import pytest
@@ -40,6 +41,13 @@ def test_jobs_form_a_graph_with_pretraining_first():
         for n in j.needs():
             assert js.index(n) < js.index(j)
     assert Job("branch", "core", 1, "injury", "frozen").path == "core/injury/frozen/s1"
+    twins = jobs(Design(seeds=(1, 2), perturbations=("none", "injury"), gain_twin=True))
+    assert [j for j in twins if j not in js] == [
+        Job("branch", "core", s, "injury", "gain-matched-frozen") for s in (1, 2)
+    ]
+    for j in twins:
+        for n in j.needs():
+            assert twins.index(n) < twins.index(j)
 
 
 def test_a_tiny_experiment_runs_resumes_and_reports(tmp_path):
@@ -65,8 +73,25 @@ def test_a_tiny_experiment_runs_resumes_and_reports(tmp_path):
         run(Design(seeds=(1,), steps=600, branch_at=300, eval_window=200), root)
     res = evaluate(root)
     row = res["rows"]["core"]
-    assert row["injury"]["n"] == {"plastic": 2, "frozen": 2, "gain-matched-A": 2}
+    assert row["injury"]["n"] == {"plastic": 2, "frozen": 2, "gain-matched-A": 2, "gain-matched-frozen": 0}
     assert "plastic_minus_frozen" in row["injury"] and "target_beats_frozen" in row["injury"]
     assert "target_not_worse" in row["none"]
     report = write_report(root)
     assert "plastic − frozen" in report.read_text() and (root / "results.json").is_file()
+    assert "gain-matched frozen" not in report.read_text()
+    # the gain-matched frozen twin joins the finished experiment
+    from flocke.experiments.learning import window_median
+
+    run(dataclasses.replace(d, gain_twin=True), root, workers=2)
+    assert json.loads((root / "design.json").read_text())["gain_twin"] is True
+    for s in (1, 2):
+        twin = json.loads((root / f"core/injury/gain-matched-frozen/s{s}/config.json").read_text())
+        ratio = [
+            window_median(root / f"core/injury/{arm}/s{s}", "command_gain", 400, 600) for arm in ("plastic", "frozen")
+        ]
+        assert twin["brain"]["cpg"]["gain"] == pytest.approx(ratio[0] / ratio[1], abs=1e-6)
+        assert twin["freeze"]["all"] == 300 and twin["perturb"]["injury"]["onset"] == 300
+    assert run(d, root, workers=1) < 5.0  # the design without twins is the same experiment
+    row = evaluate(root)["rows"]["core"]
+    assert "target_beats_gain_twin" in row["injury"] and "target_beats_gain_twin" not in row["none"]
+    assert "plastic − gain-matched frozen" in write_report(root).read_text()

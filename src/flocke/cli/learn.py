@@ -34,6 +34,12 @@ def add_parser(sub, name: str) -> None:
     r.add_argument("--eval-window", type=int, default=10_000, help="last steps whose speed is compared (10000)")
     r.add_argument("--workers", type=int, default=2, help="processes at once (default 2)")
     r.add_argument("--no-report", action="store_true", help="do not write report.md at the end")
+    r.add_argument(
+        "--gain-twin",
+        action="store_true",
+        help="add a frozen branch at the plastic arm's command gain after each perturbation (flocke's "
+        "stricter control; may be added to a finished experiment)",
+    )
     r.set_defaults(handler=main_run)
     q = verbs.add_parser("report", help="write report.md, results.json and curves of an experiment")
     q.add_argument("dir", type=Path, help="the experiment's directory")
@@ -69,6 +75,7 @@ def main_run(args: argparse.Namespace) -> int:
             eval_window=args.eval_window,
             config=args.config,
             overrides=parse_sets(args.set),
+            gain_twin=args.gain_twin,
         )
         design.validate()
         for j in jobs(design)[: len(design.rows)]:  # resolve one brain configuration: bad overrides fail here

@@ -12,6 +12,12 @@ for each perturbation (``none``, ``injury``: rear-right leg torque × 0.4, ``pay
     gain-matched A  configuration A with its CPG gain set to the plastic branch's measured
                     command gain over the evaluation window ÷ w_max, with the same perturbation
 
+and, with ``gain_twin`` (flocke's stricter control), for each perturbation but ``none``
+
+    gain-matched frozen  the frozen branch again, its CPG gain × the ratio of the plastic to the
+                         frozen branch's command gain over the evaluation window: is what the
+                         plastic arm gains more than a larger gait amplitude?
+
 Rows: ``core`` (B's neural core: behavior layer and sensory world off, so speed measures
 locomotion) and ``full`` (configuration B). Every run is a run directory; a job whose
 directory has a summary is done, so rerunning the command completes an interrupted
@@ -47,7 +53,7 @@ ROWS = {
     "core": {"brain.behavior.enabled": False, "env.sensory.enabled": False, "brain.cognition.drives.enabled": False},
     "full": {},
 }
-ARMS = ("plastic", "frozen", "gain-matched-A")
+ARMS = ("plastic", "frozen", "gain-matched-A", "gain-matched-frozen")
 
 
 @dataclass(frozen=True)
@@ -63,6 +69,7 @@ class Design:
     credit_steps: int = 4000  # each of the plastic branch's two end-of-run evaluations (as is, relay only)
     config: str = "B"  # the brain's preset (B = the paper's constants, or a learning preset)
     overrides: dict = field(default_factory=dict)  # applied to every brain run (to A only its log.* settings)
+    gain_twin: bool = False  # add the gain-matched frozen twin of every perturbed frozen branch
 
     def validate(self) -> None:
         """Raises `ConfigError` naming a bad setting."""
@@ -99,6 +106,8 @@ class Job:
 
     def needs(self) -> list[Job]:
         """Jobs that must finish first."""
+        if self.kind == "branch" and self.arm == "gain-matched-frozen":
+            return [Job("branch", self.row, self.seed, self.perturbation, a) for a in ("plastic", "frozen")]
         if self.kind == "branch":
             return [Job("pretrain", self.row, self.seed)]
         if self.kind == "gain-matched-A":
@@ -121,6 +130,11 @@ def jobs(design: Design) -> list[Job]:
         for p in design.perturbations:
             for s in design.seeds:
                 out.append(Job("gain-matched-A", row, s, p, "gain-matched-A"))
+    if design.gain_twin:
+        for row in design.rows:
+            for p in design.perturbations:
+                if p != "none":
+                    out += [Job("branch", row, s, p, "gain-matched-frozen") for s in design.seeds]
     return out
 
 
@@ -152,6 +166,15 @@ def window_median(run_dir: Path, key: str, start: int, stop: int) -> float | Non
     return float(statistics.median(vals)) if vals else None
 
 
+def _eval_gain(design: Design, job: Job, root: Path, arm: str) -> float:
+    """The command gain of ``arm``'s branch (same row, seed, perturbation) over the evaluation window."""
+    d = root / Job("branch", job.row, job.seed, job.perturbation, arm).path
+    gain = window_median(d, "command_gain", design.steps - design.eval_window, design.steps)
+    if gain is None:
+        raise ConfigError(f"{d} has no command gain over the evaluation window")
+    return gain
+
+
 def job_config(design: Design, job: Job, root: Path) -> RunConfig:
     """The resolved configuration of ``job`` (gain-matched A reads its plastic branch's gain)."""
     if job.kind == "pretrain":
@@ -159,12 +182,14 @@ def job_config(design: Design, job: Job, root: Path) -> RunConfig:
     pert = _perturb(design, job.perturbation)
     if job.kind == "branch":
         frozen = {"freeze.all": design.branch_at, "attribution.credit_steps": 0}
-        extra = {**pert, **(frozen if job.arm == "frozen" else {"attribution.credit_steps": design.credit_steps})}
-        return brain_config(design, job.row, job.seed, design.steps, extra)
-    plastic = root / Job("branch", job.row, job.seed, job.perturbation, "plastic").path
-    gain = window_median(plastic, "command_gain", design.steps - design.eval_window, design.steps)
-    if gain is None:
-        raise ConfigError(f"{plastic} has no command gain over the evaluation window")
+        extra = {**pert, **(frozen if job.arm != "plastic" else {"attribution.credit_steps": design.credit_steps})}
+        cfg = brain_config(design, job.row, job.seed, design.steps, extra)
+        if job.arm == "gain-matched-frozen":
+            ratio = _eval_gain(design, job, root, "plastic") / _eval_gain(design, job, root, "frozen")
+            cfg = brain_config(design, job.row, job.seed, design.steps,
+                               {**extra, "brain.cpg.gain": round(cfg.brain.cpg.gain * ratio, 6)})  # fmt: skip
+        return cfg
+    gain = _eval_gain(design, job, root, "plastic")
     cfg = resolve("A", None, seed=job.seed, steps=design.steps)
     w_max = cfg.brain.gate.w_max
     from flocke.configure import validate
@@ -190,7 +215,7 @@ def run_job(design: Design, job: Job, root: str) -> str:
     tmp.mkdir(parents=True)
     cfg = job_config(design, job, root_p)
     if job.kind == "branch":
-        branch(root_p / job.needs()[0].path, cfg, tmp)
+        branch(root_p / Job("pretrain", job.row, job.seed).path, cfg, tmp)
     else:
         train(cfg, tmp)
     s = json.loads((tmp / SUMMARY_FILE).read_text())
@@ -215,8 +240,14 @@ def run(design: Design, root: str | Path, workers: int = 2, progress=None) -> fl
     record = root / "design.json"
     stored = dataclasses.asdict(design)
     if record.is_file():
-        if json.loads(record.read_text()) != json.loads(json.dumps(stored)):
+        old = json.loads(record.read_text())
+        new = json.loads(json.dumps(stored))
+        if {k: v for k, v in old.items() if k != "gain_twin"} != {k: v for k, v in new.items() if k != "gain_twin"}:
             raise ConfigError(f"{root} holds another design ({record}); use a new directory")
+        if new["gain_twin"] and not old.get("gain_twin", False):  # the twins join a finished design
+            record.write_text(json.dumps(stored, indent=2) + "\n")
+        elif old.get("gain_twin", False):
+            design = dataclasses.replace(design, gain_twin=True)
     else:
         record.write_text(json.dumps(stored, indent=2) + "\n")
     todo = [j for j in jobs(design) if not (root / j.path / SUMMARY_FILE).is_file()]

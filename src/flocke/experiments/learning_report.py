@@ -9,6 +9,9 @@ with speed = mean forward speed over the evaluation window (the run's last steps
 * the residual: its share of the command over the evaluation window ≥ 0.05 on average, and
   the speed it adds at the end (actor as is − actor replaced by its relay, every element
   frozen) > 2 paired s.e. (and > 0).
+
+Where the experiment has the gain-matched frozen twin (flocke's), one more verdict: plastic −
+gain-matched frozen > 2 paired s.e. (and > 0) — more is learnt than a larger gait amplitude.
 """
 
 from __future__ import annotations
@@ -18,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from flocke.experiments.learning import Design
+from flocke.experiments.learning import ARMS, Design
 from flocke.experiments.paired import Paired, by_seed, load_summaries, paired
 
 SHARE_MIN = 0.05
@@ -55,7 +58,7 @@ def evaluate(root: str | Path) -> dict:
     for row in design.rows:
         rows = {}
         for pert in design.perturbations:
-            sides = {arm: _side(summaries, row, pert, arm, speed) for arm in ("plastic", "frozen", "gain-matched-A")}
+            sides = {arm: _side(summaries, row, pert, arm, speed) for arm in ARMS}
             res: dict = {"means": {k: (float(np.mean(list(v.values()))) if v else None) for k, v in sides.items()}}
             res["n"] = {k: len(v) for k, v in sides.items()}
             if len(sides["plastic"]) >= 2 and len(sides["frozen"]) >= 2:
@@ -69,6 +72,10 @@ def evaluate(root: str | Path) -> dict:
                 pa = paired(sides["gain-matched-A"], sides["plastic"], speed)
                 res["plastic_minus_gain_matched_A"] = pa.as_dict()
                 res["target_beats_A"] = _beats(pa, 2.0)
+            if pert != "none" and len(sides["gain-matched-frozen"]) >= 2:
+                pt = paired(sides["gain-matched-frozen"], sides["plastic"], speed)
+                res["plastic_minus_gain_matched_frozen"] = pt.as_dict()
+                res["target_beats_gain_twin"] = _beats(pt, 2.0)
             full = _side(summaries, row, pert, "plastic", "credit_speed_full")
             relay = _side(summaries, row, pert, "plastic", "credit_speed_relay")
             if len(full) >= 2:
@@ -92,7 +99,7 @@ def evaluate(root: str | Path) -> dict:
 def curves(root: Path, row: str, pert: str) -> dict[str, tuple[list[float], list[float], list[float]]]:
     """(steps, mean, s.e.) of the speed curve of each arm over its seeds."""
     out = {}
-    for arm in ("plastic", "frozen", "gain-matched-A"):
+    for arm in ARMS:
         cs = []
         window = None
         for s in load_summaries(root / row / pert / arm):
@@ -130,23 +137,31 @@ def write_report(root: str | Path, out: str | Path | None = None) -> Path:
     ]
     plots = []
     for row, rows in res["rows"].items():
+        twin = any(r["n"].get("gain-matched-frozen") for r in rows.values())
         lines += [
             f"## Row `{row}`",
             "",
-            "| perturbation | plastic | frozen | gain-matched A | plastic − frozen | plastic − A | verdicts |",
-            "|---|---|---|---|---|---|---|",
+            "| perturbation | plastic | frozen | gain-matched A | plastic − frozen | plastic − A | "
+            + ("gain-matched frozen | plastic − gain-matched frozen | " if twin else "")
+            + "verdicts |",
+            "|---|---|---|---|---|---|" + ("---|---|" if twin else "") + "---|",
         ]
         for pert, r in rows.items():
             m = r["means"]
             verdict = [
                 f"{k.removeprefix('target_')}: {'met' if r[k] else 'not met'}"
-                for k in ("target_beats_frozen", "target_beats_A", "target_not_worse", "target_residual")
+                for k in (
+                    "target_beats_frozen", "target_beats_A", "target_beats_gain_twin", "target_not_worse",
+                    "target_residual",
+                )
                 if k in r
-            ]
+            ]  # fmt: skip
+            extra = f"{_num(m['gain-matched-frozen'])} | {_cell(r.get('plastic_minus_gain_matched_frozen'))} | "
             lines.append(
                 f"| {pert} | {_num(m['plastic'])} | {_num(m['frozen'])} | {_num(m['gain-matched-A'])} | "
                 f"{_cell(r.get('plastic_minus_frozen'))} | {_cell(r.get('plastic_minus_gain_matched_A'))} | "
-                f"{'; '.join(verdict)} |"
+                + (extra if twin else "")
+                + f"{'; '.join(verdict)} |"
             )
         lines += [
             "",
@@ -189,7 +204,12 @@ def _plot(root: Path, dest: Path, row: str, perts: list[str]) -> list[str]:
     except ImportError:
         return []
     fig, axes = plt.subplots(1, len(perts), figsize=(4.2 * len(perts), 3.2), sharey=True, squeeze=False)
-    colors = {"plastic": "tab:blue", "frozen": "tab:orange", "gain-matched-A": "tab:gray"}
+    colors = {
+        "plastic": "tab:blue",
+        "frozen": "tab:orange",
+        "gain-matched-A": "tab:gray",
+        "gain-matched-frozen": "tab:green",
+    }
     for ax, pert in zip(axes[0], perts, strict=True):
         for arm, (x, m, se) in curves(root, row, pert).items():
             m, se = np.array(m), np.array(se)
