@@ -18,6 +18,8 @@ def test_design_is_validated():
         Design(seeds=(1,), perturbations=("quake",)).validate()
     with pytest.raises(ConfigError, match="branch step"):
         Design(seeds=(1,), steps=100, branch_at=100).validate()
+    with pytest.raises(ConfigError, match="gain twin 'none'"):
+        Design(seeds=(1,), gain_twin=("none",)).validate()
 
 
 def test_the_gain_of_a_window_where_the_cpg_stood_still_does_not_move_the_matched_gain(tmp_path):
@@ -41,7 +43,7 @@ def test_jobs_form_a_graph_with_pretraining_first():
         for n in j.needs():
             assert js.index(n) < js.index(j)
     assert Job("branch", "core", 1, "injury", "frozen").path == "core/injury/frozen/s1"
-    twins = jobs(Design(seeds=(1, 2), perturbations=("none", "injury"), gain_twin=True))
+    twins = jobs(Design(seeds=(1, 2), perturbations=("none", "injury"), gain_twin=("injury",)))
     assert [j for j in twins if j not in js] == [
         Job("branch", "core", s, "injury", "gain-matched-frozen") for s in (1, 2)
     ]
@@ -82,8 +84,8 @@ def test_a_tiny_experiment_runs_resumes_and_reports(tmp_path):
     # the gain-matched frozen twin joins the finished experiment
     from flocke.experiments.learning import window_median
 
-    run(dataclasses.replace(d, gain_twin=True), root, workers=2)
-    assert json.loads((root / "design.json").read_text())["gain_twin"] is True
+    run(dataclasses.replace(d, gain_twin=("injury",)), root, workers=2)
+    assert json.loads((root / "design.json").read_text())["gain_twin"] == ["injury"]
     for s in (1, 2):
         twin = json.loads((root / f"core/injury/gain-matched-frozen/s{s}/config.json").read_text())
         ratio = [

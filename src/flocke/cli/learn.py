@@ -36,9 +36,10 @@ def add_parser(sub, name: str) -> None:
     r.add_argument("--no-report", action="store_true", help="do not write report.md at the end")
     r.add_argument(
         "--gain-twin",
-        action="store_true",
-        help="add a frozen branch at the plastic arm's command gain after each perturbation (flocke's "
-        "stricter control; may be added to a finished experiment)",
+        default="",
+        metavar="PERTURBATIONS",
+        help="e.g. injury,payload: after these perturbations add a frozen branch at the plastic arm's command "
+        "gain (flocke's stricter control; may be added to a finished experiment)",
     )
     r.set_defaults(handler=main_run)
     q = verbs.add_parser("report", help="write report.md, results.json and curves of an experiment")
@@ -75,7 +76,7 @@ def main_run(args: argparse.Namespace) -> int:
             eval_window=args.eval_window,
             config=args.config,
             overrides=parse_sets(args.set),
-            gain_twin=args.gain_twin,
+            gain_twin=_csv(args.gain_twin) if args.gain_twin else (),
         )
         design.validate()
         for j in jobs(design)[: len(design.rows)]:  # resolve one brain configuration: bad overrides fail here

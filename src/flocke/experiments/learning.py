@@ -12,7 +12,7 @@ for each perturbation (``none``, ``injury``: rear-right leg torque × 0.4, ``pay
     gain-matched A  configuration A with its CPG gain set to the plastic branch's measured
                     command gain over the evaluation window ÷ w_max, with the same perturbation
 
-and, with ``gain_twin`` (flocke's stricter control), for each perturbation but ``none``
+and, for each perturbation named in ``gain_twin`` (flocke's stricter control; not ``none``)
 
     gain-matched frozen  the frozen branch again, its CPG gain × the ratio of the plastic to the
                          frozen branch's command gain over the evaluation window: is what the
@@ -69,7 +69,7 @@ class Design:
     credit_steps: int = 4000  # each of the plastic branch's two end-of-run evaluations (as is, relay only)
     config: str = "B"  # the brain's preset (B = the paper's constants, or a learning preset)
     overrides: dict = field(default_factory=dict)  # applied to every brain run (to A only its log.* settings)
-    gain_twin: bool = False  # add the gain-matched frozen twin of every perturbed frozen branch
+    gain_twin: tuple[str, ...] = ()  # the perturbations whose frozen branch gets its gain-matched twin
 
     def validate(self) -> None:
         """Raises `ConfigError` naming a bad setting."""
@@ -83,6 +83,9 @@ class Design:
             raise ConfigError("the experiment needs at least one seed")
         if not 0 < self.branch_at < self.steps:
             raise ConfigError(f"the branch step must lie in (0, steps), got {self.branch_at} of {self.steps}")
+        for p in self.gain_twin:
+            if p not in self.perturbations or p == "none":
+                raise ConfigError(f"gain twin {p!r}: name perturbations of the design other than none")
         if not 0 < self.eval_window <= self.steps - self.branch_at:
             raise ConfigError(f"eval_window {self.eval_window} must lie in (0, steps − branch step]")
 
@@ -130,11 +133,9 @@ def jobs(design: Design) -> list[Job]:
         for p in design.perturbations:
             for s in design.seeds:
                 out.append(Job("gain-matched-A", row, s, p, "gain-matched-A"))
-    if design.gain_twin:
-        for row in design.rows:
-            for p in design.perturbations:
-                if p != "none":
-                    out += [Job("branch", row, s, p, "gain-matched-frozen") for s in design.seeds]
+    for row in design.rows:
+        for p in design.gain_twin:
+            out += [Job("branch", row, s, p, "gain-matched-frozen") for s in design.seeds]
     return out
 
 
@@ -244,10 +245,11 @@ def run(design: Design, root: str | Path, workers: int = 2, progress=None) -> fl
         new = json.loads(json.dumps(stored))
         if {k: v for k, v in old.items() if k != "gain_twin"} != {k: v for k, v in new.items() if k != "gain_twin"}:
             raise ConfigError(f"{root} holds another design ({record}); use a new directory")
-        if new["gain_twin"] and not old.get("gain_twin", False):  # the twins join a finished design
-            record.write_text(json.dumps(stored, indent=2) + "\n")
-        elif old.get("gain_twin", False):
-            design = dataclasses.replace(design, gain_twin=True)
+        twins = tuple(p for p in design.perturbations if p in {*old.get("gain_twin", ()), *new["gain_twin"]})
+        if twins != tuple(old.get("gain_twin", ())):  # twins join a finished design, and stay in it
+            design = dataclasses.replace(design, gain_twin=twins)
+            record.write_text(json.dumps(dataclasses.asdict(design), indent=2) + "\n")
+        design = dataclasses.replace(design, gain_twin=twins)
     else:
         record.write_text(json.dumps(stored, indent=2) + "\n")
     todo = [j for j in jobs(design) if not (root / j.path / SUMMARY_FILE).is_file()]

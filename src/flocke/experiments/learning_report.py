@@ -32,6 +32,7 @@ def _design(root: Path) -> Design:
     d["seeds"] = tuple(d["seeds"])
     d["rows"] = tuple(d["rows"])
     d["perturbations"] = tuple(d["perturbations"])
+    d["gain_twin"] = tuple(d.get("gain_twin", ()))
     return Design(**d)
 
 
