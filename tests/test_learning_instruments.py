@@ -318,6 +318,23 @@ def test_metrics_read_summary_fields_and_speed_windows():
         by_seed([s, dict(s)], "distance_m")
 
 
+def test_tilt_metrics_average_the_logged_trunk_roll_and_pitch_over_a_window(tmp_path):
+    from flocke import flog
+
+    log = flog.FlogWriter(tmp_path / "log.flog", {"t": 1})
+    for step in range(10, 201, 10):  # roll 0.1 rad before step 100, 0.3 rad from it; pitch −0.05 throughout
+        roll, pitch = (0.1 if step < 100 else 0.3), -0.05
+        cr, sr, cp, sp = np.cos(roll / 2), np.sin(roll / 2), np.cos(pitch / 2), np.sin(pitch / 2)
+        quat = [cr * cp, sr * cp, cr * sp, -sr * sp]
+        log.write(flog.PHYSICS, step * 0.005, {"step": step, "pos": [0.0, 0.0, 0.3, *quat]})
+    log.close()
+    s = {"seed": 1, "_dir": str(tmp_path)}
+    assert metric_value(s, "roll@100-201") == pytest.approx(0.3, abs=2e-3)
+    assert metric_value(s, "roll@0-100") == pytest.approx(0.1, abs=2e-3)
+    assert metric_value(s, "pitch@0-201") == pytest.approx(-0.05, abs=2e-3)
+    assert metric_value(s, "roll@500-600") is None and metric_value({"seed": 1}, "roll@0-100") is None
+
+
 def test_compare_cli_prints_paired_json(tmp_path, capsys):
     from flocke.cli import main
 

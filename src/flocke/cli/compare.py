@@ -32,7 +32,12 @@ def add_parser(sub, name: str) -> None:
     )
     p.add_argument("a", type=Path, help="directory of condition A's runs")
     p.add_argument("b", type=Path, help="directory of condition B's runs (may equal A with other filters)")
-    p.add_argument("--metric", action="append", default=[], help="summary field or speed@START-STOP (repeatable)")
+    p.add_argument(
+        "--metric",
+        action="append",
+        default=[],
+        help="summary field, speed@START-STOP or roll@ / pitch@START-STOP (repeatable)",
+    )
     p.add_argument(
         "--where-a",
         action="append",

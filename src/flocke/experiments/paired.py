@@ -5,8 +5,10 @@ s, Δ = mean(d), s.e. = sd(d)/√n (sd with n − 1), and the 95 % CI the 2.5th 
 percentiles of the mean of d over ``n_boot`` resamples of the seeds with replacement (a
 generator seeded by ``seed``, so a figure is re-derived exactly).
 
-Metrics are summary fields by dotted path (``distance_m``, ``smell_strength.mean``) or a
-forward-speed window of the learning curve, ``speed@40000-50000`` (mean m/s over those steps).
+Metrics are summary fields by dotted path (``distance_m``, ``smell_strength.mean``), a
+forward-speed window of the learning curve, ``speed@40000-50000`` (mean m/s over those steps),
+or the trunk's mean tilt over a window of steps, ``roll@40000-50000`` / ``pitch@…`` (rad, from the
+log's physics frames; roll > 0: right side low, pitch > 0: nose low).
 """
 
 from __future__ import annotations
@@ -21,9 +23,12 @@ from typing import Any
 
 import numpy as np
 
-from flocke.rundir import CONFIG_FILE, SUMMARY_FILE
+from flocke import flog
+from flocke.rundir import CONFIG_FILE, LOG_FILE, SUMMARY_FILE
+from flocke.spinal.vestibular import tilt
 
 SPEED = re.compile(r"^speed@(\d+)-(\d+)$")
+TILT = re.compile(r"^(roll|pitch)@(\d+)-(\d+)$")
 N_BOOT = 10_000
 
 
@@ -77,8 +82,28 @@ def paired(a: dict[int, float], b: dict[int, float], metric: str = "", n_boot: i
     return Paired(metric, seeds, float(xa.mean()), float(xb.mean()), float(d.mean()), se, float(lo), float(hi))
 
 
+def mean_tilt(run_dir: str | Path, which: str, start: int, stop: int) -> float | None:
+    """Mean trunk roll or pitch (rad) over the physics frames with start ≤ step < stop (None if none)."""
+    path = Path(run_dir) / LOG_FILE
+    if not path.is_file():
+        return None
+    k = 1 if which == "roll" else 2
+    vals = [
+        tilt(np.asarray(f["pos"][3:7], dtype=float))[k]
+        for f in flog.read(path, {flog.PHYSICS}).of_type(flog.PHYSICS)
+        if start <= f.get("step", -1) < stop and len(f.get("pos", ())) >= 7
+    ]
+    return float(np.mean(vals)) if vals else None
+
+
 def metric_value(summary: dict, metric: str) -> float | None:
-    """A summary's value of ``metric`` (a dotted path or ``speed@START-STOP``), None where absent."""
+    """A summary's value of ``metric`` (a dotted path, ``speed@START-STOP`` or ``roll@``/``pitch@START-STOP``).
+
+    None where absent; the tilt metrics read the log of the run directory the summary was loaded from.
+    """
+    t = TILT.match(metric)
+    if t:
+        return mean_tilt(summary["_dir"], t.group(1), int(t.group(2)), int(t.group(3))) if "_dir" in summary else None
     m = SPEED.match(metric)
     if m:
         start, stop = int(m.group(1)), int(m.group(2))
