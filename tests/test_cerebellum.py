@@ -185,3 +185,15 @@ def test_the_cerebellum_restores_its_tilt_drive_and_the_feedforward_tracks_the_p
     assert np.array_equal(twin.tilt.drive, cb.tilt.drive)
     # the feedforward's desired command includes the tonic drive: joints that hold it are on target
     assert np.allclose(cb.ff._cmd[-1], cb.tilt.correction)
+
+
+def test_a_run_with_the_tilt_adaptation_logs_its_drive(tmp_path):
+    from flocke import flog
+    from flocke.learners import train
+
+    cfg = resolve("Bff", None, steps=300, seed=2, **{"brain.cerebellum.tilt": True, "log.stats_every": 100,
+                                                     "attribution.credit_steps": 0})  # fmt: skip
+    train(cfg, tmp_path)
+    frames = flog.read(tmp_path / "log.flog", {flog.TRAINING}).of_type(flog.TRAINING)
+    assert frames and all(isinstance(f["tilt_drive_roll"], float) for f in frames)
+    assert any(f["tilt_drive_roll"] != 0.0 for f in frames)

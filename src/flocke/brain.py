@@ -344,6 +344,9 @@ class Brain:
         if self.cerebellum is not None:
             e, corr = self.cerebellum.take_means()
             out.update({"pred_error": e, "correction_mag": corr, "cf_pulses": self.cerebellum.fm.pulses})
+            if self.cerebellum.tilt is not None:  # the learnt tonic drive (rad of roll, pitch)
+                d = self.cerebellum.tilt.drive
+                out.update({"tilt_drive_roll": float(d[0]), "tilt_drive_pitch": float(d[1])})
         if self.cognition is not None:
             out.update(self.cognition.window_stats())
         if self.residual is not None:
