@@ -56,12 +56,9 @@ def _learnt(run: Run) -> dict:
     return out
 
 
-@pytest.mark.parametrize("letter", ["B", "C", "Bwp", "Bff+tilt"])
+@pytest.mark.parametrize("letter", ["B", "C", "Bwp", "Btilt"])
 def test_freeze_all_keeps_every_learnt_state_bit_identical_while_the_rest_runs(letter):
     changes = dict(CORE)
-    if letter == "Bff+tilt":
-        letter = "Bff"
-        changes["brain.cerebellum.tilt"] = True
     if letter == "C":
         changes["brain.cognition.synaptogenesis.window_ticks"] = 20
     run = Run(_cfg(letter, 10**6, **changes, **{"freeze.all": 400}), None)
@@ -88,7 +85,7 @@ def test_freeze_all_keeps_every_learnt_state_bit_identical_while_the_rest_runs(l
     if letter == "Bwp":
         assert "actor_learning" in run.brain.frozen
         assert not np.array_equal(frozen["residual"], moved["residual"])
-    if letter == "Bff":
+    if letter == "Btilt":
         for k in ("feedforward", "tilt"):
             assert not np.array_equal(frozen[k], moved[k]), k
 

@@ -47,7 +47,7 @@ def add_config_flags(p) -> None:
     p.add_argument("--body", help="go2 | bommel (default go2)")
     p.add_argument(
         "--config",
-        help="A | B | C (paper §4.2), Bff or Bwp (flocke's learning presets, docs/learning.md) "
+        help="A | B | C (paper §4.2), Bff, Bwp or Btilt (flocke's learning presets, docs/learning.md) "
         "or ppo (the PPO baseline, §4.3); default B",
     )
     p.add_argument("--terrain", help="flat | hilly")

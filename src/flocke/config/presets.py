@@ -50,7 +50,19 @@ PRESETS["Bff"] = {**PRESETS["B"], "brain.cerebellum.feedforward": True, "brain.c
 # The second learning preset (flocke's; docs/learning.md): B whose actor adds a phase-locked residual
 # learnt by reward-modulated perturbation, the critic's TD error as the third factor.
 PRESETS["Bwp"] = {**PRESETS["B"], "brain.actor_learning.enabled": True}
-LEARNING_PRESETS = ("Bff", "Bwp")  # flocke's, not the paper's
+
+# The third (flocke's; docs/learning.md): Bff with thigh and calf feedforward only and the nuclei's
+# tonic roll drive learnt from the trunk's tilt (within 18° of upright, slowly), the variant of the
+# learning experiment whose plastic arm recovers its speed after an injury.
+PRESETS["Btilt"] = {
+    **PRESETS["Bff"],
+    "brain.cerebellum.ff_hips": False,
+    "brain.cerebellum.tilt": True,
+    "brain.cerebellum.tilt_pitch": False,
+    "brain.cerebellum.tilt_min_upright": 0.95,
+    "brain.cerebellum.tilt_rate": 0.0005,
+}
+LEARNING_PRESETS = ("Bff", "Bwp", "Btilt")  # flocke's, not the paper's
 
 # Baselines: controllers other than the brain, run by `flocke.learners.train` on the same
 # environment and measured by the same metrics (the PPO baseline, paper §4.3).
