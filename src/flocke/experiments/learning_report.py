@@ -220,7 +220,11 @@ def _plot(root: Path, dest: Path, row: str, perts: list[str]) -> list[str]:
         ax.set_xlabel("step")
         ax.grid(alpha=0.3)
     axes[0][0].set_ylabel("forward speed (m/s), mean ± s.e.")
-    axes[0][0].legend(fontsize=8)
+    labels = {}  # every arm drawn in any panel (the gain-matched frozen twin is not drawn unperturbed)
+    for ax in axes[0]:
+        for h, lab in zip(*ax.get_legend_handles_labels(), strict=True):
+            labels.setdefault(lab, h)
+    axes[0][0].legend(list(labels.values()), list(labels), fontsize=8)
     fig.tight_layout()
     (dest / "plots").mkdir(exist_ok=True)
     name = f"learning-curves-{row}.png"
