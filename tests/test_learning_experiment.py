@@ -97,3 +97,31 @@ def test_a_tiny_experiment_runs_resumes_and_reports(tmp_path):
     row = evaluate(root)["rows"]["core"]
     assert "target_beats_gain_twin" in row["injury"] and "target_beats_gain_twin" not in row["none"]
     assert "plastic − gain-matched frozen" in write_report(root).read_text()
+
+
+def test_a_job_still_written_by_another_process_is_refused_not_clobbered(tmp_path):
+    import subprocess
+    import sys
+
+    from flocke.experiments.learning import run_job
+    from flocke.rundir import RunDirLocked
+
+    d = Design(seeds=(1,), perturbations=("none",), steps=600, branch_at=300, eval_window=200)
+    job = Job("pretrain", "core", 1)
+    tmp = tmp_path / (job.path + ".partial")
+    tmp.mkdir(parents=True)
+    (tmp / "log.flog").write_bytes(b"theirs")
+    holder = subprocess.Popen(  # a worker of a killed run, still writing its job
+        [sys.executable, "-c", "import sys, time; from flocke.rundir import RunLock; "
+         "RunLock(sys.argv[1], 'flocke learn run').acquire(); print('held', flush=True); time.sleep(60)", str(tmp)],
+        stdout=subprocess.PIPE, text=True,
+    )  # fmt: skip
+    try:
+        assert holder.stdout.readline().strip() == "held"
+        with pytest.raises(RunDirLocked, match="being written"):
+            run_job(d, job, str(tmp_path))
+        assert (tmp / "log.flog").read_bytes() == b"theirs"
+    finally:
+        holder.kill()
+        holder.wait()
+    assert run_job(d, job, str(tmp_path)) == job.path  # once it is gone, the attempt is replaced

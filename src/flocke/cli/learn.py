@@ -57,6 +57,7 @@ def main_run(args: argparse.Namespace) -> int:
     from flocke.cli._common import parse_sets
     from flocke.config import ConfigError
     from flocke.experiments.learning import Design, jobs, run
+    from flocke.rundir import RunDirLocked
 
     try:
         seeds = tuple(int(s) for s in _csv(args.seeds))
@@ -97,7 +98,7 @@ def main_run(args: argparse.Namespace) -> int:
 
         try:
             wall = run(design, args.out, workers=args.workers, progress=progress)
-        except ConfigError as e:
+        except (ConfigError, RunDirLocked) as e:
             raise UsageError(str(e)) from None
     console.print(f"{total} runs in {args.out} ({wall / 60:.1f} min this invocation)")
     if not args.no_report:

@@ -38,7 +38,7 @@ from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from flocke import flog
+from flocke import flog, rundir
 from flocke.config import ConfigError, RunConfig, override
 from flocke.configure import resolve
 from flocke.experiments.worker import THREAD_ENV
@@ -211,7 +211,9 @@ def run_job(design: Design, job: Job, root: str) -> str:
     if out.exists():
         shutil.rmtree(out)  # an interrupted attempt
     tmp = out.with_name(out.name + ".partial")
-    if tmp.exists():
+    if tmp.exists():  # an interrupted attempt — unless a process (a killed run's worker) still writes it
+        with rundir.lock(tmp, "flocke learn run"):
+            pass
         shutil.rmtree(tmp)
     tmp.mkdir(parents=True)
     cfg = job_config(design, job, root_p)
