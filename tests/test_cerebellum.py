@@ -112,7 +112,7 @@ def test_ff_hips_off_leaves_the_hip_rows_of_the_feedforward_at_zero():
     obs = np.zeros(35)
     obs[24] = 1.0
     for k in range(40):
-        cb.learn(obs + 0.01 * k)
+        cb.learn(obs + 0.01 * k, *trunk_tilt(obs[24:28] + 0.01 * k))
         cmd = np.full(12, 0.5)
         cb.efference_copy(cmd + cb.correct(cmd, 1.0, np.full(4, 0.1 * k)))
     hips = np.arange(0, 12, 3)
@@ -128,7 +128,7 @@ def test_the_cerebellum_does_not_learn_below_its_uprightness_floor():
         obs[24:28] = (np.sqrt(1 - tilt**2), tilt, 0.0, 0.0)
         W, V = cb.fm.W.copy(), cb.ff.V.copy()
         for k in range(5):
-            cb.learn(obs + 0.1 * k)
+            cb.learn(obs + 0.1 * k, *trunk_tilt(obs[24:28] + 0.1 * k))
             cmd = np.full(12, 0.5)
             cb.efference_copy(cmd + cb.correct(cmd, 1.0, np.zeros(4)))
         assert (not np.array_equal(W, cb.fm.W) or not np.array_equal(V, cb.ff.V)) == learns
@@ -147,7 +147,7 @@ def test_tilt_adaptation_extends_the_low_side_and_cancels_a_standing_tilt():
     _, r0, p0 = trunk_tilt(_quat(roll_bias, pitch_bias))
     assert r0 > 0.19 and p0 < -0.09  # the vestibular readout of the standing tilt
     for _ in range(5000):
-        ta.learn(_quat(roll_bias - k * ta.drive[0], pitch_bias - k * ta.drive[1]), plastic=True)
+        ta.learn(*trunk_tilt(_quat(roll_bias - k * ta.drive[0], pitch_bias - k * ta.drive[1])), plastic=True)
     _, r, p = trunk_tilt(_quat(roll_bias - k * ta.drive[0], pitch_bias - k * ta.drive[1]))
     assert abs(r) < 1e-3 and abs(p) < 1e-3
     ext = ta.correct()
@@ -160,12 +160,12 @@ def test_tilt_adaptation_extends_the_low_side_and_cancels_a_standing_tilt():
 
 def test_tilt_adaptation_is_bounded_frozen_when_told_and_blind_while_fallen():
     ta = TiltAdaptation(QUADRUPED, rate=0.5, limit=0.3, min_upright=0.7, pitch=False, n_joints=12)
-    ta.learn(_quat(0.3, 0.2), plastic=False)
+    ta.learn(*trunk_tilt(_quat(0.3, 0.2)), plastic=False)
     assert not ta.drive.any()
-    ta.learn(_quat(1.4, 0.0), plastic=True)  # lying on its side: uprightness cos 1.4 ≈ 0.17
+    ta.learn(*trunk_tilt(_quat(1.4, 0.0)), plastic=True)  # lying on its side: uprightness cos 1.4 ≈ 0.17
     assert not ta.drive.any()
     for _ in range(10):
-        ta.learn(_quat(0.3, 0.2), plastic=True)
+        ta.learn(*trunk_tilt(_quat(0.3, 0.2)), plastic=True)
     assert ta.drive[0] == 0.3 and ta.drive[1] == 0.0  # clipped; pitch not learnt
     assert np.abs(ta.correct()).max() <= 0.3
 
@@ -176,7 +176,7 @@ def test_the_cerebellum_restores_its_tilt_drive_and_the_feedforward_tracks_the_p
     obs = np.zeros(35)
     obs[24:28] = _quat(0.2, 0.0)
     for _ in range(20):
-        cb.learn(obs)
+        cb.learn(obs, *trunk_tilt(obs[24:28]))
         cmd = np.zeros(12)
         cb.efference_copy(cmd + cb.correct(cmd, 1.0, np.zeros(4)))
     assert cb.tilt.drive[0] > 0

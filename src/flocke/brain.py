@@ -2,7 +2,7 @@
 
 One tick (5 ms) flows one way::
 
-    observation → cerebellum learns (first, paper §3.4) → vestibular sense → competence gate
+    observation → vestibular reading → cerebellum learns (first, paper §3.4) → competence gate
       → cognitive steps 1–7 (B: 1–6, C: 1–7; docs/cognition.md), step 6 stepping the
         behavior layer: drives → planner → executor (CPG modulation), olfactory steering
       → substrate: CPG (70 % amplitude while babbling), babbling noise (× the exploration
@@ -204,11 +204,14 @@ class Brain:
         """
         if self.cfg.blind and "smell" in info:  # the blind control: the world is there, its percepts are not
             obs, info = self._deafferent(obs, info)
+        vest = self.vestibular
+        vest.sense(obs[self.layout.orientation])  # a reading only: the cerebellum still learns first
         cb = self.cerebellum
         if cb is not None:
-            cb.learn(obs)  # before anything else in the tick (paper §3.4, Issue #71)
+            cb.learn(
+                obs, vest.upright, vest.roll, vest.pitch
+            )  # before anything else in the tick (paper §3.4, Issue #71)
         q_n = (obs[self.layout.joint_pos] - self._stand) * self._inv_scale
-        self.vestibular.sense(obs[self.layout.orientation])
         self.gate.update(info["v_forward"])
         bl = self.behavior_layer
         babbling = self.babbling.active()

@@ -31,7 +31,7 @@ import numpy as np
 from flocke.body.legs import JOINT_ROLES, QUADRUPED, LegLayout
 from flocke.body.observation import ObservationLayout
 from flocke.config import CerebellumConfig
-from flocke.spinal.vestibular import leg_extensions, tilt
+from flocke.spinal.vestibular import leg_extensions
 
 
 @numba.njit(cache=True)
@@ -261,12 +261,9 @@ class TiltAdaptation:
         self._right = -legs.side_array()
         self.correction = np.zeros(n_joints)
 
-    def learn(self, quat: np.ndarray, plastic: bool) -> None:
-        """One climbing-fibre step on this tick's tilt."""
-        if not plastic:
-            return
-        upright, roll, pitch = tilt(quat)
-        if upright < self.min_upright:
+    def learn(self, upright: float, roll: float, pitch: float, plastic: bool) -> None:
+        """One climbing-fibre step on this tick's tilt (the vestibular reading, `spinal.vestibular.tilt`)."""
+        if not plastic or upright < self.min_upright:
             return
         d = self.drive
         d[0] = min(self.limit, max(-self.limit, d[0] + self.rate * roll))
@@ -348,20 +345,24 @@ class Cerebellum:
         _state(obs, self._stand, self._inv_scale, self.cfg.imu_scale, self.cfg.rate_scale, self._quat, self.state)
         return self.state
 
-    def learn(self, obs: np.ndarray) -> float:
-        """Senses s(t) and lets the forward model learn from the last transition (first thing in a tick)."""
+    def learn(self, obs: np.ndarray, upright: float, roll: float, pitch: float) -> float:
+        """Senses s(t) and lets the forward model learn from the last transition (first thing in a tick).
+
+        Args:
+            obs: this tick's observation.
+            upright, roll, pitch: the trunk's tilt this tick, as the vestibular system read it.
+        """
         s = self.sense(obs)
         self.predicted_joints[:] = self.fm.prediction[: self.n_joints]
         had_prediction = self.fm._has_prediction
         plastic = not self.frozen
         if self.cfg.learn_min_upright > 0.0:  # no climbing-fibre learning while lying or falling
-            x, y = obs[self._quat + 1], obs[self._quat + 2]
-            plastic = plastic and 1.0 - 2.0 * (x * x + y * y) >= self.cfg.learn_min_upright
+            plastic = plastic and upright >= self.cfg.learn_min_upright
         err = self.fm.learn(s, plastic=self.cfg.learn and plastic)
         if self.ff is not None:
             self.ff.learn(s[: self.n_joints], plastic=plastic)
         if self.tilt is not None:
-            self.tilt.learn(obs[self._quat : self._quat + 4], plastic=not self.frozen)
+            self.tilt.learn(upright, roll, pitch, plastic=not self.frozen)
         if had_prediction:
             self._sum_error += err
             self.error_total += err
@@ -378,10 +379,9 @@ class Cerebellum:
             tonic = self.tilt.correct()
             self.correction += gate * tonic
             desired = command + tonic
-            total = float(np.abs(self.correction).mean())
         if self.ff is not None and phase is not None:
-            ff = self.ff.correct(desired, phase)
-            self.correction += gate * ff
+            self.correction += gate * self.ff.correct(desired, phase)
+        if self.tilt is not None or (self.ff is not None and phase is not None):
             total = float(np.abs(self.correction).mean())
         self._sum_correction += total
         self._n += 1
