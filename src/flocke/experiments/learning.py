@@ -186,9 +186,10 @@ def job_config(design: Design, job: Job, root: Path) -> RunConfig:
         extra = {**pert, **(frozen if job.arm != "plastic" else {"attribution.credit_steps": design.credit_steps})}
         cfg = brain_config(design, job.row, job.seed, design.steps, extra)
         if job.arm == "gain-matched-frozen":
+            from flocke.configure import validate
+
             ratio = _eval_gain(design, job, root, "plastic") / _eval_gain(design, job, root, "frozen")
-            cfg = brain_config(design, job.row, job.seed, design.steps,
-                               {**extra, "brain.cpg.gain": round(cfg.brain.cpg.gain * ratio, 6)})  # fmt: skip
+            cfg = validate(override(cfg, {"brain.cpg.gain": round(cfg.brain.cpg.gain * ratio, 6)}))
         return cfg
     gain = _eval_gain(design, job, root, "plastic")
     cfg = resolve("A", None, seed=job.seed, steps=design.steps)
@@ -248,10 +249,9 @@ def run(design: Design, root: str | Path, workers: int = 2, progress=None) -> fl
         if {k: v for k, v in old.items() if k != "gain_twin"} != {k: v for k, v in new.items() if k != "gain_twin"}:
             raise ConfigError(f"{root} holds another design ({record}); use a new directory")
         twins = tuple(p for p in design.perturbations if p in {*old.get("gain_twin", ()), *new["gain_twin"]})
-        if twins != tuple(old.get("gain_twin", ())):  # twins join a finished design, and stay in it
-            design = dataclasses.replace(design, gain_twin=twins)
+        design = dataclasses.replace(design, gain_twin=twins)  # twins join a finished design, and stay in it
+        if twins != tuple(old.get("gain_twin", ())):
             record.write_text(json.dumps(dataclasses.asdict(design), indent=2) + "\n")
-        design = dataclasses.replace(design, gain_twin=twins)
     else:
         record.write_text(json.dumps(stored, indent=2) + "\n")
     todo = [j for j in jobs(design) if not (root / j.path / SUMMARY_FILE).is_file()]
