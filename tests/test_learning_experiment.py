@@ -125,3 +125,51 @@ def test_a_job_still_written_by_another_process_is_refused_not_clobbered(tmp_pat
         holder.kill()
         holder.wait()
     assert run_job(d, job, str(tmp_path)) == job.path  # once it is gone, the attempt is replaced
+
+
+def test_the_workers_of_a_killed_experiment_end_with_it(tmp_path):
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    from flocke.rundir import RunDirLocked, holder_info, lock
+
+    script = (
+        "import sys\n"
+        "from flocke.experiments.learning import Design, run\n"
+        "if __name__ == '__main__':\n"
+        "    run(Design(seeds=(1,), perturbations=('none',), steps=200000, branch_at=100000, eval_window=1000),"
+        " sys.argv[1], workers=1)\n"
+    )
+    (tmp_path / "coordinator.py").write_text(script)
+    root = tmp_path / "exp"
+    coordinator = subprocess.Popen([sys.executable, str(tmp_path / "coordinator.py"), str(root)])
+    partial = root / "pretrain" / "core" / "s1.partial"
+    try:
+        deadline = time.monotonic() + 120
+        while not (partial / "log.flog").is_file():  # the worker has started writing its job
+            assert time.monotonic() < deadline and coordinator.poll() is None
+            time.sleep(0.2)
+        with pytest.raises(RunDirLocked):
+            with lock(partial, "test"):
+                pass
+        worker = holder_info(partial)["pid"]
+    finally:
+        coordinator.send_signal(signal.SIGKILL)
+        coordinator.wait()
+    deadline = time.monotonic() + 20
+    try:
+        while True:  # the worker lets go of the job once its coordinator is gone
+            try:
+                with lock(partial, "test"):
+                    break
+            except RunDirLocked:
+                assert time.monotonic() < deadline, "the worker outlived its coordinator"
+                time.sleep(0.2)
+    finally:
+        try:
+            os.kill(worker, signal.SIGKILL)  # never leave it running, whatever the outcome
+        except ProcessLookupError:
+            pass

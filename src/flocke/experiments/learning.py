@@ -41,7 +41,7 @@ from pathlib import Path
 from flocke import flog, rundir
 from flocke.config import ConfigError, RunConfig, override
 from flocke.configure import resolve
-from flocke.experiments.worker import THREAD_ENV
+from flocke.experiments.worker import THREAD_ENV, exit_with_coordinator
 from flocke.rundir import LOG_FILE, SUMMARY_FILE
 
 PERTURBATIONS = {
@@ -260,7 +260,14 @@ def run(design: Design, root: str | Path, workers: int = 2, progress=None) -> fl
     t0 = time.perf_counter()
     os.environ.update(THREAD_ENV)  # one thread per worker process
     ctx = multiprocessing.get_context("forkserver")
-    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
+    life_r, life_w = ctx.Pipe(duplex=False)  # a worker ends itself when this process is gone (even by SIGKILL)
+    with (
+        life_r,
+        life_w,
+        ProcessPoolExecutor(
+            max_workers=workers, mp_context=ctx, initializer=exit_with_coordinator, initargs=(life_r,)
+        ) as pool,
+    ):
         running = {}
         while todo or running:
             for j in [j for j in todo if all(n in done for n in j.needs())][: max(0, workers - len(running))]:

@@ -49,8 +49,12 @@ def execute(cfg_dict: dict, out: Path, progress: ProgressFn | None = None) -> di
     return train(cfg, out, progress=progress)
 
 
-def _exit_with_parent(lifeline) -> None:
-    """Ends this process as soon as the coordinator holding the other end of ``lifeline`` is gone."""
+def exit_with_coordinator(lifeline) -> None:
+    """Ends this process as soon as the coordinator holding the other end of ``lifeline`` is gone.
+
+    A pool worker's initializer: the coordinator keeps the pipe's writing end and never writes, so
+    the read returns only when every writer has closed — the coordinator ended, even by SIGKILL.
+    """
 
     def watch() -> None:
         try:
@@ -77,7 +81,7 @@ def child_main(run: ExecuteFn, cfg_dict: dict, out: str, conn, lifeline) -> None
         lifeline: the receiving end of a pipe only the coordinator can write to.
     """
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    _exit_with_parent(lifeline)
+    exit_with_coordinator(lifeline)
     os.environ.update(THREAD_ENV)
     last = [0.0]
 
