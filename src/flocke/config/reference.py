@@ -179,7 +179,8 @@ and the command exits with status 2 without writing anything.
 
 ## The schema, and how to add a setting
 
-Each setting is declared once, in `src/flocke/config/defaults.py`, beside its default:
+Each setting is declared once, in its layer's module of `src/flocke/config/defaults/` (`env`, `spinal`,
+`neural`, `behavior`, `cognition`, `controls`; the brain and the run in its `__init__.py`), beside its default:
 
 ```python
 eta: float = setting(0.001, ge=0.0, le=1.0, doc="η, learning rate of Δw = η · R(t) · e(t)")

@@ -26,6 +26,7 @@ import typing
 from collections.abc import Callable, Iterator
 from typing import Any
 
+SEED_MAX = 2**63 - 1  # seeds and step counts are stored as signed 64-bit integers (SQLite, FLOG)
 SCHEMA = "flocke.schema"  # the metadata key of a field's `Spec`
 
 

@@ -5,8 +5,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from flocke.config.defaults import SEED_MAX, X264_PRESETS
-from flocke.config.schema import setting
+from flocke.config.schema import SEED_MAX, setting
+
+X264_PRESETS = ("ultrafast", "superfast", "veryfast", "faster", "fast", "medium", "slow", "slower", "veryslow")
 
 
 @dataclass(frozen=True)
