@@ -23,7 +23,7 @@ class FreezeConfig:
     critic: int | None = setting(None, ge=0, doc="the critic's value readout and its average reward R̄")
     actor_learning: int | None = setting(None, ge=0, doc="the actor's learnt residual (its perturbations go on)")
     cerebellum: int | None = setting(
-        None, ge=0, doc="the forward model W_PF (Eq. 3) and the phase feedforward; corrections read the frozen model"
+        None, ge=0, doc="W_PF (Eq. 3), the phase feedforward, the tilt drive; corrections read them frozen"
     )
     hebbian: int | None = setting(None, ge=0, doc="cognitive step 13's coincidence learning")
     synaptogenesis: int | None = setting(None, ge=0, doc="cognitive step 12's concept nodes and edges")
