@@ -5,63 +5,53 @@ configuration against its body is `flocke.configure`:
 ``from flocke.configure import resolve`` and ``from flocke.config import RunConfig``.
 """
 
-from flocke.config.defaults import (
+from flocke.config.defaults import BrainConfig, LogConfig, PPOConfig, RunConfig
+from flocke.config.defaults.behavior import BehaviorConfig, DrivesConfig, ExecutorConfig, PlannerConfig, SteeringConfig
+from flocke.config.defaults.cognition import (
     COGNITION_B,
     COGNITION_C,
     COGNITIVE_STEPS,
-    FREEZABLE,
-    POPULATION_NAMES,
     STEP_NAMES,
-    ActorConfig,
-    ActorLearningConfig,
-    AttributionConfig,
-    BabblingConfig,
-    BehaviorConfig,
-    BodyConfig,
     BodySchemaConfig,
-    BrainConfig,
-    CerebellumConfig,
     CognitionConfig,
     CombinedRewardConfig,
     ConsistencyConfig,
     CouplingsConfig,
-    CPGConfig,
-    CriticConfig,
     DreamConfig,
-    DrivesConfig,
     DrivesStepConfig,
     EmotionsConfig,
-    EnvConfig,
-    ExecutorConfig,
-    FreezeConfig,
-    FrictionConfig,
-    GateConfig,
     HebbianConfig,
-    InjuryConfig,
     LearningStepConfig,
-    LogConfig,
     MemoryConfig,
     MetacognitionConfig,
     NeuromodulationConfig,
-    PayloadConfig,
     PCIConfig,
-    PerturbConfig,
-    PlannerConfig,
-    PPOConfig,
-    ReflexConfig,
-    RSTDPConfig,
-    RunConfig,
     SenseConfig,
-    SensoryConfig,
-    SlopeConfig,
-    SNNConfig,
-    SteeringConfig,
     SynaptogenesisConfig,
-    TerrainConfig,
-    VestibularConfig,
     WorkspaceConfig,
     WorldModelConfig,
 )
+from flocke.config.defaults.controls import (
+    FREEZABLE,
+    AttributionConfig,
+    FreezeConfig,
+    FrictionConfig,
+    InjuryConfig,
+    PayloadConfig,
+    PerturbConfig,
+    SlopeConfig,
+)
+from flocke.config.defaults.env import BodyConfig, EnvConfig, SensoryConfig, TerrainConfig
+from flocke.config.defaults.neural import (
+    POPULATION_NAMES,
+    ActorConfig,
+    ActorLearningConfig,
+    CerebellumConfig,
+    CriticConfig,
+    RSTDPConfig,
+    SNNConfig,
+)
+from flocke.config.defaults.spinal import BabblingConfig, CPGConfig, GateConfig, ReflexConfig, VestibularConfig
 from flocke.config.presets import BASELINES, LEARNING_PRESETS, PRESETS, config_changes, config_names
 from flocke.config.resolution import (
     STEERING_MODES,

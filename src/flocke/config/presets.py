@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from flocke.config.defaults import COGNITION_B, COGNITION_C
+from flocke.config.defaults.cognition import COGNITION_B, COGNITION_C
 from flocke.config.schema import ConfigError
 
 # Configurations as data (paper §4.2): overrides of the defaults above, by dotted key.

@@ -12,9 +12,7 @@ from collections.abc import Mapping, Sequence
 from typing import Any
 
 from flocke.config import schema
-from flocke.config.defaults import (
-    RunConfig,
-)
+from flocke.config.defaults import RunConfig
 from flocke.config.presets import BASELINES, PRESETS, config_names
 from flocke.config.tools import DashboardConfig, PlotConfig, ReplayConfig
 

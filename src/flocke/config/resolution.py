@@ -17,13 +17,10 @@ from pathlib import Path
 from typing import Any
 
 from flocke.config import schema
-from flocke.config.defaults import (
-    COGNITIVE_STEPS,
-    STEERING_MODES,
-    BrainConfig,
-    RunConfig,
-    SensoryConfig,
-)
+from flocke.config.defaults import BrainConfig, RunConfig
+from flocke.config.defaults.behavior import STEERING_MODES
+from flocke.config.defaults.cognition import COGNITIVE_STEPS
+from flocke.config.defaults.env import SensoryConfig
 from flocke.config.presets import config_names
 from flocke.config.schema import ConfigError
 

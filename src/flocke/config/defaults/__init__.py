@@ -16,56 +16,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from flocke.config.defaults.behavior import (
-    STEERING_MODES,
-    BehaviorConfig,
-    DrivesConfig,
-    ExecutorConfig,
-    PlannerConfig,
-    SteeringConfig,
-)
-from flocke.config.defaults.cognition import (
-    COGNITION_B,
-    COGNITION_C,
-    COGNITIVE_STEPS,
-    STEP_NAMES,
-    BodySchemaConfig,
-    CognitionConfig,
-    CombinedRewardConfig,
-    ConsistencyConfig,
-    CouplingsConfig,
-    DreamConfig,
-    DrivesStepConfig,
-    EmotionsConfig,
-    HebbianConfig,
-    LearningStepConfig,
-    MemoryConfig,
-    MetacognitionConfig,
-    NeuromodulationConfig,
-    PCIConfig,
-    SenseConfig,
-    SynaptogenesisConfig,
-    WorkspaceConfig,
-    WorldModelConfig,
-)
-from flocke.config.defaults.controls import (
-    FREEZABLE,
-    AttributionConfig,
-    FreezeConfig,
-    FrictionConfig,
-    InjuryConfig,
-    PayloadConfig,
-    PerturbConfig,
-    SlopeConfig,
-)
-from flocke.config.defaults.env import (
-    BodyConfig,
-    EnvConfig,
-    SensoryConfig,
-    TerrainConfig,
-)
+from flocke.config.defaults.behavior import BehaviorConfig
+from flocke.config.defaults.cognition import CognitionConfig
+from flocke.config.defaults.controls import AttributionConfig, FreezeConfig, PerturbConfig
+from flocke.config.defaults.env import BodyConfig, EnvConfig, TerrainConfig
 from flocke.config.defaults.neural import (
-    POPULATION_NAMES,
     ActorConfig,
     ActorLearningConfig,
     CerebellumConfig,
@@ -73,74 +28,8 @@ from flocke.config.defaults.neural import (
     RSTDPConfig,
     SNNConfig,
 )
-from flocke.config.defaults.spinal import (
-    BabblingConfig,
-    CPGConfig,
-    GateConfig,
-    ReflexConfig,
-    VestibularConfig,
-)
+from flocke.config.defaults.spinal import BabblingConfig, CPGConfig, GateConfig, ReflexConfig, VestibularConfig
 from flocke.config.schema import SEED_MAX, setting
-
-__all__ = [
-    "COGNITION_B",
-    "COGNITION_C",
-    "COGNITIVE_STEPS",
-    "FREEZABLE",
-    "POPULATION_NAMES",
-    "SEED_MAX",
-    "STEERING_MODES",
-    "STEP_NAMES",
-    "ActorConfig",
-    "ActorLearningConfig",
-    "AttributionConfig",
-    "BabblingConfig",
-    "BehaviorConfig",
-    "BodyConfig",
-    "BodySchemaConfig",
-    "BrainConfig",
-    "CPGConfig",
-    "CerebellumConfig",
-    "CognitionConfig",
-    "CombinedRewardConfig",
-    "ConsistencyConfig",
-    "CouplingsConfig",
-    "CriticConfig",
-    "DreamConfig",
-    "DrivesConfig",
-    "DrivesStepConfig",
-    "EmotionsConfig",
-    "EnvConfig",
-    "ExecutorConfig",
-    "FreezeConfig",
-    "FrictionConfig",
-    "GateConfig",
-    "HebbianConfig",
-    "InjuryConfig",
-    "LearningStepConfig",
-    "LogConfig",
-    "MemoryConfig",
-    "MetacognitionConfig",
-    "NeuromodulationConfig",
-    "PCIConfig",
-    "PPOConfig",
-    "PayloadConfig",
-    "PerturbConfig",
-    "PlannerConfig",
-    "RSTDPConfig",
-    "ReflexConfig",
-    "RunConfig",
-    "SNNConfig",
-    "SenseConfig",
-    "SensoryConfig",
-    "SlopeConfig",
-    "SteeringConfig",
-    "SynaptogenesisConfig",
-    "TerrainConfig",
-    "VestibularConfig",
-    "WorkspaceConfig",
-    "WorldModelConfig",
-]
 
 
 @dataclass(frozen=True)
