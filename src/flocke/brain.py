@@ -207,10 +207,8 @@ class Brain:
         vest = self.vestibular
         vest.sense(obs[self.layout.orientation])  # a reading only: the cerebellum still learns first
         cb = self.cerebellum
-        if cb is not None:
-            cb.learn(
-                obs, vest.upright, vest.roll, vest.pitch
-            )  # before anything else in the tick (paper §3.4, Issue #71)
+        if cb is not None:  # learns before anything else acts in the tick (paper §3.4)
+            cb.learn(obs, vest.upright, vest.roll, vest.pitch)
         q_n = (obs[self.layout.joint_pos] - self._stand) * self._inv_scale
         self.gate.update(info["v_forward"])
         bl = self.behavior_layer

@@ -40,7 +40,7 @@ from pathlib import Path
 
 from flocke import flog, rundir
 from flocke.config import ConfigError, RunConfig, override
-from flocke.configure import resolve
+from flocke.configure import resolve, validate
 from flocke.experiments.worker import THREAD_ENV, exit_with_coordinator
 from flocke.rundir import LOG_FILE, SUMMARY_FILE
 
@@ -143,8 +143,6 @@ def brain_config(design: Design, row: str, seed: int, steps: int, extra: dict | 
     """The brain's configuration for a row (preset, row switches, the design's overrides)."""
     cfg = resolve(design.config, None, seed=seed, steps=steps)
     cfg = override(cfg, {**ROWS[row], **design.overrides, **(extra or {})})
-    from flocke.configure import validate
-
     return validate(cfg)
 
 
@@ -186,16 +184,12 @@ def job_config(design: Design, job: Job, root: Path) -> RunConfig:
         extra = {**pert, **(frozen if job.arm != "plastic" else {"attribution.credit_steps": design.credit_steps})}
         cfg = brain_config(design, job.row, job.seed, design.steps, extra)
         if job.arm == "gain-matched-frozen":
-            from flocke.configure import validate
-
             ratio = _eval_gain(design, job, root, "plastic") / _eval_gain(design, job, root, "frozen")
             cfg = validate(override(cfg, {"brain.cpg.gain": round(cfg.brain.cpg.gain * ratio, 6)}))
         return cfg
     gain = _eval_gain(design, job, root, "plastic")
     cfg = resolve("A", None, seed=job.seed, steps=design.steps)
     w_max = cfg.brain.gate.w_max
-    from flocke.configure import validate
-
     logs = {k: v for k, v in design.overrides.items() if k.startswith("log.")}  # the same log windows as the brain
     return validate(override(cfg, {**pert, **logs, "brain.cpg.gain": round(gain / w_max, 6)}))
 

@@ -374,14 +374,15 @@ class Cerebellum:
         c = self.cfg
         predicted = self.fm.predict(command, self.state)
         total = _dcn(command, predicted, c.dcn_gain, c.correction_limit, gate, self.correction)
-        desired = command
+        desired, added = command, False
         if self.tilt is not None:  # the posture the nuclei ask for is part of what the joints should track
             tonic = self.tilt.correct()
             self.correction += gate * tonic
-            desired = command + tonic
+            desired, added = command + tonic, True
         if self.ff is not None and phase is not None:
             self.correction += gate * self.ff.correct(desired, phase)
-        if self.tilt is not None or (self.ff is not None and phase is not None):
+            added = True
+        if added:
             total = float(np.abs(self.correction).mean())
         self._sum_correction += total
         self._n += 1
