@@ -101,6 +101,26 @@ def test_each_freeze_switch_freezes_only_its_element():
 
 
 # ------------------------------------------------------------------ branching
+
+
+def test_the_phase_feedforward_freezes_alone_while_the_rest_of_the_cerebellum_learns():
+    run = Run(_cfg("Btilt", 10**6, **CORE, **{"freeze.phase_feedforward": 300}), None)
+    run.advance(301, _Null())
+    assert run.brain.frozen == {"phase_feedforward"}
+    cb = run.brain.cerebellum
+    V0, W0, d0 = cb.ff.V.copy(), cb.fm.W.copy(), cb.tilt.drive.copy()
+    run.advance(900, _Null())
+    assert np.array_equal(V0, cb.ff.V)
+    assert not np.array_equal(W0, cb.fm.W)
+    assert not np.array_equal(d0, cb.tilt.drive)
+    learning = Run(_cfg("Btilt", 10**6, **CORE), None)
+    learning.advance(900, _Null())
+    assert not np.array_equal(V0, learning.brain.cerebellum.ff.V)  # it would have learnt
+    run.brain.thaw()
+    assert not cb.ff_frozen
+    assert not Run(_cfg("B", 10, **CORE), None).brain.freeze("phase_feedforward")  # B has no feedforward
+
+
 def test_a_branch_without_changes_is_the_straight_run_byte_for_byte(tmp_path):
     straight, pre, br = tmp_path / "straight", tmp_path / "pre", tmp_path / "branch"
     for d in (straight, pre, br):

@@ -169,6 +169,10 @@ class Brain:
             if self.cerebellum is None:
                 return False
             self.cerebellum.frozen = True
+        elif element == "phase_feedforward":
+            if self.cerebellum is None or self.cerebellum.ff is None:
+                return False
+            self.cerebellum.ff_frozen = True
         else:
             step = self.cognition.pipeline.get(element) if self.cognition is not None else None
             if step is None:
@@ -265,7 +269,7 @@ class Brain:
         if self.residual is not None:
             self.residual.frozen = False
         if self.cerebellum is not None:
-            self.cerebellum.frozen = False
+            self.cerebellum.frozen = self.cerebellum.ff_frozen = False
         if self.cognition is not None:
             for step in self.cognition.pipeline.steps:
                 step.frozen = False

@@ -339,6 +339,7 @@ class Cerebellum:
             else None
         )
         self.frozen = False  # freeze switch: W_PF fixed, predictions and DCN corrections go on
+        self.ff_frozen = False  # the phase feedforward's own freeze switch (the table is read, not learnt)
 
     def sense(self, obs: np.ndarray) -> np.ndarray:
         """s(t): normalised joint angles and the 4 IMU channels."""
@@ -360,7 +361,7 @@ class Cerebellum:
             plastic = plastic and upright >= self.cfg.learn_min_upright
         err = self.fm.learn(s, plastic=self.cfg.learn and plastic)
         if self.ff is not None:
-            self.ff.learn(s[: self.n_joints], plastic=plastic)
+            self.ff.learn(s[: self.n_joints], plastic=plastic and not self.ff_frozen)
         if self.tilt is not None:
             self.tilt.learn(upright, roll, pitch, plastic=not self.frozen)
         if had_prediction:

@@ -6,7 +6,16 @@ from dataclasses import dataclass, field
 
 from flocke.config.schema import setting
 
-FREEZABLE = ("rstdp", "critic", "actor_learning", "cerebellum", "hebbian", "synaptogenesis", "world_model")
+FREEZABLE = (
+    "rstdp",
+    "critic",
+    "actor_learning",
+    "cerebellum",
+    "phase_feedforward",
+    "hebbian",
+    "synaptogenesis",
+    "world_model",
+)
 
 
 @dataclass(frozen=True)
@@ -24,6 +33,9 @@ class FreezeConfig:
     actor_learning: int | None = setting(None, ge=0, doc="the actor's learnt residual (its perturbations go on)")
     cerebellum: int | None = setting(
         None, ge=0, doc="W_PF (Eq. 3), the phase feedforward, the tilt drive; corrections read them frozen"
+    )
+    phase_feedforward: int | None = setting(
+        None, ge=0, doc="the cerebellum's phase feedforward only (W_PF and the tilt drive learn on)"
     )
     hebbian: int | None = setting(None, ge=0, doc="cognitive step 13's coincidence learning")
     synaptogenesis: int | None = setting(None, ge=0, doc="cognitive step 12's concept nodes and edges")
