@@ -40,7 +40,8 @@ def _net(wiring, rng, **plasticity) -> SpikingNetwork:
     return SpikingNetwork(cfg, dataclasses.replace(RSTDPConfig(), **plasticity), wiring, rng, DT)
 
 
-def test_event_driven_rstdp_equals_the_dense_rule():
+@pytest.mark.parametrize("drive", [25.0, 60.0])  # 60: many neurons spike in several sub-steps of one step
+def test_event_driven_rstdp_equals_the_dense_rule(drive):
     rng = np.random.default_rng(1)
     wiring = _wiring(40, 0.5, rng)
     net = _net(wiring, rng, renorm_every=37)
@@ -51,13 +52,15 @@ def test_event_driven_rstdp_equals_the_dense_rule():
     rewards = drive_rng.normal(0.0, 1.0, n_steps)
     net.record(n_steps)
     for step in range(n_steps):
-        net.step(drive_rng.uniform(0, 25, 40))
+        net.step(drive_rng.uniform(0, drive, 40))
         net.apply_reward(rewards[step])
     rec = net.take_recording()
     spikes = [[np.zeros(40, dtype=bool) for _ in range(n_sub)] for _ in range(n_steps)]
     for t, i in zip(rec["t_substep"], rec["i"], strict=True):
         spikes[t // n_sub][t % n_sub][i] = True
     assert sum(s.sum() for step in spikes for s in step) > 500  # the test exercises many pairs
+    if drive > 25.0:  # … and postsynaptic neurons pairing more than once within a control step
+        assert sum(int((np.sum(step, axis=0) > 1).sum()) for step in spikes) > 100
     pl = net.plasticity
     ref = rstdp_dense(wiring.pre[order], wiring.post[order], w0, spikes, rewards, pl.tau_plus, pl.tau_minus,
                       pl.tau_e, pl.a_plus, pl.a_minus, pl.eta, DT, n_sub)  # fmt: skip
@@ -143,3 +146,47 @@ def test_weights_keep_their_sign_within_bounds():
 def test_disabled_plasticity_freezes_weights():
     net = _pair_net(np.random.default_rng(0), enabled=False)
     assert _pairing(net, 0, 1, 1.0) == float(np.float32(0.1))
+
+
+def test_16_bit_synapse_indices_give_the_network_of_32_bit_ones(monkeypatch):
+    import flocke.neural.network as network
+
+    def run():
+        rng = np.random.default_rng(4)
+        net = _net(_wiring(60, 0.3, rng, gain=2.0), rng, renorm_every=23)
+        drive_rng = np.random.default_rng(5)
+        counts = []
+        for _ in range(150):
+            counts.append(net.step(drive_rng.uniform(0, 30, 60)).copy())
+            net.apply_reward(float(drive_rng.normal()))
+        return net, np.array(counts)
+
+    narrow, c16 = run()
+    assert narrow._static["col"].dtype == np.uint16 or narrow._plastic["col"].dtype == np.uint16
+    monkeypatch.setattr(network, "index_dtype", lambda n: np.int32)
+    wide, c32 = run()
+    assert wide._plastic["col"].dtype == np.int32 and wide._in_pre.dtype == np.int32
+    assert c16.sum() > 100
+    np.testing.assert_array_equal(c16, c32)
+    np.testing.assert_array_equal(narrow.plastic_weights(), wide.plastic_weights())
+    np.testing.assert_array_equal(narrow.v, wide.v)
+
+
+def test_each_row_is_cut_into_one_segment_per_projection_in_synapse_order():
+    from flocke.neural.network import _segments
+
+    rng = np.random.default_rng(6)
+    n, n_proj = 30, 4
+    pre = np.sort(rng.integers(0, n, 400))
+    proj = np.concatenate([np.sort(rng.integers(0, n_proj, (pre == i).sum())) for i in range(n)])
+    ptr = np.zeros(n + 1, dtype=np.int64)
+    np.cumsum(np.bincount(pre, minlength=n), out=ptr[1:])
+    seg_ptr, seg_start, seg_proj = _segments(ptr, proj)
+    for i in range(n):
+        covered = []
+        for g in range(seg_ptr[i], seg_ptr[i + 1]):
+            q = np.arange(seg_start[g], seg_start[g + 1])
+            assert q.size > 0 and np.all(proj[q] == seg_proj[g])
+            covered.extend(q)
+        assert covered == list(range(ptr[i], ptr[i + 1]))  # the row, in order, nothing left out
+        assert len(set(seg_proj[seg_ptr[i] : seg_ptr[i + 1]])) == seg_ptr[i + 1] - seg_ptr[i]

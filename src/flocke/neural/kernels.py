@@ -13,7 +13,10 @@ R-STDP (paper Eq. 2) without touching every synapse every step:
   change it earns. The LTD part lives with the presynaptic row (CSR) next to w, the LTP
   part with the postsynaptic column (CSC) next to its own weight change Δw^LTP: a
   presynaptic spike walks its row, a postsynaptic spike walks its column, both in memory
-  order. Δw^LTP is merged into w at every epoch (``renorm_every`` steps); between merges
+  order. A column's walk changes no current within the control step, so it waits for the
+  step's end (with the traces of its sub-step kept) and the step's columns are walked once
+  each, in ascending order. Each row is cut into one segment per projection, so a walk reads
+  the projection's gain and bounds once. Δw^LTP is merged into w at every epoch (``renorm_every`` steps); between merges
   spike propagation uses w without the LTP-driven change of the current epoch (at most
   η·|R|·e per step, well under 1 % of a weight per epoch). The learning rule itself is
   exact (tests compare with a dense reference).
@@ -54,15 +57,52 @@ def _postsynaptic_column(start, stop, in_pre, p_csc, x_pre, pending, ltp):
 
 
 @numba.njit(cache=True)
-def _presynaptic_row(start, stop, p_col, p_proj, p_csr, w_lo, w_hi, gain, y_post, i_syn, pending, ltd):
-    """A presynaptic spike on its plastic row: pending reward, clip, LTD (−A−·y_j/D), propagation."""
+def _postsynaptic_columns(ltp_events, n_events, in_ptr, in_pre, p_csc, c_col, reward_sum, eta):
+    """The step's postsynaptic spikes on their plastic columns, each column walked once.
+
+    LTP changes no current within the step, so each spike's pairing (pending reward, then
+    +A+·x_i/D with the traces as they stood at its sub-step) is applied after the sub-steps,
+    column by column in ascending order; a neuron that spiked in several sub-steps has its
+    pairings applied per synapse in the order they happened: the same operations as at the spikes.
+    """
+    x_at, ltp_at, ev_substep, ev_next, head, tail = ltp_events
+    for e in range(n_events):  # group the events by neuron, in order
+        j = ev_substep[e, 1]
+        ev_next[e] = -1
+        if head[j] < 0:
+            head[j] = e
+        else:
+            ev_next[tail[j]] = e
+        tail[j] = e
+    for j in range(head.shape[0]):
+        e = head[j]
+        if e < 0:
+            continue
+        head[j] = -1
+        start, stop = in_ptr[j], in_ptr[j + 1]
+        pending = eta * (reward_sum - c_col[j])  # η·(C(t) − c) at the column's first visit this step
+        c_col[j] = reward_sum
+        if ev_next[e] < 0:  # one spike this step (nearly always)
+            _postsynaptic_column(start, stop, in_pre, p_csc, x_at[ev_substep[e, 0]], pending, ltp_at[ev_substep[e, 0]])
+            continue
+        first = True
+        while e >= 0:
+            k = ev_substep[e, 0]
+            _postsynaptic_column(start, stop, in_pre, p_csc, x_at[k], pending if first else eta * 0.0, ltp_at[k])
+            first = False
+            e = ev_next[e]
+
+
+@numba.njit(cache=True)
+def _presynaptic_row(start, stop, p_col, p_csr, lo, hi, g, y_post, i_syn, pending, ltd):
+    """A presynaptic spike on one projection's segment of its plastic row (gain ``g``, bounds
+    [``lo``, ``hi``]): pending reward, clip, LTD (−A−·y_j/D), propagation."""
     for q in range(start, stop):
         j = p_col[q]
-        pr = p_proj[q]
-        w = min(w_hi[pr], max(w_lo[pr], p_csr[q, 0] + p_csr[q, 1] * pending))
+        w = min(hi, max(lo, p_csr[q, 0] + p_csr[q, 1] * pending))
         p_csr[q, 0] = w
         p_csr[q, 1] -= ltd * y_post[j]  # post before pre: LTD
-        i_syn[j] += gain[pr] * w
+        i_syn[j] += g * w
 
 
 class Integration(NamedTuple):
@@ -101,13 +141,16 @@ class StaticSynapses(NamedTuple):
 
 
 class PlasticSynapses(NamedTuple):
-    """Plastic synapses: by presynaptic row (``ptr``, ``col``, ``proj``; ``csr`` rows (w, ẽ^LTD),
-    ``c_row`` the reward sum at each row's last visit) and by postsynaptic column (``in_ptr``,
-    ``in_pre``; ``csc`` rows (Δw^LTP, ẽ^LTP), ``c_col``), with each projection's gain and bounds."""
+    """Plastic synapses: by presynaptic row, cut into one segment per projection (row i's segments
+    are ``seg_ptr[i]:seg_ptr[i+1]``, segment g holds synapses ``seg_start[g]:seg_start[g+1]`` of
+    projection ``seg_proj[g]``; ``col``; ``csr`` rows (w, ẽ^LTD), ``c_row`` the reward sum at each
+    row's last visit) and by postsynaptic column (``in_ptr``, ``in_pre``; ``csc`` rows (Δw^LTP,
+    ẽ^LTP), ``c_col``), with each projection's gain and bounds."""
 
-    ptr: np.ndarray
+    seg_ptr: np.ndarray
+    seg_start: np.ndarray
+    seg_proj: np.ndarray
     col: np.ndarray
-    proj: np.ndarray
     csr: np.ndarray
     c_row: np.ndarray
     in_ptr: np.ndarray
@@ -137,6 +180,20 @@ class RSTDP(NamedTuple):
     d_factor: float
 
 
+class LTPEvents(NamedTuple):
+    """Scratch for the step's postsynaptic pairings: the presynaptic traces ``x_at`` and A+/D
+    ``ltp_at`` at each sub-step, the (sub-step, neuron) of each spike (``ev_substep``, room for
+    n_sub·n), and the per-neuron lists that group them (``ev_next``; ``head`` all −1 between
+    steps, ``tail``)."""
+
+    x_at: np.ndarray
+    ltp_at: np.ndarray
+    ev_substep: np.ndarray
+    ev_next: np.ndarray
+    head: np.ndarray
+    tail: np.ndarray
+
+
 class SpikeRecord(NamedTuple):
     """Where a step's spikes go: ``counts`` per neuron, ``spike_idx`` (scratch, one sub-step's
     spikers), and while ``rec_cap`` > 0 the (sub-step, neuron) list from position ``rec_n``."""
@@ -150,20 +207,23 @@ class SpikeRecord(NamedTuple):
 
 
 @numba.njit(cache=True)
-def network_step(integration, neurons, i_ext, noise, static, plastic_synapses, rstdp, record):
+def network_step(integration, neurons, i_ext, noise, static, plastic_synapses, rstdp, record, ltp_events):
     """One control step of ``n_sub`` sub-steps of ``h`` ms; returns the number of recorded spikes.
 
     Args: the records above, and this step's external drive ``i_ext`` and standard-normal
-    ``noise`` (one per neuron). ``counts`` receives this step's spikes per neuron; the recorded
-    spikes are appended from ``rec_n``. p_csr rows are (w, ẽ^LTD) with c^LTD per presynaptic row
-    (c_row); p_csc rows are (Δw^LTP, ẽ^LTP) with c^LTP per postsynaptic column (c_col).
+    ``noise`` (one per neuron); ``ltp_events`` is scratch (`LTPEvents`). ``counts`` receives this
+    step's spikes per neuron; the recorded spikes are appended from ``rec_n``. p_csr rows are
+    (w, ẽ^LTD) with c^LTD per presynaptic row (c_row); p_csc rows are (Δw^LTP, ẽ^LTP) with c^LTP
+    per postsynaptic column (c_col).
     """
     n_sub, h, n_fine, v_refine, dv_refine, syn_decay = integration
     v, u, a, b, c, d, i_syn, noise_std = neurons
     s_ptr, s_col, s_cur = static
-    p_ptr, p_col, p_proj, p_csr, c_row, in_ptr, in_pre, p_csc, c_col, gain, w_lo, w_hi = plastic_synapses
+    seg_ptr, seg_start, seg_proj, p_col, p_csr, c_row, in_ptr, in_pre, p_csc, c_col, gain, w_lo, w_hi = plastic_synapses
     x_pre, y_post, decay_plus, decay_minus, plastic, a_plus, a_minus, eta, reward_sum, d_start, d_factor = rstdp
     counts, spike_idx, rec_t, rec_i, rec_n, rec_cap = record
+    x_at, ltp_at, ev_substep = ltp_events[0], ltp_events[1], ltp_events[2]
+    n_events = 0
     n = v.shape[0]
     dcur = d_start
     ext = np.empty(n)  # this step's external current: drive + background noise
@@ -223,26 +283,36 @@ def network_step(integration, neurons, i_ext, noise, static, plastic_synapses, r
                 rec_n += 1
             _static_row(s_ptr[i], s_ptr[i + 1], s_col, s_cur, i_syn)
             if not plastic:
-                for q in range(p_ptr[i], p_ptr[i + 1]):
-                    i_syn[p_col[q]] += gain[p_proj[q]] * p_csr[q, 0]
+                for sg in range(seg_ptr[i], seg_ptr[i + 1]):
+                    g = gain[seg_proj[sg]]
+                    for q in range(seg_start[sg], seg_start[sg + 1]):
+                        i_syn[p_col[q]] += g * p_csr[q, 0]
                 continue
             pending = eta * (reward_sum - c_row[i])  # η·(C(t) − c): the reward since the row's last visit
             c_row[i] = reward_sum
-            _presynaptic_row(
-                p_ptr[i], p_ptr[i + 1], p_col, p_proj, p_csr, w_lo, w_hi, gain, y_post, i_syn, pending, a_minus * inv_d
-            )
-        if plastic:
-            # postsynaptic side: LTP on the incoming plastic synapses of each spiking neuron
+            ltd = a_minus * inv_d
+            for sg in range(seg_ptr[i], seg_ptr[i + 1]):
+                pr = seg_proj[sg]
+                _presynaptic_row(
+                    seg_start[sg], seg_start[sg + 1], p_col, p_csr, w_lo[pr], w_hi[pr], gain[pr], y_post, i_syn,
+                    pending, ltd,
+                )  # fmt: skip
+        if plastic and n_spk > 0:
+            # postsynaptic side: LTP on the incoming plastic synapses of each spiking neuron,
+            # applied after the sub-steps (`_postsynaptic_columns`) from the traces as they are now
+            x_at[k, :] = x_pre
+            ltp_at[k] = a_plus * inv_d
             for s in range(n_spk):
-                j = spike_idx[s]
-                pending = eta * (reward_sum - c_col[j])
-                c_col[j] = reward_sum
-                _postsynaptic_column(in_ptr[j], in_ptr[j + 1], in_pre, p_csc, x_pre, pending, a_plus * inv_d)
+                ev_substep[n_events, 0] = k
+                ev_substep[n_events, 1] = spike_idx[s]
+                n_events += 1
             # the traces jump after both pairings (a simultaneous pair contributes nothing)
             for s in range(n_spk):
                 i = spike_idx[s]
                 x_pre[i] += 1.0
                 y_post[i] += 1.0
+    if n_events:
+        _postsynaptic_columns(ltp_events, n_events, in_ptr, in_pre, p_csc, c_col, reward_sum, eta)
     return rec_n
 
 

@@ -22,6 +22,26 @@ from flocke.neural.wiring import PROJECTIONS, Wiring, draw_wiring
 IN_PLACE_STATE = ("p_csr", "p_csc", "w_static")
 
 
+def index_dtype(n: int) -> type:
+    """The integer type of synapse targets and sources in the hot loops for ``n`` neurons: 16 bits
+    where they fit (the synapse walks are bound by memory traffic, and 2 bytes less per synapse is
+    about a fifth of it), else 32."""
+    return np.uint16 if n <= np.iinfo(np.uint16).max + 1 else np.int32
+
+
+def _segments(ptr: np.ndarray, proj: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Each CSR row cut into runs of one projection: (row → segment pointers, segment starts with
+    the end appended, segment projections). Rows are sorted by target and every projection targets
+    one population, so a row holds each projection in one run and the synapses keep their order."""
+    rows = np.repeat(np.arange(ptr.size - 1), np.diff(ptr))
+    first = np.ones(proj.size, dtype=bool)
+    first[1:] = (proj[1:] != proj[:-1]) | (rows[1:] != rows[:-1])
+    start = np.flatnonzero(first)
+    seg_ptr = np.zeros(ptr.size, dtype=np.int64)
+    np.cumsum(np.bincount(rows[start], minlength=ptr.size - 1), out=seg_ptr[1:])
+    return seg_ptr, np.append(start, proj.size).astype(np.int64), proj[start].astype(np.int64)
+
+
 class SpikingNetwork:
     """Izhikevich network with sparse synapses and event-driven R-STDP (see `kernels`)."""
 
@@ -53,6 +73,7 @@ class SpikingNetwork:
         self.c = np.where(exc, cfg.rs_c, cfg.fs_c)
         self.d = np.where(exc, cfg.rs_d, cfg.fs_d)
         self.noise_std = np.where(exc, cfg.noise_exc, cfg.noise_inh).astype(np.float32)
+        self._index = index_dtype(self.n)
         self.projection_names = list(wiring.projection_names)
         self.gain, self.w_lo, self.w_hi = wiring.gain, wiring.w_lo, wiring.w_hi
         plastic = wiring.plastic[wiring.proj]
@@ -62,12 +83,13 @@ class SpikingNetwork:
         self._plastic = self._csr(pre[plastic], post[plastic], w[plastic], proj[plastic])
         # per plastic synapse, by presynaptic row: (w, ẽ^LTD), ẽ scaled by 1/D(t) …
         P = self._plastic
+        P["seg_ptr"], P["seg_start"], P["seg_proj"] = _segments(P["ptr"], P["proj"])
         self.p_csr = np.zeros((P["w"].size, 2), dtype=np.float32)
         self.p_csr[:, 0] = P.pop("w")
         # … and by postsynaptic column: (Δw^LTP, ẽ^LTP)
         order = np.argsort(P["col"], kind="stable")
         self._in_to_csr = order.astype(np.int32)
-        self._in_pre = P["row_of"][order].astype(np.int32)
+        self._in_pre = P["row_of"][order].astype(self._index)
         self._in_col = P["col"][order].astype(np.int32)
         self._in_ptr = np.zeros(self.n + 1, dtype=np.int64)
         np.cumsum(np.bincount(P["col"], minlength=self.n), out=self._in_ptr[1:])
@@ -98,7 +120,7 @@ class SpikingNetwork:
         np.cumsum(np.bincount(pre, minlength=self.n), out=ptr[1:])
         return {
             "ptr": ptr,
-            "col": post.astype(np.int32),
+            "col": post.astype(self._index),
             "w": w.astype(np.float32),
             "proj": proj,
             "row_of": pre.astype(np.int32),
@@ -117,6 +139,12 @@ class SpikingNetwork:
         self.c_col = np.zeros(self.n)  # C(t) at each postsynaptic column's last visit
         self.counts = np.zeros(self.n, dtype=np.int64)
         self._spike_idx = np.zeros(self.n, dtype=np.int64)
+        n_sub = self.cfg.substeps
+        self._ltp_events = kernels.LTPEvents(
+            np.zeros((n_sub, self.n)), np.zeros(n_sub), np.zeros((n_sub * self.n, 2), dtype=np.int32),
+            np.zeros(n_sub * self.n, dtype=np.int32), np.full(self.n, -1, dtype=np.int32),
+            np.zeros(self.n, dtype=np.int32),
+        )  # fmt: skip
         self.reward_sum = 0.0  # C(t)
         self.d_now = 1.0  # D(t) since the last rescaling
         self.steps = 0
@@ -149,8 +177,8 @@ class SpikingNetwork:
             noise,
             kernels.StaticSynapses(S["ptr"], S["col"], S["current"]),
             kernels.PlasticSynapses(
-                P["ptr"], P["col"], P["proj"], self.p_csr, self.c_row, self._in_ptr, self._in_pre, self.p_csc,
-                self.c_col, self.gain, self.w_lo, self.w_hi,
+                P["seg_ptr"], P["seg_start"], P["seg_proj"], P["col"], self.p_csr, self.c_row, self._in_ptr,
+                self._in_pre, self.p_csc, self.c_col, self.gain, self.w_lo, self.w_hi,
             ),
             kernels.RSTDP(
                 self.x_pre, self.y_post, math.exp(-self.h / pl.tau_plus), math.exp(-self.h / pl.tau_minus),
@@ -158,6 +186,7 @@ class SpikingNetwork:
                 math.exp(-self.h / pl.tau_e),
             ),
             kernels.SpikeRecord(self.counts, self._spike_idx, self._rec_t, self._rec_i, self._rec_n, rec_cap),
+            self._ltp_events,
         )  # fmt: skip
         if recording:  # sub-step within this step → sub-step within the window
             self._rec_t[n_before : self._rec_n] += (self.steps - self._rec_step0) * cfg.substeps
@@ -213,7 +242,7 @@ class SpikingNetwork:
     def synapses(self, plastic: bool) -> dict:
         """(pre, post, projection) arrays of the plastic or static synapses."""
         S = self._plastic if plastic else self._static
-        return {"pre": S["row_of"], "post": S["col"], "proj": S["proj"]}
+        return {"pre": S["row_of"], "post": S["col"].astype(np.int32), "proj": S["proj"]}
 
     @property
     def n_synapses(self) -> int:
