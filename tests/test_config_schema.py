@@ -71,7 +71,7 @@ def test_choices_follow_the_registries():
 
     with pytest.raises(ConfigError, match=r"config: 'Zeta' is not one of A \| B \| C"):
         validate(dataclasses.replace(RunConfig(), config="Zeta"))
-    assert config_names() == ["A", "B", "C", "Bff", "Bwp", "Btilt", "ppo"]
+    assert config_names() == ["A", "B", "C", "Bff", "Bwp", "Btilt", "Bcons", "ppo"]
     for key, value in (("body.name", "cat"), ("terrain.name", "ice")):
         with pytest.raises(ConfigError, match=rf"{key}: '{value}' is not one of "):
             resolve("B", **{key: value})

@@ -121,6 +121,15 @@ def test_the_phase_feedforward_freezes_alone_while_the_rest_of_the_cerebellum_le
     assert not Run(_cfg("B", 10, **CORE), None).brain.freeze("phase_feedforward")  # B has no feedforward
 
 
+def test_the_consolidating_preset_is_btilt_whose_feedforward_freezes_at_step_5000():
+    cons, tilt = resolve("Bcons", None), resolve("Btilt", None)
+    assert cons.freeze.phase_feedforward == 5000 and tilt.freeze.phase_feedforward is None
+    assert cons.brain == tilt.brain
+    run = Run(_cfg("Bcons", 10**6, **CORE, **{"freeze.phase_feedforward": 200}), None)
+    run.advance(201, _Null())
+    assert run.brain.frozen == {"phase_feedforward"} and run.events[0]["name"] == "phase_feedforward"
+
+
 def test_a_branch_without_changes_is_the_straight_run_byte_for_byte(tmp_path):
     straight, pre, br = tmp_path / "straight", tmp_path / "pre", tmp_path / "branch"
     for d in (straight, pre, br):

@@ -62,7 +62,13 @@ PRESETS["Btilt"] = {
     "brain.cerebellum.tilt_min_upright": 0.95,
     "brain.cerebellum.tilt_rate": 0.0005,
 }
-LEARNING_PRESETS = ("Bff", "Bwp", "Btilt")  # flocke's, not the paper's
+
+# The fourth (flocke's; docs/learning.md): Btilt whose phase feedforward consolidates at step 5,000 of
+# the creature's development (its table is read, no longer learnt); W_PF, the tilt drive, R-STDP and
+# the critic learn on. The variant whose plastic arm beats its frozen twin after the injury and
+# under the payload.
+PRESETS["Bcons"] = {**PRESETS["Btilt"], "freeze.phase_feedforward": 5000}
+LEARNING_PRESETS = ("Bff", "Bwp", "Btilt", "Bcons")  # flocke's, not the paper's
 
 # Baselines: controllers other than the brain, run by `flocke.learners.train` on the same
 # environment and measured by the same metrics (the PPO baseline, paper §4.3).

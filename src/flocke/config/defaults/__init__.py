@@ -92,7 +92,7 @@ class RunConfig:
     """One run: a body on a terrain driven by a brain configuration for a number of steps."""
 
     # the names are those of `flocke.config.presets` (`flocke.config.check` checks them)
-    config: str = setting("B", doc="preset (A | B | C | Bff | Bwp | Btilt) or baseline (ppo)")
+    config: str = setting("B", doc="preset (A | B | C | Bff | Bwp | Btilt | Bcons) or baseline (ppo)")
     steps: int = setting(10_000, ge=1, le=SEED_MAX, doc="simulation steps (5 ms each)")
     seed: int = setting(0, ge=0, le=SEED_MAX, doc="seeds every random draw of the run")
     body: BodyConfig = field(default_factory=BodyConfig)
