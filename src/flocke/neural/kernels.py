@@ -14,12 +14,12 @@ R-STDP (paper Eq. 2) without touching every synapse every step:
   part with the postsynaptic column (CSC) next to its own weight change Δw^LTP: a
   presynaptic spike walks its row, a postsynaptic spike walks its column, both in memory
   order. A column's walk changes no current within the control step, so it waits for the
-  step's end (with the traces of its sub-step kept) and the step's columns are walked once
-  each, in ascending order. Each row is cut into one segment per projection, so a walk reads
-  the projection's gain and bounds once. Δw^LTP is merged into w at every epoch (``renorm_every`` steps); between merges
-  spike propagation uses w without the LTP-driven change of the current epoch (at most
-  η·|R|·e per step, well under 1 % of a weight per epoch). The learning rule itself is
-  exact (tests compare with a dense reference).
+  step's end (with the traces of its sub-step kept) and the step's columns are walked in
+  ascending order. Each row is cut into one segment per projection, so a walk reads
+  the projection's gain and bounds once. Δw^LTP is merged into w at every epoch
+  (``renorm_every`` steps); between merges spike propagation uses w without the LTP-driven
+  change of the current epoch (at most η·|R|·e per step, well under 1 % of a weight per
+  epoch). The learning rule itself is exact (tests compare with a dense reference).
 * Eligibility decay as one scalar: e(t) = ẽ·D(t), D(t) = exp(−(t − t₀)/τe); an event at time
   t adds δ/D(t) to ẽ, so no synapse is touched between its events.
 * Reward without a dense pass: Δw = η·R(s)·e(s) at every control step s sums to
@@ -58,12 +58,12 @@ def _postsynaptic_column(start, stop, in_pre, p_csc, x_pre, pending, ltp):
 
 @numba.njit(cache=True)
 def _postsynaptic_columns(ltp_events, n_events, in_ptr, in_pre, p_csc, c_col, reward_sum, eta):
-    """The step's postsynaptic spikes on their plastic columns, each column walked once.
+    """The step's postsynaptic spikes on their plastic columns, the columns in ascending order.
 
     LTP changes no current within the step, so each spike's pairing (pending reward, then
-    +A+·x_i/D with the traces as they stood at its sub-step) is applied after the sub-steps,
-    column by column in ascending order; a neuron that spiked in several sub-steps has its
-    pairings applied per synapse in the order they happened: the same operations as at the spikes.
+    +A+·x_i/D with the traces as they stood at its sub-step) is applied after the sub-steps; a
+    neuron that spiked in several sub-steps has its column walked once per spike, in the order
+    they happened: the same operations as at the spikes.
     """
     x_at, ltp_at, ev_substep, ev_next, head, tail = ltp_events
     for e in range(n_events):  # group the events by neuron, in order
@@ -76,20 +76,12 @@ def _postsynaptic_columns(ltp_events, n_events, in_ptr, in_pre, p_csc, c_col, re
         tail[j] = e
     for j in range(head.shape[0]):
         e = head[j]
-        if e < 0:
-            continue
         head[j] = -1
-        start, stop = in_ptr[j], in_ptr[j + 1]
-        pending = eta * (reward_sum - c_col[j])  # η·(C(t) − c) at the column's first visit this step
-        c_col[j] = reward_sum
-        if ev_next[e] < 0:  # one spike this step (nearly always)
-            _postsynaptic_column(start, stop, in_pre, p_csc, x_at[ev_substep[e, 0]], pending, ltp_at[ev_substep[e, 0]])
-            continue
-        first = True
         while e >= 0:
             k = ev_substep[e, 0]
-            _postsynaptic_column(start, stop, in_pre, p_csc, x_at[k], pending if first else eta * 0.0, ltp_at[k])
-            first = False
+            pending = eta * (reward_sum - c_col[j])  # η·(C(t) − c): the reward since the column's last visit
+            c_col[j] = reward_sum
+            _postsynaptic_column(in_ptr[j], in_ptr[j + 1], in_pre, p_csc, x_at[k], pending, ltp_at[k])
             e = ev_next[e]
 
 
@@ -222,7 +214,7 @@ def network_step(integration, neurons, i_ext, noise, static, plastic_synapses, r
     seg_ptr, seg_start, seg_proj, p_col, p_csr, c_row, in_ptr, in_pre, p_csc, c_col, gain, w_lo, w_hi = plastic_synapses
     x_pre, y_post, decay_plus, decay_minus, plastic, a_plus, a_minus, eta, reward_sum, d_start, d_factor = rstdp
     counts, spike_idx, rec_t, rec_i, rec_n, rec_cap = record
-    x_at, ltp_at, ev_substep = ltp_events[0], ltp_events[1], ltp_events[2]
+    x_at, ltp_at, ev_substep = ltp_events.x_at, ltp_events.ltp_at, ltp_events.ev_substep
     n_events = 0
     n = v.shape[0]
     dcur = d_start
