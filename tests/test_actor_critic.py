@@ -72,9 +72,9 @@ def test_babbling_lasts_its_steps_with_reduced_amplitude_and_noise():
     b = MotorBabbling(cfg, cpg_amplitude=0.5, dt=0.005, rng=np.random.default_rng(0))
     noise = []
     for _ in range(300):
-        assert b.active() and b.amplitude_scale == 0.7
+        assert b.active() and b.amplitude_scale() == 0.7 and b.amplitude_scale(upright=0.0) == 0.7
         noise.append(b.step())
-    assert not b.active() and b.amplitude_scale == 1.0 and b.step() is None
+    assert not b.active() and b.amplitude_scale() == 1.0 and b.step() is None
     noise = np.array(noise[50:])
     assert noise.std() == pytest.approx(0.25 * 0.5, rel=0.25)
     assert np.corrcoef(noise[:-1, 0], noise[1:, 0])[0, 1] > 0.8  # smooth (correlated) perturbations
@@ -84,4 +84,26 @@ def test_babbling_lasts_its_steps_with_reduced_amplitude_and_noise():
 
 def test_babbling_switched_off():
     b = MotorBabbling(BabblingConfig(enabled=False), 0.5, 0.005, np.random.default_rng(0))
-    assert not b.active() and b.step() is None and b.amplitude_scale == 1.0
+    assert not b.active() and b.step() is None and b.amplitude_scale() == 1.0
+
+
+@pytest.mark.parametrize("full_amplitude", [True, False])
+def test_babbling_yields_to_balance_below_its_uprightness_with_the_same_random_stream(full_amplitude):
+    cfg = BabblingConfig(enabled=True, steps=100, yield_upright=0.8, yield_amplitude=full_amplitude)
+    b = MotorBabbling(cfg, 0.5, 0.005, np.random.default_rng(3))
+    twin = MotorBabbling(BabblingConfig(enabled=True, steps=100), 0.5, 0.005, np.random.default_rng(3))
+    uprights = np.where(np.arange(100) % 10 < 3, 0.5, 0.95)  # tipping on 3 ticks in 10
+    for up in uprights:
+        tipping = up < 0.8
+        assert b.yielding(up) == tipping and not twin.yielding(up)
+        assert b.amplitude_scale(up) == (1.0 if tipping and full_amplitude else 0.7)
+        noise, twin_noise = b.step(up), twin.step(up)
+        if tipping:
+            assert noise is None
+        else:  # the noise process ran on underneath: the same numbers as babbling that never yields
+            np.testing.assert_array_equal(noise, twin_noise)
+    assert b.yields == 30 and twin.yields == 0
+    assert b.step(0.0) is None and not b.yielding(0.0)  # over: neither babbles nor yields
+    restored = MotorBabbling(cfg, 0.5, 0.005, np.random.default_rng(3))
+    restored.load_state_dict(b.state_dict())
+    assert restored.yields == 30 and restored.step_count == b.step_count

@@ -61,3 +61,15 @@ def test_b_babbles_first_then_walks(b_run):
     assert 0 < run.behavior_steps["motor_babbling"] <= 3000
     assert run.brain.babbling.active()
     assert set(run.behavior_steps) - {"motor_babbling"}  # the planner did react to the world
+
+
+def test_babbling_that_yields_to_balance_goes_quiet_and_counts_its_ticks(b_run):
+    run = Run(resolve("B", None, steps=10**9, **{"brain.babbling.yield_upright": 1.0, "log.stats_every": 10**9}), None)
+    run.advance(200, _Null())
+    brain = run.brain
+    tipping = brain.vestibular.upright < 1.0  # below 1.0 babbling always yields: every tick once the body moves
+    assert brain.babbling.yields > 150 and brain.babbling.active()
+    assert (brain._noise is None) == tipping
+    assert run.summary(1.0, 200)["babbling_yield_ticks"] == brain.babbling.yields
+    default, _ = b_run
+    assert "babbling_yield_ticks" not in default.summary(1.0, default.step) and default.brain.babbling.yields == 0

@@ -295,12 +295,13 @@ class Brain:
             obs: this tick's observation.
             reward: R_ext of the transition that led here.
         """
+        upright = self.vestibular.upright
         if self.behavior_layer is not None:  # the behavior set the CPG's modulation for this tick
-            self.cpg.amplitude_scale *= self.babbling.amplitude_scale
+            self.cpg.amplitude_scale *= self.babbling.amplitude_scale(upright)
         else:
-            self.cpg.amplitude_scale = self.babbling.amplitude_scale
+            self.cpg.amplitude_scale = self.babbling.amplitude_scale(upright)
         self.m_cpg = self.cpg.step(self.dt)
-        noise = self.babbling.step()
+        noise = self.babbling.step(upright)
         broadcast, learn = None, True
         if state is not None:
             if noise is not None and state.exploration_scale != 1.0:

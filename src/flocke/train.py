@@ -203,6 +203,8 @@ class Run:
             }
         )
         out.update(self.learning_summary())
+        if cfg.brain.babbling.yield_upright > 0.0:
+            out["babbling_yield_ticks"] = brain.babbling.yields
         out.update(brain.cognition_summary())
         out.update(brain.network_summary())
         if brain.cerebellum is not None:

@@ -4,6 +4,12 @@ During the first ``steps`` steps the CPG runs at ``amplitude`` (70 %) of its ran
 motor command carries additive noise of ``noise`` (25 %) of the CPG amplitude: an
 Ornstein–Uhlenbeck process per joint with correlation time ``noise_tau`` and stationary
 standard deviation 1, so the perturbations are smooth enough to move the limbs.
+
+Ours, not the paper's: with ``yield_upright`` > 0 babbling yields to balance. While the
+trunk's uprightness is below it, the tick carries no babbling noise (and, with
+``yield_amplitude``, the CPG runs at full amplitude): exploration stops while the body is
+tipping over and resumes once it is upright again. The noise process runs on underneath, so
+the random stream is the same whether or not babbling yields.
 """
 
 from __future__ import annotations
@@ -34,31 +40,43 @@ class MotorBabbling:
         self._scale = cfg.noise * cpg_amplitude
         self.noise = np.zeros(n_joints)
         self.step_count = 0
+        self.yields = 0  # ticks on which babbling yielded to balance
 
     def active(self) -> bool:
         """True while babbling lasts."""
         return self.cfg.enabled and self.step_count < self.cfg.steps
 
-    @property
-    def amplitude_scale(self) -> float:
-        """Factor for the CPG amplitude this tick (1 when not babbling)."""
-        return self.cfg.amplitude if self.active() else 1.0
+    def yielding(self, upright: float) -> bool:
+        """True while babbling lasts and yields to balance at uprightness ``upright``."""
+        return self.active() and upright < self.cfg.yield_upright
 
-    def step(self) -> np.ndarray | None:
-        """Advances one tick; returns the additive noise while babbling, else None."""
+    def amplitude_scale(self, upright: float = 1.0) -> float:
+        """Factor for the CPG amplitude this tick (1 when not babbling, or yielding at full amplitude)."""
+        if not self.active() or (self.cfg.yield_amplitude and self.yielding(upright)):
+            return 1.0
+        return self.cfg.amplitude
+
+    def step(self, upright: float = 1.0) -> np.ndarray | None:
+        """Advances one tick at uprightness ``upright``; returns the additive noise while babbling
+        (None when not babbling or while yielding to balance)."""
         on = self.active()
+        yielding = self.yielding(upright)
         self.step_count += 1
         if not on:
             return None
         self.noise *= self._decay
         self.noise += self._kick * self.rng.standard_normal(self.noise.shape[0])
+        if yielding:
+            self.yields += 1
+            return None
         return self._scale * self.noise
 
     def state_dict(self) -> dict:
         """Noise state and step count (for checkpoints)."""
-        return {"noise": self.noise.copy(), "step_count": self.step_count}
+        return {"noise": self.noise.copy(), "step_count": self.step_count, "yields": self.yields}
 
     def load_state_dict(self, s: dict) -> None:
         """Restores `state_dict` output."""
         self.noise[:] = s["noise"]
         self.step_count = int(s["step_count"])
+        self.yields = int(s.get("yields", 0))

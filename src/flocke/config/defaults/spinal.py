@@ -90,3 +90,7 @@ class BabblingConfig:
     amplitude: float = setting(0.7, ge=0.0, le=1.0, doc="CPG amplitude scale while babbling (70 % of full range)")
     noise: float = setting(0.25, ge=0.0, doc="additive noise, as a fraction of the CPG amplitude")
     noise_tau: float = setting(0.05, gt=0.0, doc="s, correlation time of the (Ornstein–Uhlenbeck) noise")
+    yield_upright: float = setting(
+        0.0, ge=0.0, le=1.0, doc="below this uprightness babbling yields to balance (0 = never, the paper's babbling)"
+    )
+    yield_amplitude: bool = setting(True, doc="while yielding the CPG also runs at full amplitude (else: noise only)")
