@@ -419,3 +419,13 @@ def test_compare_filters_runs_by_their_settings(tmp_path, capsys):
         main(["compare", sweep, sweep, "--json"])
     assert exit_.value.code == 2
     assert "more than one run" in capsys.readouterr().err
+
+
+def test_compare_filters_read_numbers_as_numbers():
+    from flocke.experiments.paired import matches
+
+    s = {"settings": {"brain": {"babbling": {"yield_upright": 0.0, "steps": 7000}}}, "config": "B"}
+    assert matches(s, {"settings.brain.babbling.yield_upright": "0"})  # 0 is 0.0
+    assert matches(s, {"settings.brain.babbling.steps": "7000.0", "config": "B"})
+    assert not matches(s, {"settings.brain.babbling.yield_upright": "0.8"})
+    assert not matches(s, {"settings.brain.babbling.yield_upright": "zero"})

@@ -144,16 +144,22 @@ def load_summaries(directory: str | Path) -> list[dict]:
 
 
 def _is(x: Any, v: str) -> bool:
-    """Whether the value ``x`` reads as ``v`` (booleans as true/false in any case, None as null or None)."""
+    """Whether the value ``x`` reads as ``v`` (booleans as true/false in any case, None as null or None,
+    numbers as numbers: 0 matches 0.0)."""
     if isinstance(x, bool):
         return v.lower() == ("true" if x else "false")
     if x is None:
         return v in ("null", "None")
+    if isinstance(x, (int, float)):
+        try:
+            return float(x) == float(v)
+        except ValueError:
+            return False
     return str(x) == v
 
 
 def matches(summary: dict, where: dict[str, str]) -> bool:
-    """True if every ``key=value`` filter holds (values compared as text)."""
+    """True if every ``key=value`` filter holds (values compared as text, numbers as numbers)."""
     for k, v in where.items():
         x: Any = summary
         for part in k.split("."):
