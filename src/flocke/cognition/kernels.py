@@ -183,6 +183,29 @@ def hebbian_rows(pres, ptr, col, proj, w, w_lo, w_hi, active, gate, eta, theta):
 
 # ------------------------------------------------------------------ step 14: dream replay
 @numba.njit(cache=True)
+def _traced(trace):
+    """1 for each neuron whose trace is positive (it spiked earlier in the sequence), else 0."""
+    out = np.empty(trace.shape[0], dtype=np.uint8)
+    for j in range(trace.shape[0]):
+        out[j] = 1 if trace[j] > 0.0 else 0
+    return out
+
+
+@numba.njit(cache=True)
+def _traced_positions(start, stop, partner, traced, hit):
+    """The positions q in [start, stop) whose partner neuron is traced, into ``hit``; returns how many.
+
+    Branch-free: every position is written and the count advances only on a traced partner, so
+    the walk does not mispredict on the few percent of synapses that pair.
+    """
+    n = 0
+    for q in range(start, stop):
+        hit[n] = q
+        n += traced[partner[q]]
+    return n
+
+
+@numba.njit(cache=True)
 def dream_stdp(spikers, counts, x_pre, y_post, rows, ltd_k, ltp_k, pair):
     """One replayed tick of R-STDP (Eq. 2) with the sequence's reward applied at once, on the
     plastic synapses ``rows`` (`flocke.cognition.substrate.PlasticRows`).
@@ -198,22 +221,28 @@ def dream_stdp(spikers, counts, x_pre, y_post, rows, ltd_k, ltp_k, pair):
     """
     ptr, col, proj, w, in_ptr, in_pre, ltp, w_lo, w_hi = rows
     n_pair = spikers.shape[0] if pair else 0
-    for s in range(n_pair):
-        i = spikers[s]
-        c = counts[i]
-        for q in range(ptr[i], ptr[i + 1]):
-            yj = y_post[col[q]]
-            if yj > 0.0:
+    if n_pair > 0:
+        longest = 0
+        for s in range(n_pair):
+            i = spikers[s]
+            longest = max(longest, ptr[i + 1] - ptr[i], in_ptr[i + 1] - in_ptr[i])
+        hit = np.empty(longest, dtype=np.int64)
+        post_traced = _traced(y_post)
+        for s in range(n_pair):  # presynaptic spikes: LTD where the target has a trace
+            i = spikers[s]
+            c = counts[i]
+            for h in range(_traced_positions(ptr[i], ptr[i + 1], col, post_traced, hit)):
+                q = hit[h]
                 pr = proj[q]
-                v = w[q] - ltd_k * c * yj
+                v = w[q] - ltd_k * c * y_post[col[q]]
                 w[q] = min(w_hi[pr], max(w_lo[pr], v))
-    for s in range(n_pair):
-        j = spikers[s]
-        c = counts[j]
-        for m in range(in_ptr[j], in_ptr[j + 1]):
-            xi = x_pre[in_pre[m]]
-            if xi > 0.0:
-                ltp[m] += ltp_k * c * xi
+        pre_traced = _traced(x_pre)
+        for s in range(n_pair):  # postsynaptic spikes: LTP where the source has a trace
+            j = spikers[s]
+            c = counts[j]
+            for h in range(_traced_positions(in_ptr[j], in_ptr[j + 1], in_pre, pre_traced, hit)):
+                m = hit[h]
+                ltp[m] += ltp_k * c * x_pre[in_pre[m]]
     for s in range(spikers.shape[0]):
         i = spikers[s]
         x_pre[i] += counts[i]
