@@ -52,21 +52,20 @@ class MotorBabbling:
 
     def amplitude_scale(self, upright: float = 1.0) -> float:
         """Factor for the CPG amplitude this tick (1 when not babbling, or yielding at full amplitude)."""
-        if not self.active() or (self.cfg.yield_amplitude and self.yielding(upright)):
-            return 1.0
-        return self.cfg.amplitude
+        if self.active() and not (self.cfg.yield_amplitude and upright < self.cfg.yield_upright):
+            return self.cfg.amplitude
+        return 1.0
 
     def step(self, upright: float = 1.0) -> np.ndarray | None:
         """Advances one tick at uprightness ``upright``; returns the additive noise while babbling
         (None when not babbling or while yielding to balance)."""
         on = self.active()
-        yielding = self.yielding(upright)
         self.step_count += 1
         if not on:
             return None
         self.noise *= self._decay
         self.noise += self._kick * self.rng.standard_normal(self.noise.shape[0])
-        if yielding:
+        if upright < self.cfg.yield_upright:
             self.yields += 1
             return None
         return self._scale * self.noise
