@@ -6,10 +6,11 @@ import numpy as np
 import pytest
 
 from flocke.body.legs import QUADRUPED
-from flocke.config import ActorConfig, BabblingConfig, CriticConfig
+from flocke.config import ActorConfig, BabblingConfig, CPGConfig, CriticConfig
 from flocke.neural.actor_critic import Actor, Critic
 from flocke.neural.encoding import SensoryEncoder, proprio_channels
 from flocke.spinal.babbling import MotorBabbling
+from flocke.spinal.cpg import cpg_joint_amplitudes
 
 
 def test_actor_decodes_push_minus_pull_per_joint():
@@ -80,6 +81,20 @@ def test_babbling_lasts_its_steps_with_reduced_amplitude_and_noise():
     assert np.corrcoef(noise[:-1, 0], noise[1:, 0])[0, 1] > 0.8  # smooth (correlated) perturbations
     again = MotorBabbling(cfg, 0.5, 0.005, np.random.default_rng(0))
     np.testing.assert_array_equal(again.step(), MotorBabbling(cfg, 0.5, 0.005, np.random.default_rng(0)).step())
+
+
+def test_babbling_noise_relative_to_each_joints_cpg_amplitude_spares_the_hips_on_the_same_stream():
+    amplitudes = cpg_joint_amplitudes(CPGConfig(amplitude_thigh=0.5, amplitude_knee=0.7), 12)
+    cfg = BabblingConfig(enabled=True, steps=50, noise=0.25, noise_reference="joint")
+    b = MotorBabbling(cfg, 0.5, 0.005, np.random.default_rng(5), 12, joint_amplitude=amplitudes)
+    thigh_ref = MotorBabbling(BabblingConfig(enabled=True, steps=50, noise=0.25), 0.5, 0.005, np.random.default_rng(5))
+    for _ in range(50):
+        noise, reference = b.step(), thigh_ref.step()
+        np.testing.assert_array_equal(noise[0::3], 0.0)  # hip abduction: the CPG does not swing it
+        np.testing.assert_array_equal(noise[1::3], reference[1::3])  # thigh: the same as the default's
+        np.testing.assert_allclose(noise[2::3], reference[2::3] * 0.7 / 0.5)  # knee: its own amplitude
+    with pytest.raises(ValueError, match="12 joint amplitudes"):
+        MotorBabbling(cfg, 0.5, 0.005, np.random.default_rng(5), 12)
 
 
 def test_babbling_switched_off():

@@ -44,7 +44,7 @@ from flocke.neural import NeuralCore
 from flocke.neural.actor_learning import PerturbationResidual
 from flocke.neural.cerebellum import Cerebellum
 from flocke.spinal.babbling import MotorBabbling
-from flocke.spinal.cpg import CPG
+from flocke.spinal.cpg import CPG, cpg_joint_amplitudes
 from flocke.spinal.gate import CompetenceGate
 from flocke.spinal.reflexes import SpinalReflexes
 from flocke.spinal.vestibular import Vestibular
@@ -85,7 +85,12 @@ class Brain:
         self.reflexes = SpinalReflexes(cfg.reflexes, dt, morphology.torque_limit, morphology.legs)
         self.vestibular = Vestibular(cfg.vestibular, morphology.legs)
         self.babbling = MotorBabbling(
-            cfg.babbling, cfg.cpg.amplitude_thigh, dt, self.rngs["babbling"], morphology.n_joints
+            cfg.babbling,
+            cfg.cpg.amplitude_thigh,
+            dt,
+            self.rngs["babbling"],
+            morphology.n_joints,
+            joint_amplitude=cpg_joint_amplitudes(cfg.cpg, morphology.n_joints),
         )
         self.behavior_layer = (
             BehaviorLayer(cfg.behavior, self.cpg, dt, morphology.torque_limit, self.rngs["behavior"])

@@ -5,6 +5,10 @@ motor command carries additive noise of ``noise`` (25 %) of the CPG amplitude: a
 Ornstein–Uhlenbeck process per joint with correlation time ``noise_tau`` and stationary
 standard deviation 1, so the perturbations are smooth enough to move the limbs.
 
+The paper does not say of which amplitude. ``noise_reference = "thigh"`` (the default) takes
+the thigh's on every joint; ``"joint"`` (ours) takes each joint's own CPG amplitude, so the
+hip abduction, which the CPG does not swing, carries no noise and the knee a little more.
+
 Ours, not the paper's: with ``yield_upright`` > 0 babbling yields to balance. While the
 trunk's uprightness is below it, the tick carries no babbling noise (and, with
 ``yield_amplitude``, the CPG runs at full amplitude): exploration stops while the body is
@@ -25,7 +29,13 @@ class MotorBabbling:
     """Babbling schedule and its seeded noise."""
 
     def __init__(
-        self, cfg: BabblingConfig, cpg_amplitude: float, dt: float, rng: np.random.Generator, n_joints: int = 12
+        self,
+        cfg: BabblingConfig,
+        cpg_amplitude: float,
+        dt: float,
+        rng: np.random.Generator,
+        n_joints: int = 12,
+        joint_amplitude: np.ndarray | None = None,
     ):
         """Args:
         cfg: babbling settings.
@@ -33,11 +43,18 @@ class MotorBabbling:
         dt: control period (s).
         rng: generator of the noise (the run's seed).
         n_joints: the body's actuated joints.
+        joint_amplitude: each joint's full CPG amplitude, shape (n_joints,); the noise's scale
+            when ``cfg.noise_reference`` is ``"joint"`` (required then).
         """
         self.cfg, self.rng = cfg, rng
         self._decay = math.exp(-dt / cfg.noise_tau)
         self._kick = math.sqrt(1.0 - self._decay**2)
-        self._scale = cfg.noise * cpg_amplitude
+        if cfg.noise_reference == "joint":
+            if joint_amplitude is None or np.shape(joint_amplitude) != (n_joints,):
+                raise ValueError(f"noise_reference 'joint' needs {n_joints} joint amplitudes, got {joint_amplitude!r}")
+            self._scale = cfg.noise * np.asarray(joint_amplitude, dtype=float)
+        else:
+            self._scale = cfg.noise * cpg_amplitude
         self.noise = np.zeros(n_joints)
         self.step_count = 0
         self.yields = 0  # ticks on which babbling yielded to balance

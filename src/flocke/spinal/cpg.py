@@ -17,7 +17,7 @@ import math
 import numba
 import numpy as np
 
-from flocke.body.legs import QUADRUPED, LegLayout
+from flocke.body.legs import JOINT_ROLES, QUADRUPED, LegLayout
 from flocke.config import CPGConfig
 from flocke.spinal.gaits import GAITS
 
@@ -50,6 +50,13 @@ def _cpg_step(phase, offset, omega, coupling, dt, stance, thigh_amp, turn, knee_
         out[3 * i] = 0.0
         out[3 * i + 1] = thigh_amp * (1.0 - 0.5 * turn * side[i]) * math.cos(g) - 0.15 * posture
         out[3 * i + 2] = -knee_amp * max(0.0, math.sin(g)) + 0.3 * posture
+
+
+def cpg_joint_amplitudes(cfg: CPGConfig, n_joints: int) -> np.ndarray:
+    """Each joint's full rhythmic CPG amplitude (normalised units): hip abduction 0 (the CPG
+    does not swing it), thigh ``amplitude_thigh``, knee ``amplitude_knee``; legs in body order."""
+    per_role = {"hip": 0.0, "thigh": cfg.amplitude_thigh, "calf": cfg.amplitude_knee}
+    return np.tile([per_role[r] for r in JOINT_ROLES], n_joints // len(JOINT_ROLES))
 
 
 class CPG:

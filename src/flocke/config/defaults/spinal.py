@@ -90,6 +90,11 @@ class BabblingConfig:
     amplitude: float = setting(0.7, ge=0.0, le=1.0, doc="CPG amplitude scale while babbling (70 % of full range)")
     noise: float = setting(0.25, ge=0.0, doc="additive noise, as a fraction of the CPG amplitude")
     noise_tau: float = setting(0.05, gt=0.0, doc="s, correlation time of the (Ornstein–Uhlenbeck) noise")
+    noise_reference: str = setting(
+        "thigh",
+        choices=("thigh", "joint"),
+        doc="noise is a fraction of the thigh's CPG amplitude on every joint, or of each joint's own (hip 0)",
+    )
     yield_upright: float = setting(
         0.0, ge=0.0, le=1.0, doc="below this uprightness babbling yields to balance (0 = never, the paper's babbling)"
     )
