@@ -89,3 +89,12 @@ KD = 2.5
 ACTION_SCALE = (0.5, 1.0, 1.0)
 # Morphology maximum forward speed used to normalise v_forward in R_ext (paper §3.9.5)
 V_MAX = 1.0
+
+# Run-configuration defaults of this body (dotted keys, applied before the preset); everything
+# not named here is the paper's default in flocke.config.
+CONFIG_DEFAULTS = {
+    # The Go2 babbles with 0.1 of the thigh's CPG amplitude as noise instead of the paper's 0.25:
+    # with 0.25 its B fell sideways on hilly ground while babbling, where A, which does not babble,
+    # did not (docs/design-decisions.md)
+    "brain.babbling.noise": 0.1,
+}

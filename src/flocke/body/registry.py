@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
-from flocke.body import bommel_constants, hexapod_constants
+from flocke.body import bommel_constants, go2_constants, hexapod_constants
 from flocke.body.bommel import bommel_morphology
 from flocke.body.go2 import go2_morphology
 from flocke.body.hexapod import hexapod_morphology
@@ -17,9 +17,9 @@ BODIES: dict[str, Callable[[int | None], Morphology]] = {
 }
 
 # Run-configuration defaults per body (dotted keys), applied before the A/B/C preset;
-# the defaults in flocke.config are the Go2's.
+# the defaults in flocke.config are the paper's.
 CONFIG_DEFAULTS: dict[str, dict] = {
-    "go2": {},
+    "go2": go2_constants.CONFIG_DEFAULTS,
     "bommel": bommel_constants.CONFIG_DEFAULTS,
     "hexapod": hexapod_constants.CONFIG_DEFAULTS,
 }
