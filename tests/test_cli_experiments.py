@@ -31,6 +31,10 @@ BAD = {
     "no workers": (["--workers", "0"], "--workers"),
     "unknown backend": (["--backend", "slurm"], "slurm"),
     "controls without a learner": (["--configs", "A,ppo", "--controls"], "--controls"),
+    "unknown --set key": (["--set", "brain.babbling.bogus=1"], "brain.babbling.bogus"),
+    "--set of a grid key": (["--set", "seed=3"], "grid"),
+    "--set without a value": (["--set", "brain.babbling.noise"], "KEY=VALUE"),
+    "--set out of range": (["--set", "brain.babbling.noise=-1"], "noise"),
 }
 
 
@@ -98,3 +102,20 @@ def test_ablate_controls_pairs_blind_and_frozen_with_their_condition(tmp_path, c
     )
     md = write_report(out, tmp_path / "report").read_text()
     assert "## Controls" in md and "B1 / blind vs B1 | scents_found" in md and "B1 / frozen vs B1 | distance_m" in md
+
+
+def test_ablate_set_overrides_every_run_over_the_sweep_file_and_is_in_the_rerun_command(tmp_path, capsys):
+    import json
+    import sqlite3
+
+    f = tmp_path / "s.toml"
+    f.write_text('[overrides]\n"brain.babbling.noise" = 0.2\n"brain.babbling.steps" = 50\n')
+    out = tmp_path / "sweep"
+    argv = ["ablate", "--sweep-file", str(f), "--configs", "B", "--seed-list", "7", "--terrains", "flat"]
+    assert main([*argv, "--steps", "100", "--set", "brain.babbling.noise=0.05", "--out", str(out)]) == 0
+    with sqlite3.connect(out / "results.sqlite") as db:
+        (cfg,) = db.execute("select config_json from runs").fetchone()
+        (command,) = db.execute("select command from sessions").fetchone()
+    babbling = json.loads(cfg)["brain"]["babbling"]
+    assert babbling["noise"] == 0.05 and babbling["steps"] == 50  # --set wins; the file's others stay
+    assert "--set brain.babbling.noise=0.05" in command

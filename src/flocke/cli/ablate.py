@@ -10,7 +10,7 @@ from pathlib import Path
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TaskID, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
-from flocke.cli._common import console
+from flocke.cli._common import add_set_flag, console, parse_sets
 from flocke.config import LEARNING_PRESETS
 
 
@@ -36,6 +36,7 @@ def add_parser(sub, name: str) -> None:
     p.add_argument("--backend", choices=("local", "ray"), default="local", help="local process pool or Ray")
     p.add_argument("--address", help="Ray cluster address (auto, host:port, ray://…); needs --backend ray")
     p.add_argument("--report", type=Path, help="also write the report (report.md, tables, plots) into this directory")
+    add_set_flag(p, "brain.babbling.noise=0.25 (every run; after a sweep file's [overrides])")
     p.add_argument(
         "--controls",
         action="store_true",
@@ -92,6 +93,9 @@ def build_sweep(args: argparse.Namespace):
             raise UsageError(f"--seed-list: expected comma-separated integers, got {args.seed_list!r}") from None
     if args.steps is not None:
         changes["steps"] = args.steps
+    sets = parse_sets(getattr(args, "set", []) or [])
+    if sets:
+        changes["overrides"] = sw.merged_overrides(base.overrides, sets)
     missing = sw.default_configs()[1] if "configs" not in changes and "configs" not in file_data else []
     sweep = dataclasses.replace(base, **changes)
     if getattr(args, "controls", False):
@@ -149,6 +153,8 @@ def command_line(args: argparse.Namespace, sweep, out: Path) -> str:
     parts += ["--body", ",".join(sweep.bodies), "--configs", ",".join(sweep.configs)]
     parts += ["--terrains", ",".join(sweep.terrains), "--seed-list", ",".join(map(str, sweep.seeds))]
     parts += ["--steps", str(sweep.steps), "--out", str(out), "--backend", args.backend]
+    for item in getattr(args, "set", []) or []:
+        parts += ["--set", item]
     if getattr(args, "controls", False):
         parts.append("--controls")
     if args.workers:

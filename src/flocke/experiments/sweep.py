@@ -65,6 +65,15 @@ def _frozen(changes: dict[str, Any]) -> tuple[tuple[str, Any], ...]:
     return tuple(sorted(flat.items()))
 
 
+def merged_overrides(overrides: tuple[tuple[str, Any], ...], changes: dict[str, Any]) -> tuple[tuple[str, Any], ...]:
+    """A sweep's overrides with ``changes`` (dotted keys) laid over them: a key in both takes the change.
+
+    Raises:
+        ConfigError: a change names a key the grid sets (bodies, configs, terrains, seeds, steps).
+    """
+    return _frozen({**dict(overrides), **flatten(changes)})
+
+
 def config_key(cfg: RunConfig) -> str:
     """The run's identity: SHA-256 of its resolved configuration as canonical JSON."""
     blob = json.dumps(to_dict(cfg), sort_keys=True, separators=(",", ":"))
