@@ -93,7 +93,7 @@ def build_sweep(args: argparse.Namespace):
             raise UsageError(f"--seed-list: expected comma-separated integers, got {args.seed_list!r}") from None
     if args.steps is not None:
         changes["steps"] = args.steps
-    sets = parse_sets(getattr(args, "set", []) or [])
+    sets = parse_sets(args.set)
     if sets:
         changes["overrides"] = sw.merged_overrides(base.overrides, sets)
     missing = sw.default_configs()[1] if "configs" not in changes and "configs" not in file_data else []
@@ -153,7 +153,7 @@ def command_line(args: argparse.Namespace, sweep, out: Path) -> str:
     parts += ["--body", ",".join(sweep.bodies), "--configs", ",".join(sweep.configs)]
     parts += ["--terrains", ",".join(sweep.terrains), "--seed-list", ",".join(map(str, sweep.seeds))]
     parts += ["--steps", str(sweep.steps), "--out", str(out), "--backend", args.backend]
-    for item in getattr(args, "set", []) or []:
+    for item in args.set:
         parts += ["--set", item]
     if getattr(args, "controls", False):
         parts.append("--controls")
