@@ -97,6 +97,23 @@ def test_babbling_noise_relative_to_each_joints_cpg_amplitude_spares_the_hips_on
         MotorBabbling(cfg, 0.5, 0.005, np.random.default_rng(5), 12)
 
 
+def test_sagittal_babbling_noise_differs_from_the_default_on_the_hips_alone():
+    amplitudes = cpg_joint_amplitudes(CPGConfig(amplitude_thigh=0.5, amplitude_knee=0.7), 18)
+    cfg = BabblingConfig(enabled=True, steps=50, noise=0.25, noise_reference="sagittal")
+    b = MotorBabbling(cfg, 0.5, 0.005, np.random.default_rng(9), 18, joint_amplitude=amplitudes)
+    thigh_ref = MotorBabbling(
+        BabblingConfig(enabled=True, steps=50, noise=0.25), 0.5, 0.005, np.random.default_rng(9), 18
+    )
+    for _ in range(50):
+        noise, reference = b.step(), thigh_ref.step()
+        np.testing.assert_array_equal(noise[0::3], 0.0)
+        np.testing.assert_array_equal(noise[1::3], reference[1::3])
+        np.testing.assert_array_equal(noise[2::3], reference[2::3])  # the knee keeps the thigh's scale
+        assert np.all(reference[0::3] != 0.0)
+    with pytest.raises(ValueError, match="'sagittal' needs 18 joint amplitudes"):
+        MotorBabbling(cfg, 0.5, 0.005, np.random.default_rng(9), 18)
+
+
 def test_babbling_switched_off():
     b = MotorBabbling(BabblingConfig(enabled=False), 0.5, 0.005, np.random.default_rng(0))
     assert not b.active() and b.step() is None and b.amplitude_scale() == 1.0

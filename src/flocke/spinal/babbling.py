@@ -7,7 +7,9 @@ standard deviation 1, so the perturbations are smooth enough to move the limbs.
 
 The paper does not say of which amplitude. ``noise_reference = "thigh"`` (the default) takes
 the thigh's on every joint; ``"joint"`` (ours) takes each joint's own CPG amplitude, so the
-hip abduction, which the CPG does not swing, carries no noise and the knee a little more.
+hip abduction, which the CPG does not swing, carries no noise and the knee a little more;
+``"sagittal"`` (ours) takes the thigh's on the joints the CPG swings (thigh and knee) and none on
+the hip abduction, so it differs from the default on the hips alone.
 
 Ours, not the paper's: with ``yield_upright`` > 0 babbling yields to balance. While the
 trunk's uprightness is below it, the tick carries no babbling noise (and, with
@@ -44,15 +46,21 @@ class MotorBabbling:
         rng: generator of the noise (the run's seed).
         n_joints: the body's actuated joints.
         joint_amplitude: each joint's full CPG amplitude, shape (n_joints,); the noise's scale
-            when ``cfg.noise_reference`` is ``"joint"`` (required then).
+            when ``cfg.noise_reference`` is ``"joint"``, its mask of swung joints when it is
+            ``"sagittal"`` (required then).
         """
         self.cfg, self.rng = cfg, rng
         self._decay = math.exp(-dt / cfg.noise_tau)
         self._kick = math.sqrt(1.0 - self._decay**2)
-        if cfg.noise_reference == "joint":
+        if cfg.noise_reference in ("joint", "sagittal"):
             if joint_amplitude is None or np.shape(joint_amplitude) != (n_joints,):
-                raise ValueError(f"noise_reference 'joint' needs {n_joints} joint amplitudes, got {joint_amplitude!r}")
-            self._scale = cfg.noise * np.asarray(joint_amplitude, dtype=float)
+                ref = cfg.noise_reference
+                raise ValueError(f"noise_reference {ref!r} needs {n_joints} joint amplitudes, got {joint_amplitude!r}")
+            amplitude = np.asarray(joint_amplitude, dtype=float)
+            if cfg.noise_reference == "joint":
+                self._scale = cfg.noise * amplitude
+            else:
+                self._scale = cfg.noise * cpg_amplitude * (amplitude > 0.0)
         else:
             self._scale = cfg.noise * cpg_amplitude
         self.noise = np.zeros(n_joints)

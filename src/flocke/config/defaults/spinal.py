@@ -92,8 +92,9 @@ class BabblingConfig:
     noise_tau: float = setting(0.05, gt=0.0, doc="s, correlation time of the (Ornstein–Uhlenbeck) noise")
     noise_reference: str = setting(
         "thigh",
-        choices=("thigh", "joint"),
-        doc="noise is a fraction of the thigh's CPG amplitude on every joint, or of each joint's own (hip 0)",
+        choices=("thigh", "joint", "sagittal"),
+        doc="noise is a fraction of the thigh's CPG amplitude on every joint, of each joint's own (hip 0),"
+        " or of the thigh's on thigh and knee only (hip 0)",
     )
     yield_upright: float = setting(
         0.0, ge=0.0, le=1.0, doc="below this uprightness babbling yields to balance (0 = never, the paper's babbling)"
