@@ -93,8 +93,9 @@ V_MAX = 1.0
 # Run-configuration defaults of this body (dotted keys, applied before the preset); everything
 # not named here is the paper's default in flocke.config.
 CONFIG_DEFAULTS = {
-    # The Go2 babbles with 0.1 of the thigh's CPG amplitude as noise instead of the paper's 0.25:
-    # with 0.25 its B fell sideways on hilly ground while babbling, where A, which does not babble,
-    # did not (docs/design-decisions.md)
+    # The Go2 babbles with 0.1 of the thigh's CPG amplitude as noise instead of the paper's 0.25,
+    # on the thigh and knee only: with noise on every joint its B fell sideways on hilly ground
+    # while babbling, where A, which does not babble, did not (docs/design-decisions.md)
     "brain.babbling.noise": 0.1,
+    "brain.babbling.noise_reference": "sagittal",
 }
