@@ -22,6 +22,17 @@ def _flocke(*args, cwd=None):
     )
 
 
+def test_run_help_names_every_registered_body_and_preset(capsys):
+    from flocke.body.registry import body_names
+    from flocke.config import PRESETS
+
+    with pytest.raises(SystemExit):
+        main(["run", "--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    for name in [*body_names(), *PRESETS, "ppo"]:
+        assert name in text, name
+
+
 BAD = {
     "unknown body": ["--body", "no-such-body"],
     "unknown config": ["--config", "Z"],

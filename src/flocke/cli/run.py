@@ -19,7 +19,7 @@ from flocke.cli._common import (
     resumable_step,
     step_progress,
 )
-from flocke.config import ConfigError
+from flocke.config import LEARNING_PRESETS, ConfigError
 from flocke.configure import resolve
 from flocke.rundir import CHECKPOINT_FILE
 
@@ -44,11 +44,11 @@ def add_parser(sub, name: str) -> None:
 
 def add_config_flags(p) -> None:
     """The flags that choose a run's configuration (shared by ``flocke run`` and ``flocke config show``)."""
-    p.add_argument("--body", help="go2 | bommel (default go2)")
+    p.add_argument("--body", help="go2 | bommel | hexapod (default go2)")
     p.add_argument(
         "--config",
-        help="A | B | C (paper §4.2), Bff, Bwp or Btilt (flocke's learning presets, docs/learning.md) "
-        "or ppo (the PPO baseline, §4.3); default B",
+        help=f"A | B | C (paper §4.2), {', '.join(LEARNING_PRESETS)} (flocke's learning presets, "
+        "docs/learning.md) or ppo (the PPO baseline, §4.3); default B",
     )
     p.add_argument("--terrain", help="flat | hilly")
     p.add_argument("--difficulty", type=float, help="terrain difficulty (default: flat 0.0, hilly 0.3)")
