@@ -109,7 +109,9 @@ def test_run_writes_the_contract_and_walks_forward(tmp_path):
     ):
         assert key in s, key
     assert s["steps"] == 3000 and s["falls"] == 0
-    assert s["distance_m"] > 1.0  # forward progress from step one
+    # forward progress from step one: ~1 m in these 15 s of babbling; with the CPG's
+    # amplitudes at 0 the same run moves 0.03 m
+    assert s["distance_m"] > 0.5
     log = flog.read(out / "log.flog")
     assert len(log.of_type(flog.PHYSICS)) == 300 and len(log.of_type(flog.TRAINING)) == 3
     assert log.meta["creature"] == "go2" and log.meta["steps"] == 3000
