@@ -32,6 +32,7 @@ import numpy as np
 
 from flocke.attribution import Attribution
 from flocke.behavior import BehaviorLayer
+from flocke.behavior.course import CourseKeeping
 from flocke.behavior.steering import SNN_INPUT
 from flocke.body.legs import GAIT_ROLES
 from flocke.body.morphology import JOINT_ROLES, Morphology
@@ -64,13 +65,22 @@ BLIND_PERCEPTS = {  # what the blind control's brain receives instead of the sen
 class Brain:
     """Spinal layer, behavior layer, neural core and cerebellum, as the configuration switches them."""
 
-    def __init__(self, cfg: BrainConfig, morphology: Morphology, dt: float, seed: int, senses_world: bool = False):
+    def __init__(
+        self,
+        cfg: BrainConfig,
+        morphology: Morphology,
+        dt: float,
+        seed: int,
+        senses_world: bool = False,
+        has_goal: bool = False,
+    ):
         """Args:
         cfg: resolved brain configuration (presets already applied).
         morphology: the body (standing pose, action scale, torque limits).
         dt: control period (s).
         seed: the run's seed; every random stream of the brain derives from it.
         senses_world: the environment has the sensory world (smell and sound reach the SNN).
+        has_goal: the environment has a goal beacon (`flocke.body.goal`); course keeping steers toward it.
         """
         self.cfg = cfg
         self.dt = dt
@@ -97,6 +107,7 @@ class Brain:
             if cfg.behavior.enabled
             else None
         )
+        self.course = CourseKeeping(cfg.course, morphology.legs) if has_goal and cfg.course.enabled else None
         self.steer_before_cerebellum = cfg.behavior.steering.mode == SNN_INPUT
         # the SNN's extra senses: the sensory world's block and, in snn_input mode, the steering signal
         self._senses_world = senses_world
@@ -245,6 +256,8 @@ class Brain:
             m += bl.posture_dm
         if steer and self.steer_before_cerebellum:  # snn_input (§6.2/§7): the forward model sees it
             m += bl.steering_dm
+        if self.course is not None:  # toward the goal, before the cerebellar pathway
+            m += self.course.step(info["goal_bearing"], bl.executor.locomotion if bl is not None else 1.0)
         self.m_pre = m
         if cb is not None:
             m = m + cb.correct(m, self.vestibular.gate(), self.cpg.phase)  # Δm_CB

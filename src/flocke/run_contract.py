@@ -48,6 +48,7 @@ def make_env(cfg: RunConfig) -> LeggedEnv:
         init_noise=e.init_noise,
         sensory=e.sensory,
         payload_offset=(p.offset_x, p.offset_y, p.offset_z) if p.onset is not None else None,
+        goal=e.goal,
     )
 
 

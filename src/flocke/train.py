@@ -20,7 +20,7 @@ from flocke.body.perturb import Perturbations
 from flocke.brain import Brain
 from flocke.config import BASELINES, FREEZABLE, RunConfig
 from flocke.learning_curve import LearningCurve, credit_evaluation
-from flocke.metrics import RunMetrics
+from flocke.metrics import CourseTrack, RunMetrics, course_summary
 from flocke.run_contract import (
     CHECKPOINT_FILE,
     CONFIG_FILE,
@@ -51,7 +51,12 @@ class Run:
         self.cfg, self.out = cfg, out
         self.env = make_env(cfg)
         self.brain = Brain(
-            cfg.brain, self.env.morphology, self.env.dt, cfg.seed, senses_world=self.env.sensory is not None
+            cfg.brain,
+            self.env.morphology,
+            self.env.dt,
+            cfg.seed,
+            senses_world=self.env.sensory is not None,
+            has_goal=self.env.goal is not None,
         )
         self.metrics = RunMetrics()
         self.behavior_steps: Counter[str] = Counter()
@@ -63,6 +68,8 @@ class Run:
         self._competence_tail: deque[float] = deque(maxlen=cfg.log.stats_every)
         self.perturbations = Perturbations(cfg.perturb)
         self.curve = LearningCurve(cfg.log.stats_every)
+        self.track = CourseTrack(cfg.log.stats_every, self.env.dt)
+        self.track.start(self.info)
         self._freeze_at = {e: cfg.freeze.step_of(e) for e in FREEZABLE if cfg.freeze.step_of(e) is not None}
         self.events: list[dict] = []  # perturbations and freezes, as written to the log
         self._due = set(self.perturbations.onsets.values()) | set(self._freeze_at.values())
@@ -84,6 +91,7 @@ class Run:
             "competence_tail": list(self._competence_tail),
             "window_start": self._window_start,
             "curve": self.curve.state_dict(),
+            "track": self.track.state_dict(),
             "events": list(self.events),
         }
 
@@ -100,6 +108,7 @@ class Run:
         self._competence_tail.extend(s["competence_tail"])
         self._window_start = int(s["window_start"])
         self.curve.load_state_dict(s["curve"])
+        self.track.load_state_dict(s["track"])
         self.events = list(s["events"])
         self._pending = []
         past = {(e["kind"], e["name"]) for e in self.events}
@@ -154,6 +163,7 @@ class Run:
             metrics.update(info)
             self.window.add(reward, info["v_forward"])
             self.curve.add(info["v_forward"])
+            self.track.update(info)
             behavior = brain.behavior
             metrics.observe_behavior(behavior)
             self.behavior_steps[behavior] += 1
@@ -177,11 +187,18 @@ class Run:
     def learning_summary(self) -> dict:
         """Learning curve, recovery after the first perturbation, the actor's relay share, events."""
         a = self.cfg.attribution
+        onset = self.perturbations.first_onset
         out = {
-            "learning_curve": {"window": self.cfg.log.stats_every, "v_forward": self.curve.curve()},
-            "perturbation_onset": self.perturbations.first_onset,
-            **self.curve.recovery(self.step, self.perturbations.first_onset, a.recovery_before, a.recovery_after),
+            "learning_curve": {
+                "window": self.cfg.log.stats_every,
+                "dt": self.env.dt,
+                "v_forward": self.curve.curve(),
+                **self.track.curve(),
+            },
+            "perturbation_onset": onset,
+            **self.curve.recovery(self.step, onset, a.recovery_before, a.recovery_after),
             **self.curve.noise(self.step, a.recovery_after),
+            **course_summary(self.track, self.step, onset, a.recovery_before, a.recovery_after),
             "events": list(self.events),
         }
         if self.brain.has_actor:

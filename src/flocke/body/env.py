@@ -14,12 +14,13 @@ import mujoco
 import numba
 import numpy as np
 
+from flocke.body.goal import Beacon, GoalObservation, velocity_made_good
 from flocke.body.observation import ObservationLayout
 from flocke.body.registry import make_morphology
 from flocke.body.sensory import SensoryObservation, SensoryWorld
 from flocke.body.terrain import Terrain, height_at, make_terrain, relief, set_relief
 from flocke.body.world import SPAWN_CLEARANCE, World, compose
-from flocke.config import SensoryConfig
+from flocke.config import GoalConfig, SensoryConfig
 
 SENSORY_SPAWN_KEY = 7  # spawn key of the sensory world's seed sequence (kept apart from the joint noise)
 UPRIGHT_FALLEN = 0.3  # uprightness below which the body is fallen (paper §3.5, §4.4)
@@ -96,11 +97,13 @@ class LeggedEnv(gym.Env):
     the motor limits, where the gain scale s moves from ``pd_scale_standing`` (upright) to
     ``pd_scale_fallen`` (fallen) with the uprightness (paper §3.9.4).
 
-    Reward: R_ext = 0.8·v_forward/v_max + 0.2·upright (paper §3.9.5).
+    Reward: R_ext = 0.8·v_forward/v_max + 0.2·upright (paper §3.9.5); with a goal whose reward is
+    ``progress``, the velocity made good toward it takes v_forward's place (docs/course.md).
 
     ``info`` carries what the metrics and the spinal layer read besides the observation:
     position, heading, uprightness, fall state, foot contacts, applied torques, resets; with
-    the sensory world also its percepts (see `SensoryWorld.add_info`).
+    the sensory world also its percepts (see `SensoryWorld.add_info`); with a goal its bearing,
+    distance and position (`Beacon.add_info`) and ``v_goal``, the velocity made good toward it.
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 50}  # noqa: RUF012 (Gymnasium API)
@@ -118,6 +121,7 @@ class LeggedEnv(gym.Env):
         init_noise: float = 0.02,
         sensory: SensoryConfig | bool | None = None,
         payload_offset: tuple[float, float, float] | None = None,
+        goal: GoalConfig | None = None,
         render_mode: str | None = None,
         width: int = 640,
         height: int = 480,
@@ -137,6 +141,7 @@ class LeggedEnv(gym.Env):
                 defaults switched on, or None/False for none (the default, and PPO's).
             payload_offset: weld a massless payload body to the trunk there (trunk frame, m), for
                 a payload perturbation (`flocke.body.perturb`); None = no payload body.
+            goal: the goal beacon (`flocke.body.goal`), or None/disabled for none (the default).
             render_mode: None or ``rgb_array``.
             width, height: size of rendered frames.
         """
@@ -167,6 +172,11 @@ class LeggedEnv(gym.Env):
         nj = m.n_joints
         self.layout = ObservationLayout(nj)
         n_obs = self.layout.size + (SensoryObservation.size if self.sensory is not None else 0)
+        self.goal = Beacon(goal) if goal is not None and goal.enabled else None
+        self._goal_at = n_obs  # the goal block follows the sensory block
+        self._progress_reward = self.goal is not None and goal.reward == "progress"
+        if self.goal is not None:
+            n_obs += GoalObservation.size
         self.observation_space = gym.spaces.Box(-np.inf, np.inf, (n_obs,), np.float32)
         self.action_space = gym.spaces.Box(-1.0, 1.0, (nj,), np.float32)
         self.render_mode, self._width, self._height = render_mode, width, height
@@ -203,6 +213,8 @@ class LeggedEnv(gym.Env):
                 else np.random.SeedSequence(int(self.np_random.integers(2**63)))
             )
             self.sensory.reset(ss, 0.0, 0.0, 0.0)
+        if self.goal is not None:
+            self.goal.reset(0.0, 0.0, 0.0)
         self._fallen_steps, self.resets, self.steps = 0, 0, 0
         self._target[:] = d.qpos[self._qj]
         self._tau[:] = 0.0
@@ -274,6 +286,8 @@ class LeggedEnv(gym.Env):
         yaw = heading(d.qpos[3:7])
         if self.sensory is not None:  # the auto-reset below keeps position and heading: the world stays valid
             self.sensory.step(float(d.qpos[0]), float(d.qpos[1]), yaw)
+        if self.goal is not None:
+            self.goal.sense(float(d.qpos[0]), float(d.qpos[1]), yaw)
         obs = self._observe()
         up = self._upright
         collapsed = self._obs[self.layout.height] < COLLAPSED_HEIGHT * self.morphology.standing_height
@@ -285,8 +299,15 @@ class LeggedEnv(gym.Env):
             yaw = heading(self.data.qpos[3:7])
             obs, was_reset, fallen = self._observe(), True, False
         v_fwd = self._forward_velocity()
-        reward = 0.8 * max(-1.0, min(1.0, v_fwd / self.morphology.v_max)) + 0.2 * self._upright
-        return obs, reward, False, False, self._info(fallen, was_reset, v_fwd, yaw)
+        v_goal = None
+        if self.goal is not None:
+            g = self.goal
+            v_goal = velocity_made_good(
+                float(d.qvel[0]), float(d.qvel[1]), float(d.qpos[0]), float(d.qpos[1]), g.x, g.y
+            )
+        v = v_goal if self._progress_reward else v_fwd
+        reward = 0.8 * max(-1.0, min(1.0, v / self.morphology.v_max)) + 0.2 * self._upright
+        return obs, reward, False, False, self._info(fallen, was_reset, v_fwd, yaw, v_goal)
 
     def _auto_reset(self) -> None:
         d = self.data
@@ -316,10 +337,14 @@ class LeggedEnv(gym.Env):
         _observe(d.qpos, d.qvel, d.xmat[self.world.trunk_id], self._qj, self._vj, ground, o)
         if self.sensory is not None:
             self.sensory.write_observation(o, self.layout.size)
+        if self.goal is not None:
+            self.goal.write_observation(o, self._goal_at)
         self._upright = uprightness(o[self.layout.orientation])
         return o.astype(np.float32)
 
-    def _info(self, fallen: bool, was_reset: bool, v_fwd: float = 0.0, yaw: float | None = None) -> dict:
+    def _info(
+        self, fallen: bool, was_reset: bool, v_fwd: float = 0.0, yaw: float | None = None, v_goal: float | None = None
+    ) -> dict:
         d = self.data
         info = {
             "x": float(d.qpos[0]),
@@ -336,6 +361,9 @@ class LeggedEnv(gym.Env):
         }
         if self.sensory is not None:
             self.sensory.add_info(info)
+        if self.goal is not None:
+            self.goal.add_info(info)
+            info["v_goal"] = 0.0 if v_goal is None else float(v_goal)
         return info
 
     # ----------------------------------------------------------------- state
@@ -349,7 +377,7 @@ class LeggedEnv(gym.Env):
         spec = mujoco.mjtState.mjSTATE_INTEGRATION
         state = np.empty(mujoco.mj_stateSize(self.model, spec))
         mujoco.mj_getState(self.model, self.data, state, spec)
-        return {
+        out = {
             "mj_state": state,
             "fallen_steps": self._fallen_steps,
             "resets": self.resets,
@@ -361,6 +389,9 @@ class LeggedEnv(gym.Env):
             "np_random": self.np_random.bit_generator.state,
             "sensory": self.sensory.state_dict() if self.sensory is not None else None,
         }
+        if self.goal is not None:
+            out["goal"] = self.goal.state_dict()
+        return out
 
     def set_state(self, state: dict) -> None:
         """Restores a state from `get_state` (same body, terrain name and difficulty)."""
@@ -378,6 +409,10 @@ class LeggedEnv(gym.Env):
             q = self.data.qpos
             self.sensory.load_state_dict(state["sensory"], float(q[0]), float(q[1]), heading(q[3:7]))
             self.sensory.write_observation(self._obs, self.layout.size)
+        if self.goal is not None:
+            q = self.data.qpos
+            self.goal.load_state_dict(state["goal"], float(q[0]), float(q[1]), heading(q[3:7]))
+            self.goal.write_observation(self._obs, self._goal_at)
 
     # ---------------------------------------------------------------- render
     def render(self):

@@ -208,6 +208,8 @@ def print_summary(summary: dict, out: Path) -> None:
         "seed",
         "steps",
         "distance_m",
+        "progress_mps",
+        "mean_v_forward",
         "falls",
         "upright_streak",
         "actor_competence",
@@ -225,6 +227,10 @@ def print_summary(summary: dict, out: Path) -> None:
     for k in keys:
         if k in summary and summary[k] is not None:
             t.add_row(k, str(summary[k]))
+    course = summary.get("course") or {}
+    if course:
+        t.add_row("course", f"displacement {course['displacement_mps']} m/s, turn {course['turn_rate']} rad/s, "
+                            f"heading error {course['heading_error']} rad")  # fmt: skip
     bt = summary.get("behavior_time") or {}
     if bt:
         t.add_row("behavior_time", ", ".join(f"{k} {100 * v:.1f}%" for k, v in bt.items()))

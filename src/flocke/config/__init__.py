@@ -6,7 +6,14 @@ configuration against its body is `flocke.configure`:
 """
 
 from flocke.config.defaults import BrainConfig, LogConfig, PPOConfig, RunConfig
-from flocke.config.defaults.behavior import BehaviorConfig, DrivesConfig, ExecutorConfig, PlannerConfig, SteeringConfig
+from flocke.config.defaults.behavior import (
+    BehaviorConfig,
+    CourseConfig,
+    DrivesConfig,
+    ExecutorConfig,
+    PlannerConfig,
+    SteeringConfig,
+)
 from flocke.config.defaults.cognition import (
     COGNITION_B,
     COGNITION_C,
@@ -41,7 +48,7 @@ from flocke.config.defaults.controls import (
     PerturbConfig,
     SlopeConfig,
 )
-from flocke.config.defaults.env import BodyConfig, EnvConfig, SensoryConfig, TerrainConfig
+from flocke.config.defaults.env import BodyConfig, EnvConfig, GoalConfig, SensoryConfig, TerrainConfig
 from flocke.config.defaults.neural import (
     POPULATION_NAMES,
     ActorConfig,
@@ -91,6 +98,7 @@ __all__ = [
     "ConfigError",
     "ConsistencyConfig",
     "CouplingsConfig",
+    "CourseConfig",
     "CriticConfig",
     "DashboardConfig",
     "DreamConfig",
@@ -102,6 +110,7 @@ __all__ = [
     "FreezeConfig",
     "FrictionConfig",
     "GateConfig",
+    "GoalConfig",
     "HebbianConfig",
     "InjuryConfig",
     "LearningStepConfig",

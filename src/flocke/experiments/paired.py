@@ -7,6 +7,9 @@ generator seeded by ``seed``, so a figure is re-derived exactly).
 
 Metrics are summary fields by dotted path (``distance_m``, ``smell_strength.mean``), a
 forward-speed window of the learning curve, ``speed@40000-50000`` (mean m/s over those steps),
+the course over a window (`flocke.metrics.CourseTrack`, docs/course.md): ``progress@40000-50000``
+(velocity made good toward the goal, m/s), ``displacement@…`` (straight-line displacement, m/s),
+``turn@…`` (net turn rate, rad/s, + left), ``heading_error@…`` (mean |bearing of the goal|, rad),
 or the trunk's mean tilt over a window of steps, ``roll@40000-50000`` / ``pitch@…`` (rad, from the
 log's physics frames; roll > 0: right side low, pitch > 0: nose low).
 """
@@ -29,6 +32,7 @@ from flocke.spinal.vestibular import tilt
 
 SPEED = re.compile(r"^speed@(\d+)-(\d+)$")
 TILT = re.compile(r"^(roll|pitch)@(\d+)-(\d+)$")
+COURSE = re.compile(r"^(progress|displacement|turn|heading_error)@(\d+)-(\d+)$")
 N_BOOT = 10_000
 
 
@@ -96,6 +100,29 @@ def mean_tilt(run_dir: str | Path, which: str, start: int, stop: int) -> float |
     return float(np.mean(vals)) if vals else None
 
 
+def course_window(curve: dict, which: str, start: int, stop: int) -> float | None:
+    """A course measure (``progress``, ``displacement``, ``turn``, ``heading_error``) over steps
+    [start, stop) from a summary's learning curve; None unless both ends fall on its samples."""
+    window, dt, track = curve.get("window"), curve.get("dt"), curve.get("track")
+    if not window or not dt or not isinstance(track, dict) or stop <= start or start % window or stop % window:
+        return None
+    a, b = start // window, stop // window
+    try:
+        if which == "heading_error":
+            errs = curve["heading_error"][a:b]
+            return float(np.mean(errs)) if len(errs) == b - a and None not in errs else None
+        seconds = (stop - start) * dt
+        if which == "progress":
+            g = track["made_good"]
+            return (g[b] - g[a]) / seconds
+        if which == "displacement":
+            return math.hypot(track["x"][b] - track["x"][a], track["y"][b] - track["y"][a]) / seconds
+        h = track["heading"]
+        return (h[b] - h[a]) / seconds
+    except (IndexError, KeyError, TypeError):
+        return None
+
+
 def metric_value(summary: dict, metric: str) -> float | None:
     """A summary's value of ``metric`` (a dotted path, ``speed@START-STOP`` or ``roll@``/``pitch@START-STOP``).
 
@@ -104,6 +131,9 @@ def metric_value(summary: dict, metric: str) -> float | None:
     t = TILT.match(metric)
     if t:
         return mean_tilt(summary["_dir"], t.group(1), int(t.group(2)), int(t.group(3))) if "_dir" in summary else None
+    c = COURSE.match(metric)
+    if c:
+        return course_window(summary.get("learning_curve") or {}, c.group(1), int(c.group(2)), int(c.group(3)))
     m = SPEED.match(metric)
     if m:
         start, stop = int(m.group(1)), int(m.group(2))

@@ -39,7 +39,8 @@ from flocke import __version__, checkpoint, flog
 from flocke.body.env import LeggedEnv
 from flocke.config import ConfigError, RunConfig
 from flocke.extras import require
-from flocke.metrics import RunMetrics
+from flocke.learning_curve import LearningCurve
+from flocke.metrics import CourseTrack, RunMetrics, course_summary
 from flocke.run_contract import (
     CHECKPOINT_FILE,
     LOG_FILE,
@@ -78,6 +79,8 @@ class LoggedLife(gym.Wrapper):
         self.physics_every, self.stats_every = cfg.log.physics_every, cfg.log.stats_every
         self.metrics = RunMetrics()
         self.window = StatsWindow()
+        self.curve = LearningCurve(cfg.log.stats_every)
+        self.track = CourseTrack(cfg.log.stats_every, env.dt)
         self.steps = 0
         self.reset_seed: int | None = None
         self.frame_extras: Callable[[int], dict] = lambda step: {}
@@ -87,7 +90,9 @@ class LoggedLife(gym.Wrapper):
         if self.steps:
             raise RuntimeError(f"one continuous life: the environment was reset after {self.steps} steps")
         self.reset_seed = seed
-        return self.env.reset(seed=seed, options=options)
+        obs, info = self.env.reset(seed=seed, options=options)
+        self.track.start(info)
+        return obs, info
 
     def step(self, action):
         """One environment step, measured and logged."""
@@ -95,6 +100,8 @@ class LoggedLife(gym.Wrapper):
         self.steps += 1
         self.metrics.update(info)
         self.window.add(reward, info["v_forward"])
+        self.curve.add(info["v_forward"])
+        self.track.update(info)
         t = self.steps * self.quadruped.dt
         if self.steps % self.physics_every == 0:
             self.log.write(flog.PHYSICS, t, physics_frame(self.quadruped, self.steps, info))
@@ -192,6 +199,13 @@ def train_ppo(cfg: RunConfig, out: str | Path, progress: ProgressFn | None = Non
             "synapses": None,
             "policy_parameters": int(sum(np.asarray(w).size for w in weights.values())),
             "ppo_updates": budget // n_steps,
+            "learning_curve": {
+                "window": cfg.log.stats_every,
+                "dt": env.dt,
+                "v_forward": life.curve.curve(),
+                **life.track.curve(),
+            },
+            **course_summary(life.track, life.steps, None, 0, cfg.attribution.recovery_after),
             "version": __version__,
         }
     )

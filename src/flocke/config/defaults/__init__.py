@@ -16,7 +16,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from flocke.config.defaults.behavior import BehaviorConfig
+from flocke.config.defaults.behavior import BehaviorConfig, CourseConfig
 from flocke.config.defaults.cognition import CognitionConfig
 from flocke.config.defaults.controls import AttributionConfig, FreezeConfig, PerturbConfig
 from flocke.config.defaults.env import BodyConfig, EnvConfig, TerrainConfig
@@ -48,6 +48,7 @@ class BrainConfig:
     actor_learning: ActorLearningConfig = field(default_factory=ActorLearningConfig)
     cerebellum: CerebellumConfig = field(default_factory=CerebellumConfig)
     behavior: BehaviorConfig = field(default_factory=BehaviorConfig)
+    course: CourseConfig = field(default_factory=CourseConfig)
     cognition: CognitionConfig = field(default_factory=CognitionConfig)
     blind: bool = setting(False, doc="smell and sound cut at the brain's input (the world stays): the blind control")
 

@@ -140,6 +140,22 @@ class SteeringConfig:
 
 
 @dataclass(frozen=True)
+class CourseConfig:
+    """Keeping course toward the goal beacon by asymmetric hip abduction (flocke's; docs/course.md).
+
+    Acts only when the world has a goal (``env.goal.enabled``), in every configuration.
+    """
+
+    enabled: bool = setting(True, doc="steer toward the goal when the world has one")
+    gain: float = setting(
+        0.05, ge=0.0, le=1.0, doc="normalised abduction per unit of course signal (the olfactory steering's, §5.3)"
+    )
+    full_bearing: float = setting(
+        math.pi / 2, gt=0.0, le=math.pi, doc="rad of bearing error that gives the full course signal"
+    )
+
+
+@dataclass(frozen=True)
 class BehaviorConfig:
     """The behavior layer: drives, planner, executor, olfactory steering (configurations B and C)."""
 

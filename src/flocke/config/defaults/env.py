@@ -61,6 +61,26 @@ class SensoryConfig:
 
 
 @dataclass(frozen=True)
+class GoalConfig:
+    """A goal: a distant beacon the creature hears by its bearing (flocke's; docs/course.md).
+
+    The beacon stands ``distance`` m from the start, at ``bearing`` from the initial heading; the
+    creature perceives its body-frame bearing every tick (as it perceives a sound's direction).
+    """
+
+    enabled: bool = setting(False, doc="a beacon to walk toward (off: the paper's protocol, no goal)")
+    bearing: float = setting(
+        0.0, ge=-math.pi, le=math.pi, doc="rad, the beacon's direction from the initial heading (+ left)"
+    )
+    distance: float = setting(1000.0, gt=0.0, le=1e6, doc="m, the beacon's distance from the start")
+    reward: str = setting(
+        "progress",
+        choices=("progress", "forward"),
+        doc="R_ext's speed term: velocity made good toward the beacon (progress) or the paper's forward velocity",
+    )
+
+
+@dataclass(frozen=True)
 class EnvConfig:
     """Physics-side settings of the environment."""
 
@@ -71,3 +91,4 @@ class EnvConfig:
     pd_scale_fallen: float = setting(1.5, gt=0.0, le=10.0, doc="PD gain scale while fallen (paper §3.9.4)")
     init_noise: float = setting(0.02, ge=0.0, le=math.pi, doc="rad, half-width of the initial joint-angle noise")
     sensory: SensoryConfig = field(default_factory=SensoryConfig)
+    goal: GoalConfig = field(default_factory=GoalConfig)
