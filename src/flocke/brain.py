@@ -34,16 +34,18 @@ from flocke.attribution import Attribution
 from flocke.behavior import BehaviorLayer
 from flocke.behavior.course import CourseKeeping
 from flocke.behavior.steering import SNN_INPUT
+from flocke.body.goal import GoalObservation
 from flocke.body.legs import GAIT_ROLES
 from flocke.body.morphology import JOINT_ROLES, Morphology
 from flocke.body.observation import ObservationLayout
-from flocke.body.sensory import SensoryObservation
+from flocke.body.sensory import SensoryObservation, wrap_angle
 from flocke.cognition.loop import CognitiveLoop, wanted
 from flocke.cognition.state import CognitiveState
 from flocke.config import BrainConfig
 from flocke.neural import NeuralCore
 from flocke.neural.actor_learning import PerturbationResidual
 from flocke.neural.cerebellum import Cerebellum
+from flocke.neural.steering_map import SteeringMap
 from flocke.spinal.babbling import MotorBabbling
 from flocke.spinal.cpg import CPG, cpg_joint_amplitudes
 from flocke.spinal.gate import CompetenceGate
@@ -52,6 +54,7 @@ from flocke.spinal.vestibular import Vestibular
 
 RNG_STREAMS = ("cpg", "snn", "behavior", "cognition", "babbling")
 ACTOR_LEARNING_STREAM = len(RNG_STREAMS)  # spawned only when the actor's residual learns
+STEERING_MAP_STREAM = len(RNG_STREAMS) + 1  # the steering map's wiring, noise and exploration
 BLIND_PERCEPTS = {  # what the blind control's brain receives instead of the sensory world's percepts
     "smell": 0.0,
     "smell_direction": 0.0,
@@ -87,7 +90,7 @@ class Brain:
         self.layout = ObservationLayout(morphology.n_joints)
         self._stand = morphology.standing_pose.copy()
         self._inv_scale = 1.0 / morphology.action_scale
-        streams = np.random.SeedSequence(seed, spawn_key=(1,)).spawn(len(RNG_STREAMS) + 1)
+        streams = np.random.SeedSequence(seed, spawn_key=(1,)).spawn(len(RNG_STREAMS) + 2)
         self.rngs = {
             name: np.random.default_rng(s) for name, s in zip(RNG_STREAMS, streams[: len(RNG_STREAMS)], strict=True)
         }
@@ -112,7 +115,13 @@ class Brain:
         # the SNN's extra senses: the sensory world's block and, in snn_input mode, the steering signal
         self._senses_world = senses_world
         self._steer_sense = self.behavior_layer is not None and self.steer_before_cerebellum
-        n_extra = (SensoryObservation.size if senses_world else 0) + (1 if self._steer_sense else 0)
+        # with a goal, its bearing (sin, cos: the observation's goal block) is a sense of the network too
+        self._goal_at = self.layout.size + (SensoryObservation.size if senses_world else 0) if has_goal else None
+        n_extra = (
+            (SensoryObservation.size if senses_world else 0)
+            + (1 if self._steer_sense else 0)
+            + (GoalObservation.size if has_goal else 0)
+        )
         self._extra = np.zeros(n_extra) if n_extra else None
         self.neural = NeuralCore(cfg, morphology, dt, self.rngs["snn"], n_extra_channels=n_extra)
         self.has_actor = cfg.actor.enabled and cfg.snn.driven
@@ -127,6 +136,21 @@ class Brain:
         self.cerebellum = (
             Cerebellum(cfg.cerebellum, self._stand, morphology.action_scale, morphology.legs)
             if cfg.cerebellum.enabled
+            else None
+        )
+        sm = cfg.steering_map
+        has_source = has_goal if sm.source == "goal" else self.behavior_layer is not None
+        self.steering_map = (
+            SteeringMap(
+                sm,
+                cfg.snn,
+                cfg.rstdp.enabled,
+                cfg.rstdp.renorm_every,
+                morphology.legs,
+                dt,
+                np.random.default_rng(streams[STEERING_MAP_STREAM]),
+            )
+            if sm.enabled and has_source
             else None
         )
         self.behavior = "walk"
@@ -170,9 +194,12 @@ class Brain:
         if element in self.frozen:
             return True
         if element == "rstdp":
-            if not self.neural.driven:
+            if not self.neural.driven and self.steering_map is None:
                 return False
-            self.neural.net.freeze_weights()
+            if self.neural.driven:
+                self.neural.net.freeze_weights()
+            if self.steering_map is not None:
+                self.steering_map.freeze()
         elif element == "critic":
             if not self.neural.driven:
                 return False
@@ -189,6 +216,10 @@ class Brain:
             if self.cerebellum is None or self.cerebellum.ff is None:
                 return False
             self.cerebellum.ff_frozen = True
+        elif element == "steering_map":
+            if self.steering_map is None:
+                return False
+            self.steering_map.freeze()
         else:
             step = self.cognition.pipeline.get(element) if self.cognition is not None else None
             if step is None:
@@ -212,6 +243,9 @@ class Brain:
             k = SensoryObservation.size
         if self._steer_sense:
             x[k] = self.behavior_layer.steering.signal
+            k += 1
+        if self._goal_at is not None:
+            x[k : k + GoalObservation.size] = obs[self._goal_at : self._goal_at + GoalObservation.size]
         return x
 
     def step(self, obs: np.ndarray, info: dict, reward: float) -> np.ndarray:
@@ -256,8 +290,18 @@ class Brain:
             m += bl.posture_dm
         if steer and self.steer_before_cerebellum:  # snn_input (§6.2/§7): the forward model sees it
             m += bl.steering_dm
+        loc = bl.executor.locomotion if bl is not None else 1.0
         if self.course is not None:  # toward the goal, before the cerebellar pathway
-            m += self.course.step(info["goal_bearing"], bl.executor.locomotion if bl is not None else 1.0)
+            m += self.course.step(info["goal_bearing"], loc)
+        smap = self.steering_map
+        if smap is not None:  # the learnt turn, before the cerebellar pathway; R-STDP on this tick's R(t)
+            if smap.cfg.source == "goal":
+                bearing, confidence = info["goal_bearing"], 1.0
+            else:
+                st = bl.steering
+                bearing, confidence = wrap_angle(st.memory_angle - info["heading"]), st.confidence
+            m += smap.step(bearing, confidence, loc)
+            smap.reinforce(self.neural.reward_signal)
         self.m_pre = m
         if cb is not None:
             m = m + cb.correct(m, self.vestibular.gate(), self.cpg.phase)  # Δm_CB
@@ -291,6 +335,8 @@ class Brain:
         if self.cognition is not None:
             for step in self.cognition.pipeline.steps:
                 step.frozen = False
+        if self.steering_map is not None:
+            self.steering_map.thaw()
         self.frozen.clear()
 
     def _deafferent(self, obs: np.ndarray, info: dict) -> tuple[np.ndarray, dict]:
@@ -375,6 +421,8 @@ class Brain:
             out.update(self.cognition.window_stats())
         if self.residual is not None:
             out.update(self.residual.telemetry())
+        if self.steering_map is not None:
+            out.update(self.steering_map.window_stats())
         if self.has_actor:
             out.update(self.attribution.take_window())
         return out
@@ -409,6 +457,8 @@ class Brain:
             out["cerebellum"] = self.cerebellum.state_dict()
         if self.residual is not None:
             out["actor_learning"] = self.residual.state_dict()
+        if self.steering_map is not None:
+            out["steering_map"] = self.steering_map.state_dict()
         if self.cognition is not None:
             out["cognition"] = self.cognition.state_dict()
         return out
@@ -433,5 +483,7 @@ class Brain:
             self.cerebellum.load_state_dict(s["cerebellum"])
         if self.residual is not None:
             self.residual.load_state_dict(s["actor_learning"])
+        if self.steering_map is not None:
+            self.steering_map.load_state_dict(s["steering_map"])
         if self.cognition is not None:
             self.cognition.load_state_dict(s["cognition"])

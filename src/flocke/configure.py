@@ -15,6 +15,7 @@ import dataclasses
 from pathlib import Path
 from typing import Any
 
+from flocke.body.goal import GoalObservation
 from flocke.body.morphology import joints_named
 from flocke.body.registry import CONFIG_DEFAULTS, body_names, make_morphology
 from flocke.body.sensory import SensoryObservation
@@ -90,7 +91,12 @@ def network_estimate(cfg: RunConfig) -> NetworkEstimate:
     brain = cfg.brain
     steer = brain.behavior.enabled and brain.behavior.steering.mode == "snn_input"
     legs = make_morphology(cfg.body.name, cfg.body.genome_seed).legs
-    n_channels = len(proprio_channels(legs)) + (SensoryObservation.size if cfg.env.sensory.enabled else 0) + int(steer)
+    n_channels = (
+        len(proprio_channels(legs))
+        + (SensoryObservation.size if cfg.env.sensory.enabled else 0)
+        + int(steer)
+        + (GoalObservation.size if cfg.env.goal.enabled else 0)
+    )
     n_joints = legs.n_joints
     pops = {p.name: p.size for p in layout(brain.snn, n_channels, n_joints)}
     synapses, largest = 0.0, 0

@@ -57,6 +57,7 @@ from flocke.config.defaults.neural import (
     CriticConfig,
     RSTDPConfig,
     SNNConfig,
+    SteeringMapConfig,
 )
 from flocke.config.defaults.spinal import BabblingConfig, CPGConfig, GateConfig, ReflexConfig, VestibularConfig
 from flocke.config.presets import BASELINES, LEARNING_PRESETS, PRESETS, config_changes, config_names
@@ -135,6 +136,7 @@ __all__ = [
     "SlopeConfig",
     "Spec",
     "SteeringConfig",
+    "SteeringMapConfig",
     "SynaptogenesisConfig",
     "TerrainConfig",
     "VestibularConfig",

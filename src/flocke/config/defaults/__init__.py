@@ -27,6 +27,7 @@ from flocke.config.defaults.neural import (
     CriticConfig,
     RSTDPConfig,
     SNNConfig,
+    SteeringMapConfig,
 )
 from flocke.config.defaults.spinal import BabblingConfig, CPGConfig, GateConfig, ReflexConfig, VestibularConfig
 from flocke.config.schema import SEED_MAX, setting
@@ -47,6 +48,7 @@ class BrainConfig:
     critic: CriticConfig = field(default_factory=CriticConfig)
     actor_learning: ActorLearningConfig = field(default_factory=ActorLearningConfig)
     cerebellum: CerebellumConfig = field(default_factory=CerebellumConfig)
+    steering_map: SteeringMapConfig = field(default_factory=SteeringMapConfig)
     behavior: BehaviorConfig = field(default_factory=BehaviorConfig)
     course: CourseConfig = field(default_factory=CourseConfig)
     cognition: CognitionConfig = field(default_factory=CognitionConfig)

@@ -12,6 +12,7 @@ FREEZABLE = (
     "actor_learning",
     "cerebellum",
     "phase_feedforward",
+    "steering_map",
     "hebbian",
     "synaptogenesis",
     "world_model",
@@ -36,6 +37,9 @@ class FreezeConfig:
     )
     phase_feedforward: int | None = setting(
         None, ge=0, doc="the cerebellum's phase feedforward only (W_PF and the tilt drive learn on)"
+    )
+    steering_map: int | None = setting(
+        None, ge=0, doc="the steering map's R-STDP only (`rstdp` freezes it with the network's)"
     )
     hebbian: int | None = setting(None, ge=0, doc="cognitive step 13's coincidence learning")
     synaptogenesis: int | None = setting(None, ge=0, doc="cognitive step 12's concept nodes and edges")

@@ -187,3 +187,40 @@ class CerebellumConfig:
         0.7, ge=0.0, le=1.0, doc="the tilt drive learns only at this uprightness or above (a fall is no posture)"
     )
     tilt_pitch: bool = setting(True, doc="pitch is learnt as well as roll (False: roll only)")
+
+
+@dataclass(frozen=True)
+class SteeringMapConfig:
+    """A steering map learnt by R-STDP: a target's bearing → push-pull turn pools (flocke's; docs/course.md).
+
+    A module of the spiking network (Izhikevich neurons, Eq. 1) whose bearing → turn synapses learn
+    by R-STDP (Eq. 2) with the brain's R(t), the critic's clipped TD error. Its own R-STDP constants
+    default to the network's; a preset may change them (documented with what they did).
+    """
+
+    enabled: bool = setting(False, doc="the turn command read from the map's turn pools is added to the motor path")
+    source: str = setting(
+        "goal",
+        choices=("goal", "smell"),
+        doc="whose bearing the map reads: the goal beacon's or the remembered scent's",
+    )
+    bearing_neurons: int = setting(40, ge=4, le=2000, doc="population code of the bearing (circular tuning)")
+    turn_pool: int = setting(20, ge=1, le=1000, doc="neurons per turn pool (left, right)")
+    inhibitory: int = setting(10, ge=1, le=1000, doc="inhibitory neurons of the pools' competition")
+    input_current: float = setting(14.0, ge=0.0, doc="peak current of a bearing neuron at its preferred bearing")
+    tuning_width: float = setting(1.5, gt=0.0, doc="tuning width in units of the spacing of preferred bearings")
+    connectivity: float = setting(0.5, gt=0.0, le=1.0, doc="connection probability of each projection")
+    gain_input: float = setting(8.0, ge=0.0, doc="bearing → turn pools, current per unit weight per 100 inputs")
+    gain_pool_inh: float = setting(4.5, ge=0.0, doc="turn pools → their inhibitory neurons")
+    gain_inhibition: float = setting(6.0, ge=0.0, doc="inhibitory neurons → turn pools")
+    rate_tau: float = setting(20.0, gt=0.0, doc="ms, rate estimate of each turn pool")
+    rate_scale: float = setting(20.0, gt=0.0, doc="Hz of left − right rate that maps to a full turn")
+    gain: float = setting(0.3, ge=0.0, le=1.0, doc="normalised hip abduction of a full turn (the steering pattern)")
+    exploration: float = setting(
+        6.0, ge=0.0, doc="std of the slow exploratory current into the turn pools (push-pull; 0 = none)"
+    )
+    exploration_tau: float = setting(0.5, gt=0.0, doc="s, correlation time of the exploratory current")
+    eta: float = setting(0.001, ge=0.0, le=1.0, doc="η of the map's synapses (the network's: 0.001)")
+    a_plus: float = setting(0.01, ge=0.0, doc="A+ of the map's synapses (the network's: 0.01)")
+    a_minus: float = setting(0.012, ge=0.0, doc="A− of the map's synapses (the network's: 0.012)")
+    tau_e: float = setting(1000.0, gt=0.0, doc="ms, eligibility time constant of the map's synapses")
