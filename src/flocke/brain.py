@@ -216,6 +216,10 @@ class Brain:
             if self.cerebellum is None or self.cerebellum.ff is None:
                 return False
             self.cerebellum.ff_frozen = True
+        elif element == "yaw_drive":
+            if self.cerebellum is None or self.cerebellum.yaw is None:
+                return False
+            self.cerebellum.yaw_frozen = True
         elif element == "steering_map":
             if self.steering_map is None:
                 return False
@@ -262,7 +266,7 @@ class Brain:
         vest.sense(obs[self.layout.orientation])  # a reading only: the cerebellum still learns first
         cb = self.cerebellum
         if cb is not None:  # learns before anything else acts in the tick (paper §3.4)
-            cb.learn(obs, vest.upright, vest.roll, vest.pitch)
+            cb.learn(obs, vest.upright, vest.roll, vest.pitch, self.course.signal if self.course is not None else 0.0)
         q_n = (obs[self.layout.joint_pos] - self._stand) * self._inv_scale
         self.gate.update(info["v_forward"])
         bl = self.behavior_layer
@@ -331,7 +335,7 @@ class Brain:
         if self.residual is not None:
             self.residual.frozen = False
         if self.cerebellum is not None:
-            self.cerebellum.frozen = self.cerebellum.ff_frozen = False
+            self.cerebellum.frozen = self.cerebellum.ff_frozen = self.cerebellum.yaw_frozen = False
         if self.cognition is not None:
             for step in self.cognition.pipeline.steps:
                 step.frozen = False
@@ -417,6 +421,8 @@ class Brain:
             if self.cerebellum.tilt is not None:  # the learnt tonic drive (rad of roll, pitch)
                 d = self.cerebellum.tilt.drive
                 out.update({"tilt_drive_roll": float(d[0]), "tilt_drive_pitch": float(d[1])})
+            if self.cerebellum.yaw is not None:
+                out["yaw_drive"] = self.cerebellum.yaw.drive
         if self.cognition is not None:
             out.update(self.cognition.window_stats())
         if self.residual is not None:

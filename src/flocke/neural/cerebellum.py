@@ -284,6 +284,51 @@ class TiltAdaptation:
         self.drive[:] = s["drive"]
 
 
+class YawAdaptation:
+    """Tonic turn learnt from the course error (flocke's addition; docs/course.md).
+
+    Feedback-error learning in the nuclei: the course keeping's signed signal s (its feedback
+    command's error; + = the goal to the left, `flocke.behavior.course`) is the climbing-fibre
+    error, and the nuclei learn a tonic turn d ← clip(d + rate·s, ±limit) while the trunk is
+    upright, added through the steering's hip pattern, Δm_hip = d·(−lever). A constant veer (a
+    weakened leg) that proportional course keeping holds only with a standing bearing error is
+    taken over by d, so the error goes to zero; a frozen d keeps the veer it was learnt on.
+    """
+
+    def __init__(self, legs: LegLayout, rate: float, limit: float, min_upright: float, n_joints: int):
+        """Args:
+        legs: the body's legs (their fore-aft levers).
+        rate: learning rate per tick and unit of course signal.
+        limit: largest learnt turn (normalised hip abduction).
+        min_upright: learn only at this uprightness or above.
+        n_joints: joints (the correction's length).
+        """
+        self.rate, self.limit, self.min_upright = rate, limit, min_upright
+        self.drive = 0.0
+        self._hips = [(3 * leg, lever) for leg, lever in enumerate(legs.x) if lever != 0.0]
+        self.correction = np.zeros(n_joints)
+
+    def learn(self, course_signal: float, upright: float, plastic: bool) -> None:
+        """One climbing-fibre step on the last tick's course signal."""
+        if not plastic or upright < self.min_upright:
+            return
+        self.drive = min(self.limit, max(-self.limit, self.drive + self.rate * course_signal))
+
+    def correct(self) -> np.ndarray:
+        """The learnt turn as the steering's hip pattern (front hips −d·lever, hind +)."""
+        for hip, lever in self._hips:
+            self.correction[hip] = -lever * self.drive
+        return self.correction
+
+    def state_dict(self) -> dict:
+        """The drive (for checkpoints)."""
+        return {"drive": self.drive}
+
+    def load_state_dict(self, s: dict) -> None:
+        """Restores `state_dict` output."""
+        self.drive = float(s["drive"])
+
+
 class Cerebellum:
     """Forward model + deep-nuclei correction with vestibular gating."""
 
@@ -338,20 +383,23 @@ class Cerebellum:
             if cfg.tilt
             else None
         )
+        self.yaw = YawAdaptation(legs, cfg.yaw_rate, cfg.yaw_limit, cfg.yaw_min_upright, n) if cfg.yaw else None
         self.frozen = False  # freeze switch: W_PF fixed, predictions and DCN corrections go on
         self.ff_frozen = False  # the phase feedforward's own freeze switch (the table is read, not learnt)
+        self.yaw_frozen = False  # the yaw adaptation's own freeze switch
 
     def sense(self, obs: np.ndarray) -> np.ndarray:
         """s(t): normalised joint angles and the 4 IMU channels."""
         _state(obs, self._stand, self._inv_scale, self.cfg.imu_scale, self.cfg.rate_scale, self._quat, self.state)
         return self.state
 
-    def learn(self, obs: np.ndarray, upright: float, roll: float, pitch: float) -> float:
+    def learn(self, obs: np.ndarray, upright: float, roll: float, pitch: float, course_signal: float = 0.0) -> float:
         """Senses s(t) and lets the forward model learn from the last transition (first thing in a tick).
 
         Args:
             obs: this tick's observation.
             upright, roll, pitch: the trunk's tilt this tick, as the vestibular system read it.
+            course_signal: the course keeping's signal of the last tick (the yaw adaptation's error).
         """
         s = self.sense(obs)
         self.predicted_joints[:] = self.fm.prediction[: self.n_joints]
@@ -364,6 +412,8 @@ class Cerebellum:
             self.ff.learn(s[: self.n_joints], plastic=plastic and not self.ff_frozen)
         if self.tilt is not None:
             self.tilt.learn(upright, roll, pitch, plastic=not self.frozen)
+        if self.yaw is not None:
+            self.yaw.learn(course_signal, upright, plastic=not self.frozen and not self.yaw_frozen)
         if had_prediction:
             self._sum_error += err
             self.error_total += err
@@ -380,6 +430,10 @@ class Cerebellum:
             tonic = self.tilt.correct()
             self.correction += gate * tonic
             desired, added = command + tonic, True
+        if self.yaw is not None:
+            turn = self.yaw.correct()
+            self.correction += gate * turn
+            desired, added = desired + turn, True
         if self.ff is not None and phase is not None:
             self.correction += gate * self.ff.correct(desired, phase)
             added = True
@@ -410,6 +464,7 @@ class Cerebellum:
             "sums": [self._sum_error, self._sum_correction, self._n, self.error_total, self.error_count],
             "ff": self.ff.state_dict() if self.ff is not None else None,
             "tilt": self.tilt.state_dict() if self.tilt is not None else None,
+            **({"yaw": self.yaw.state_dict()} if self.yaw is not None else {}),
         }
 
     def load_state_dict(self, s: dict) -> None:
@@ -423,3 +478,5 @@ class Cerebellum:
             self.ff.load_state_dict(s["ff"])
         if self.tilt is not None:
             self.tilt.load_state_dict(s["tilt"])
+        if self.yaw is not None:
+            self.yaw.load_state_dict(s["yaw"])

@@ -12,6 +12,7 @@ FREEZABLE = (
     "actor_learning",
     "cerebellum",
     "phase_feedforward",
+    "yaw_drive",
     "steering_map",
     "hebbian",
     "synaptogenesis",
@@ -33,11 +34,12 @@ class FreezeConfig:
     critic: int | None = setting(None, ge=0, doc="the critic's value readout and its average reward R̄")
     actor_learning: int | None = setting(None, ge=0, doc="the actor's learnt residual (its perturbations go on)")
     cerebellum: int | None = setting(
-        None, ge=0, doc="W_PF (Eq. 3), the phase feedforward, the tilt drive; corrections read them frozen"
+        None, ge=0, doc="W_PF (Eq. 3), the phase feedforward, the tilt and yaw drives; corrections read them frozen"
     )
     phase_feedforward: int | None = setting(
         None, ge=0, doc="the cerebellum's phase feedforward only (W_PF and the tilt drive learn on)"
     )
+    yaw_drive: int | None = setting(None, ge=0, doc="the cerebellum's yaw drive only (`cerebellum` freezes it too)")
     steering_map: int | None = setting(
         None, ge=0, doc="the steering map's R-STDP only (`rstdp` freezes it with the network's)"
     )

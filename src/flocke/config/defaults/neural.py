@@ -187,6 +187,12 @@ class CerebellumConfig:
         0.7, ge=0.0, le=1.0, doc="the tilt drive learns only at this uprightness or above (a fall is no posture)"
     )
     tilt_pitch: bool = setting(True, doc="pitch is learnt as well as roll (False: roll only)")
+    # tonic yaw adaptation in the nuclei (flocke's; docs/course.md): a learnt turn through the
+    # steering's hip pattern, trained on the course keeping's signal (feedback-error learning)
+    yaw: bool = setting(False, doc="the nuclei add a tonic turn learnt from the course error (needs a goal)")
+    yaw_rate: float = setting(0.0001, ge=0.0, le=1.0, doc="learning rate per tick and unit of course signal")
+    yaw_limit: float = setting(0.3, ge=0.0, le=1.0, doc="normalised hip abduction, largest learnt turn")
+    yaw_min_upright: float = setting(0.95, ge=0.0, le=1.0, doc="the yaw drive learns only at this uprightness or above")
 
 
 @dataclass(frozen=True)
