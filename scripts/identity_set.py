@@ -146,6 +146,9 @@ def digest_run(run_dir: Path) -> dict:
     summary = json.loads((run_dir / "summary.json").read_text())
     for k in TIMING:
         summary.pop(k, None)
+    if isinstance(summary.get("branched_from"), dict):  # the source's path: relative to the set's directory
+        src = Path(summary["branched_from"]["run"])
+        summary["branched_from"]["run"] = "/".join(src.parts[-3:] if "learn" in src.parts else src.parts[-1:])
     out["summary"] = _sha(json.dumps(summary, sort_keys=True).encode())
     out["summary_fields"] = summary
     return out
@@ -215,6 +218,18 @@ def run_set(names: list[str], out: Path) -> dict[str, dict]:
     return digests
 
 
+def adopt(names: list[str], out: Path) -> dict[str, dict]:
+    """The digests of runs already written into ``out`` (by an earlier ``check``)."""
+    digests: dict[str, dict] = {}
+    for name in names:
+        if RUNS[name][0] == "learn":
+            dirs = sorted(p.parent for p in (out / name).rglob("summary.json"))
+            digests.update({f"{name}/{d.relative_to(out / name)}": digest_run(d) for d in dirs})
+        else:
+            digests[name] = digest_run(out / name)
+    return digests
+
+
 def _settings_diff(old: dict, new: dict, prefix: str = "") -> list[str]:
     lines = []
     for k in sorted(set(old) | set(new)):
@@ -230,8 +245,26 @@ def _settings_diff(old: dict, new: dict, prefix: str = "") -> list[str]:
     return lines
 
 
-def compare(expected: dict[str, dict], got: dict[str, dict]) -> tuple[bool, list[str]]:
-    """(every behaviour digest equal, report lines); a run of `EXPECTED_TO_CHANGE` never fails."""
+def first_difference(old: Path, new: Path) -> str:
+    """Where two logs part: the first frame (type and step) whose bytes differ."""
+    from flocke import flog
+
+    a, b = list(flog.iter_frames(old)), list(flog.iter_frames(new))
+    for k, (fa, fb) in enumerate(zip(a, b, strict=False)):
+        if fa != fb:
+            ta, tb = flog.FRAME_NAMES.get(fa[1], fa[1]), flog.FRAME_NAMES.get(fb[1], fb[1])
+            return f"frame {k}: {ta} at step {fa[2].get('step')} vs {tb} at step {fb[2].get('step')}"
+    return f"the same {min(len(a), len(b))} frames, then {len(a)} vs {len(b)}"
+
+
+def compare(
+    expected: dict[str, dict], got: dict[str, dict], old: Path | None = None, new: Path | None = None
+) -> tuple[bool, list[str]]:
+    """(every behaviour digest equal, report lines); a run of `EXPECTED_TO_CHANGE` never fails.
+
+    With ``old`` and ``new`` (directories of the expected and the new runs) a changed log says
+    where it first differs.
+    """
     ok, lines = True, []
     for label, d in got.items():
         e = expected.get(label)
@@ -250,6 +283,8 @@ def compare(expected: dict[str, dict], got: dict[str, dict]) -> tuple[bool, list
         else:
             verdict = "identical"
         lines.append(f"{label}: {verdict}; {header}{ck}")
+        if "frames" in differ and old is not None and (old / label / "log.flog").is_file():
+            lines.append(f"    log: {first_difference(old / label / 'log.flog', new / label / 'log.flog')}")
         if e.get("header") != d.get("header"):
             lines += [f"    settings {x}" for x in _settings_diff(e.get("settings", {}), d.get("settings", {}))]
         if e.get("summary") != d.get("summary"):
@@ -261,10 +296,11 @@ def compare(expected: dict[str, dict], got: dict[str, dict]) -> tuple[bool, list
 def main(argv: list[str] | None = None) -> int:
     """Records or checks the identity set."""
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("mode", choices=("record", "check"))
+    ap.add_argument("mode", choices=("record", "check", "adopt"), help="adopt: record the runs already in --out")
     ap.add_argument("expected", type=Path, help="the file of expected digests (written by record)")
     ap.add_argument("--out", type=Path, default=Path("/tmp/flocke-identity"), help="where the runs are written")
     ap.add_argument("--only", default="", help="comma-separated names of the runs (default: all)")
+    ap.add_argument("--against", type=Path, help="the directory of the expected runs: say where a changed log parts")
     a = ap.parse_args(argv)
     names = [n.strip() for n in a.only.split(",") if n.strip()] or list(RUNS)
     unknown = [n for n in names if n not in RUNS]
@@ -274,14 +310,14 @@ def main(argv: list[str] | None = None) -> int:
     if a.mode == "check" and not a.expected.is_file():
         print(f"{a.expected}: no such file (write it with `record`)", file=sys.stderr)
         return 2
-    got = run_set(names, a.out)
-    if a.mode == "record":
+    got = adopt(names, a.out) if a.mode == "adopt" else run_set(names, a.out)
+    if a.mode in ("record", "adopt"):
         old = json.loads(a.expected.read_text()) if a.expected.is_file() else {}
         old.update(got)
         a.expected.write_text(json.dumps(old, indent=1, sort_keys=True) + "\n")
         print(f"{len(got)} digests written to {a.expected}")
         return 0
-    ok, lines = compare(json.loads(a.expected.read_text()), got)
+    ok, lines = compare(json.loads(a.expected.read_text()), got, a.against, a.out)
     print("\n".join(lines))
     print("identity set: " + ("every behaviour identical" if ok else "BEHAVIOUR CHANGED"))
     return 0 if ok else 1

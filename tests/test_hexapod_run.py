@@ -82,6 +82,6 @@ def test_an_injury_weakens_the_hexapods_own_hind_right_leg():
     cfg = resolve("A", **{"body.name": "hexapod", "perturb.injury.onset": 10})
     env = LeggedEnv(body="hexapod")
     env.reset(seed=0)
-    detail = Perturbations(cfg.perturb).apply(env, "injury")
+    detail = Perturbations(cfg.perturb).switch_on(env, "injury")
     assert detail["joints"] == ["R3_hip_joint", "R3_thigh_joint", "R3_calf_joint"]
     assert (env.torque_scale[15:] == 0.4).all() and (env.torque_scale[:15] == 1.0).all()

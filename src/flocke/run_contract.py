@@ -18,7 +18,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
-from flocke import __version__, rundir
+from flocke import __version__, flog, rundir
 from flocke.body.env import LeggedEnv
 from flocke.config import RunConfig, to_dict
 from flocke.configure import from_dict
@@ -34,8 +34,8 @@ ProgressFn = Callable[[int, dict], None]
 
 
 def make_env(cfg: RunConfig) -> LeggedEnv:
-    """The environment a run configuration describes."""
-    e, p = cfg.env, cfg.perturb.payload
+    """The environment a run configuration describes (with its perturbations, whatever the learner)."""
+    e = cfg.env
     return LeggedEnv(
         body=cfg.body.name,
         terrain=cfg.terrain.name,
@@ -47,7 +47,7 @@ def make_env(cfg: RunConfig) -> LeggedEnv:
         pd_scale_fallen=e.pd_scale_fallen,
         init_noise=e.init_noise,
         sensory=e.sensory,
-        payload_offset=(p.offset_x, p.offset_y, p.offset_z) if p.onset is not None else None,
+        perturb=cfg.perturb,
     )
 
 
@@ -120,6 +120,11 @@ def physics_frame(env: LeggedEnv, step: int, info: dict, behavior: str | None = 
         frame["scent"] = list(info["scent_xy"])
         frame["found"] = info["scents_found"]
     return frame
+
+
+def write_event(log: flog.FlogWriter, event: dict, dt: float) -> None:
+    """Writes a FLOG event frame for ``event`` ({"step", "kind", "name", detail…}: a perturbation or a freeze)."""
+    log.write(flog.EVENT, event["step"] * dt, {"event": f"{event['kind']}:{event['name']}", **event})
 
 
 def metrics_frame(metrics: RunMetrics, window: StatsWindow, step: int, info: dict) -> dict:

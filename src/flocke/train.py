@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from flocke import __version__, checkpoint, flog, rundir
-from flocke.body.perturb import Perturbations
+from flocke.body.perturb import EVENT_KIND
 from flocke.brain import Brain
 from flocke.config import BASELINES, FREEZABLE, RunConfig
 from flocke.learning_curve import LearningCurve, credit_evaluation
@@ -35,6 +35,7 @@ from flocke.run_contract import (
     metrics_frame,
     physics_frame,
     summary_head,
+    write_event,
     write_run_config,
     write_summary,
 )
@@ -61,11 +62,11 @@ class Run:
         self.reward = 0.0
         self._window_start = 0
         self._competence_tail: deque[float] = deque(maxlen=cfg.log.stats_every)
-        self.perturbations = Perturbations(cfg.perturb)
+        self.perturbations = self.env.perturbations  # the world switches them on (`flocke.body.perturb`)
         self.curve = LearningCurve(cfg.log.stats_every)
         self._freeze_at = {e: cfg.freeze.step_of(e) for e in FREEZABLE if cfg.freeze.step_of(e) is not None}
         self.events: list[dict] = []  # perturbations and freezes, as written to the log
-        self._due = set(self.perturbations.onsets.values()) | set(self._freeze_at.values())
+        self._due = set(self._freeze_at.values())
         self._pending: list[dict] = []  # due before a restored step under this configuration, not yet logged
 
     # ---------------------------------------------------------------- state
@@ -90,7 +91,7 @@ class Run:
     def load_state_dict(self, s: dict) -> None:
         """Restores `state_dict` output."""
         self.step = int(s["step"])
-        self.env.set_state(s["env"])
+        restored = self.env.set_state(s["env"])  # with the perturbations due before the step
         self.brain.load_state_dict(s["brain"])
         self.metrics.load_state_dict(s["metrics"])
         self.behavior_steps = Counter(s["behavior_steps"])
@@ -103,33 +104,26 @@ class Run:
         self.events = list(s["events"])
         self._pending = []
         past = {(e["kind"], e["name"]) for e in self.events}
-        for name, onset in self.perturbations.onsets.items():
-            if onset < self.step:
-                detail = self.perturbations.apply(self.env, name)
-                if ("perturbation", name) not in past:
-                    self._pending.append({"kind": "perturbation", "name": name, **detail})
+        for name, detail in restored.items():  # a branch's perturbations that its source never had
+            if (EVENT_KIND, name) not in past:
+                self._pending.append({"kind": EVENT_KIND, "name": name, **detail})
         for element, k in self._freeze_at.items():
             if k < self.step and self.brain.freeze(element) and ("freeze", element) not in past:
                 self._pending.append({"kind": "freeze", "name": element})
 
     # -------------------------------------------------------------- events
-    def _event(self, log: flog.FlogWriter, kind: str, name: str, detail: dict) -> None:
-        event = {"step": self.step, "kind": kind, "name": name, **detail}
-        self.events.append(event)
-        log.write(flog.EVENT, self.step * self.env.dt, {"event": f"{kind}:{name}", **event})
+    def _log_events(self, log: flog.FlogWriter, events: list[dict]) -> None:
+        for e in events:
+            self.events.append(e)
+            write_event(log, e, self.env.dt)
 
-    def _apply_due(self, log: flog.FlogWriter) -> None:
-        """Applies the perturbations and freezes due at this step (and logs them)."""
-        for e in self._pending:
-            self._event(log, e["kind"], e["name"], {k: v for k, v in e.items() if k not in ("kind", "name")})
-        self._pending = []
-        if self.step not in self._due:
-            return
-        for name in self.perturbations.due(self.step):
-            self._event(log, "perturbation", name, self.perturbations.apply(self.env, name))
-        for element, k in self._freeze_at.items():
-            if k == self.step and self.brain.freeze(element):
-                self._event(log, "freeze", element, {})
+    def _freeze_due(self) -> list[dict]:
+        """Freezes the elements due at this step; returns their events (logged after the world's of the step)."""
+        return [
+            {"step": self.step, "kind": "freeze", "name": element}
+            for element, k in self._freeze_at.items()
+            if k == self.step and self.brain.freeze(element)
+        ]
 
     # ----------------------------------------------------------------- loop
     def advance(self, until: int, log: flog.FlogWriter, progress: ProgressFn | None = None) -> None:
@@ -143,13 +137,19 @@ class Run:
         neural = brain.neural
         obs, info, reward = self.obs, self.info, self.reward
         while self.step < until:
-            if self.step in self._due or self._pending:
-                self._apply_due(log)
+            if self._pending:
+                self._log_events(log, [{"step": self.step, **e} for e in self._pending])
+                self._pending = []
+            frozen = self._freeze_due() if self.step in self._due else None
             if spikes_every and self.step % spikes_every == 0:
                 neural.start_spike_window(spikes_len)
                 self._window_start = self.step
             action = brain.step(obs, info, reward)
             obs, reward, _, _, info = env.step(action)
+            if "events" in info:  # the perturbations the world switched on at the start of this step
+                self._log_events(log, info.pop("events"))
+            if frozen:
+                self._log_events(log, frozen)
             self.step += 1
             metrics.update(info)
             self.window.add(reward, info["v_forward"])

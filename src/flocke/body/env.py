@@ -15,11 +15,12 @@ import numba
 import numpy as np
 
 from flocke.body.observation import ObservationLayout
+from flocke.body.perturb import Perturbations, SensorFault
 from flocke.body.registry import make_morphology
 from flocke.body.sensory import SensoryObservation, SensoryWorld
 from flocke.body.terrain import Terrain, height_at, make_terrain, relief, set_relief
 from flocke.body.world import SPAWN_CLEARANCE, World, compose
-from flocke.config import SensoryConfig
+from flocke.config import PerturbConfig, SensoryConfig
 
 SENSORY_SPAWN_KEY = 7  # spawn key of the sensory world's seed sequence (kept apart from the joint noise)
 UPRIGHT_FALLEN = 0.3  # uprightness below which the body is fallen (paper §3.5, §4.4)
@@ -100,7 +101,8 @@ class LeggedEnv(gym.Env):
 
     ``info`` carries what the metrics and the spinal layer read besides the observation:
     position, heading, uprightness, fall state, foot contacts, applied torques, resets; with
-    the sensory world also its percepts (see `SensoryWorld.add_info`).
+    the sensory world also its percepts (see `SensoryWorld.add_info`); on a step at whose start
+    perturbations switched on (`flocke.body.perturb`), ``events``: one dict per perturbation.
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 50}  # noqa: RUF012 (Gymnasium API)
@@ -117,7 +119,7 @@ class LeggedEnv(gym.Env):
         pd_scale_fallen: float = 1.5,
         init_noise: float = 0.02,
         sensory: SensoryConfig | bool | None = None,
-        payload_offset: tuple[float, float, float] | None = None,
+        perturb: PerturbConfig | None = None,
         render_mode: str | None = None,
         width: int = 640,
         height: int = 480,
@@ -135,8 +137,8 @@ class LeggedEnv(gym.Env):
             init_noise: half-width (rad) of the uniform joint noise of the initial pose.
             sensory: the sensory world (scents, sounds): a `SensoryConfig`, True for its
                 defaults switched on, or None/False for none (the default, and PPO's).
-            payload_offset: weld a massless payload body to the trunk there (trunk frame, m), for
-                a payload perturbation (`flocke.body.perturb`); None = no payload body.
+            perturb: the perturbations of the body, the world and the senses, each switched on by
+                this environment at its onset step (`flocke.body.perturb`); None = none.
             render_mode: None or ``rgb_array``.
             width, height: size of rendered frames.
         """
@@ -144,12 +146,14 @@ class LeggedEnv(gym.Env):
         self.morphology = make_morphology(body, genome_seed)
         self._terrain_seed = terrain_seed
         self._terrain_name, self._difficulty = terrain, difficulty
+        self.perturbations = Perturbations(perturb)
+        self.sensor_faults: list[SensorFault] = []  # the senses' perturbations, applied to every observation
         # with the relief tied to the reset seed, it is generated at the first reset, not here too
         self.world: World = compose(
             self.morphology,
             make_terrain(terrain, difficulty, terrain_seed or 0),
             with_relief=terrain_seed is not None,
-            payload_offset=payload_offset,
+            prepare=self.perturbations.prepare,
         )
         self._relief_pending = terrain_seed is None and self.world.terrain.has_relief
         self.model, self.data = self.world.model, mujoco.MjData(self.world.model)
@@ -188,7 +192,8 @@ class LeggedEnv(gym.Env):
 
     # ------------------------------------------------------------------ reset
     def reset(self, *, seed: int | None = None, options: dict | None = None):
-        """Starts a life: standing pose at the origin (joint noise from the seeded generator)."""
+        """Starts a life: standing pose at the origin (joint noise from the seeded generator), unperturbed."""
+        self.perturbations.reset(self)
         super().reset(seed=seed)
         if self._terrain_seed is None and self.world.terrain.has_relief and (seed is not None or self._relief_pending):
             self._set_terrain_seed(seed if seed is not None else self.world.terrain.seed)
@@ -241,7 +246,8 @@ class LeggedEnv(gym.Env):
 
     # ------------------------------------------------------------------- step
     def step(self, action):
-        """Applies one normalised action for one 5 ms physics step."""
+        """Applies one normalised action for one 5 ms physics step (after switching on the perturbations due)."""
+        events = self.perturbations.start_step(self, self.steps) if self.steps in self.perturbations.steps else None
         d = self.data
         up = self._upright
         t = min(1.0, max(0.0, (UPRIGHT_STANDING - up) / (UPRIGHT_STANDING - UPRIGHT_FALLEN)))
@@ -286,7 +292,10 @@ class LeggedEnv(gym.Env):
             obs, was_reset, fallen = self._observe(), True, False
         v_fwd = self._forward_velocity()
         reward = 0.8 * max(-1.0, min(1.0, v_fwd / self.morphology.v_max)) + 0.2 * self._upright
-        return obs, reward, False, False, self._info(fallen, was_reset, v_fwd, yaw)
+        info = self._info(fallen, was_reset, v_fwd, yaw)
+        if events:
+            info["events"] = events
+        return obs, reward, False, False, info
 
     def _auto_reset(self) -> None:
         d = self.data
@@ -317,7 +326,10 @@ class LeggedEnv(gym.Env):
         if self.sensory is not None:
             self.sensory.write_observation(o, self.layout.size)
         self._upright = uprightness(o[self.layout.orientation])
-        return o.astype(np.float32)
+        out = o.astype(np.float32)
+        for fault in self.sensor_faults:  # what the senses report, not what the world computes from
+            fault(out)
+        return out
 
     def _info(self, fallen: bool, was_reset: bool, v_fwd: float = 0.0, yaw: float | None = None) -> dict:
         d = self.data
@@ -362,8 +374,13 @@ class LeggedEnv(gym.Env):
             "sensory": self.sensory.state_dict() if self.sensory is not None else None,
         }
 
-    def set_state(self, state: dict) -> None:
-        """Restores a state from `get_state` (same body, terrain name and difficulty)."""
+    def set_state(self, state: dict) -> dict[str, dict]:
+        """Restores a state from `get_state` (same body, terrain name and difficulty).
+
+        Switches on again every perturbation due before the restored step (and off any later
+        one); returns the details of those on (name → detail), the run's record of them being
+        the caller's.
+        """
         if self.world.terrain.has_relief and (state["terrain_seed"] != self.world.terrain.seed or self._relief_pending):
             self._set_terrain_seed(int(state["terrain_seed"]))
         _set_integration_state(self.model, self.data, np.asarray(state["mj_state"]))
@@ -378,6 +395,7 @@ class LeggedEnv(gym.Env):
             q = self.data.qpos
             self.sensory.load_state_dict(state["sensory"], float(q[0]), float(q[1]), heading(q[3:7]))
             self.sensory.write_observation(self._obs, self.layout.size)
+        return self.perturbations.restore(self, self.steps)
 
     # ---------------------------------------------------------------- render
     def render(self):

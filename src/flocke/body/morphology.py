@@ -93,16 +93,20 @@ def add_motor(spec: mujoco.MjSpec, joint: str, limit: float) -> None:
 
 
 def joints_named(spec: str, legs: LegLayout) -> list[int]:
-    """Controller indices of the joints a comma-separated spec names: legs (``RR``) or joints (``RR_calf_joint``).
+    """Controller indices of the joints a comma-separated spec names.
+
+    An entry is a leg (``RR``: its three joints), a joint role (``hip``, ``thigh``, ``calf``: that
+    joint of every leg), a leg's role (``RR_calf``) or a joint's name (``RR_calf_joint``).
 
     Args:
-        spec: the names, e.g. ``RR`` or ``RR_calf_joint,RL``.
+        spec: the names, e.g. ``RR``, ``calf`` or ``RR_calf_joint,RL``.
         legs: the body's legs.
 
     Raises ValueError naming an unknown entry or an empty spec.
     """
     leg_names = legs.names
     names = legs.joint_names
+    n_roles = len(JOINT_ROLES)
     out: list[int] = []
     parts = [p.strip() for p in spec.split(",") if p.strip()]
     if not parts:
@@ -110,12 +114,16 @@ def joints_named(spec: str, legs: LegLayout) -> list[int]:
     for part in parts:
         if part in leg_names:
             k = leg_names.index(part)
-            idx = range(k * len(JOINT_ROLES), (k + 1) * len(JOINT_ROLES))
-        elif part in names:
-            idx = [names.index(part)]
+            idx = range(k * n_roles, (k + 1) * n_roles)
+        elif part in JOINT_ROLES:
+            r = JOINT_ROLES.index(part)
+            idx = range(r, len(names), n_roles)
+        elif part in names or f"{part}_joint" in names:
+            idx = [names.index(part if part in names else f"{part}_joint")]
         else:
             raise ValueError(
-                f"unknown leg or joint {part!r} (legs: {', '.join(leg_names)}; joints like {leg_names[0]}_calf_joint)"
+                f"unknown leg or joint {part!r} (legs: {', '.join(leg_names)}; roles: {', '.join(JOINT_ROLES)}; "
+                f"joints like {leg_names[0]}_calf or {leg_names[0]}_calf_joint)"
             )
         out.extend(i for i in idx if i not in out)
     return sorted(out)

@@ -2,13 +2,13 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import mujoco
 import numpy as np
 
 from flocke.body.morphology import Morphology
-from flocke.body.perturb import add_payload_body
 from flocke.body.terrain import Terrain, add_ground, grid_size, relief, set_relief
 
 TIMESTEP = 0.005  # s, 200 Hz (paper §4.1)
@@ -53,12 +53,13 @@ def _xyaxes_to_quat(x, y) -> list[float]:
 
 
 def build_spec(
-    morphology: Morphology, terrain: Terrain, payload_offset: tuple[float, float, float] | None = None
+    morphology: Morphology, terrain: Terrain, prepare: Callable[[mujoco.MjSpec], None] | None = None
 ) -> mujoco.MjSpec:
     """The uncompiled scene for ``morphology`` on ``terrain`` (what `compose` compiles).
 
     Tools that need a variant of the scene (e.g. the replay's render model) edit this spec
     before compiling it; the heightfield compiles flat and `set_relief` fills it in.
+    ``prepare`` (e.g. `flocke.body.perturb.Perturbations.prepare`) edits it last.
     """
     spec = mujoco.MjSpec()
     spec.modelname = f"flocke-{morphology.name}-{terrain.name}"
@@ -93,8 +94,8 @@ def build_spec(
         s = spec.add_sensor()
         s.name, s.type = f"{leg}_touch", mujoco.mjtSensor.mjSENS_TOUCH
         s.objtype, s.objname = mujoco.mjtObj.mjOBJ_SITE, f"{leg}_foot"
-    if payload_offset is not None:
-        add_payload_body(spec, payload_offset)
+    if prepare is not None:
+        prepare(spec)
     return spec
 
 
@@ -102,7 +103,7 @@ def compose(
     morphology: Morphology,
     terrain: Terrain,
     with_relief: bool = True,
-    payload_offset: tuple[float, float, float] | None = None,
+    prepare: Callable[[mujoco.MjSpec], None] | None = None,
 ) -> World:
     """Builds the scene for ``morphology`` on ``terrain`` and compiles it.
 
@@ -111,9 +112,9 @@ def compose(
         terrain: the ground.
         with_relief: False leaves a heightfield flat, for a caller that writes its relief
             later (`terrain.set_relief`) and need not pay for generating it twice.
-        payload_offset: weld a massless payload body to the trunk there (`body.perturb`), or None.
+        prepare: adds to the scene before it compiles (the perturbations' bodies, `body.perturb`), or None.
     """
-    model = build_spec(morphology, terrain, payload_offset).compile()
+    model = build_spec(morphology, terrain, prepare).compile()
     grid = relief(terrain) if with_relief else np.zeros((grid_size(), grid_size()), dtype=np.float32)
     set_relief(model, grid)
     joints = morphology.joint_names

@@ -9,7 +9,8 @@ Read top to bottom:
 2. `LoggedLife` wraps it: every step goes through `flocke.metrics.RunMetrics` (the one
    definition of distance, falls, upright steps and streak) and into the FLOG log (physics
    frames every ``log.physics_every`` steps, training frames every ``log.stats_every``),
-   exactly as `flocke.train.Run` does for the brain.
+   exactly as `flocke.train.Run` does for the brain; the perturbations the environment switches
+   on at their onsets are logged as events.
 3. The life never terminates or truncates (one continuous life, auto-reset after 500
    fallen steps inside the env), so SB3 never resets it and bootstraps every rollout from
    the value of its last observation.
@@ -51,6 +52,7 @@ from flocke.run_contract import (
     metrics_frame,
     physics_frame,
     summary_head,
+    write_event,
     write_run_config,
     write_summary,
 )
@@ -79,6 +81,7 @@ class LoggedLife(gym.Wrapper):
         self.metrics = RunMetrics()
         self.window = StatsWindow()
         self.steps = 0
+        self.events: list[dict] = []  # the perturbations, as written to the log
         self.reset_seed: int | None = None
         self.frame_extras: Callable[[int], dict] = lambda step: {}
 
@@ -92,6 +95,9 @@ class LoggedLife(gym.Wrapper):
     def step(self, action):
         """One environment step, measured and logged."""
         obs, reward, terminated, truncated, info = self.env.step(action)
+        for event in info.pop("events", ()):  # the perturbations the world switched on at this step's start
+            self.events.append(event)
+            write_event(self.log, event, self.quadruped.dt)
         self.steps += 1
         self.metrics.update(info)
         self.window.add(reward, info["v_forward"])

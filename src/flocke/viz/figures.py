@@ -16,7 +16,6 @@ from flocke.viz.series import RunSeries, moving_average, segments
 
 GATE_KEYS = ("cpg_weight", "actor_competence")
 ATTRIBUTION_KEYS = ("relay_r2", "residual_command_share", "command_gain")  # flocke.attribution, per window
-PERTURBATIONS = ("injury", "payload", "slope", "friction")
 FORWARD_MODEL_KEYS = ("pred_error", "correction_mag")
 LOCOMOTION_KEYS = frozenset({"distance", "max_distance", "vel_mps"})
 WINDOW_KEYS = frozenset({"vel_mps", "reward"})  # training-frame means over the window ending at the frame
@@ -167,11 +166,11 @@ def _behavior(s: RunSeries) -> Figure | None:
 
 
 def perturbation_onsets(s: RunSeries) -> list[tuple[int, str]]:
-    """(onset step, kind) of the perturbations in the log header's settings."""
+    """(onset step, kind) of the perturbations in the log header's settings (every kind the run knew)."""
     perturb = (s.meta.get("settings") or {}).get("perturb") or {}
     out = []
-    for kind in PERTURBATIONS:
-        onset = (perturb.get(kind) or {}).get("onset")
+    for kind, section in perturb.items():
+        onset = section.get("onset") if isinstance(section, dict) else None
         if isinstance(onset, int):
             out.append((onset, kind))
     return sorted(out)

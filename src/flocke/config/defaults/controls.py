@@ -54,7 +54,9 @@ class InjuryConfig:
 
     onset: int | None = setting(None, ge=0, doc="step it starts (unset = never)")
     torque_scale: float = setting(0.4, ge=0.0, le=10.0, doc="factor on the motor torque of the joints")
-    joints: str = setting("RR", doc="comma-separated legs (FL, FR, RL, RR) and/or joint names (RR_calf_joint)")
+    joints: str = setting(
+        "RR", doc="comma-separated legs (RR), joint roles on every leg (hip, thigh, calf), joints (RR_calf)"
+    )
 
 
 @dataclass(frozen=True)
