@@ -14,7 +14,7 @@ Digests per run directory:
 * ``header``: the header (it holds the resolved configuration, so a new setting changes it;
   ``check`` then lists the settings that differ);
 * ``state``: the final checkpoint's content with what only describes the header (the
-  configuration hash, the log's length) taken out — the learnt and simulated state;
+  configuration hash) taken out — the learnt and simulated state;
 * ``checkpoint``: the checkpoint file as written;
 * ``summary``: ``summary.json`` without its timing fields (``wall_s``, ``steps_per_s``).
 
@@ -139,9 +139,7 @@ def digest_run(run_dir: Path) -> dict:
         raw = ck.read_bytes()
         out["checkpoint"] = _sha(raw)
         state = checkpoint.load(ck)
-        state.pop("config_hash", None)
-        if isinstance(state.get("log_bytes"), int):
-            state["log_bytes"] -= h  # the frames' length: the header's own length left out
+        state.pop("config_hash", None)  # (``log_bytes`` counts the frames only)
         out["state"] = _sha(checkpoint.encode(state))
     summary = json.loads((run_dir / "summary.json").read_text())
     for k in TIMING:
@@ -296,7 +294,11 @@ def compare(
 def main(argv: list[str] | None = None) -> int:
     """Records or checks the identity set."""
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("mode", choices=("record", "check", "adopt"), help="adopt: record the runs already in --out")
+    ap.add_argument(
+        "mode",
+        choices=("record", "check", "adopt", "compare"),
+        help="record, check: run the set; adopt, compare: the same for the runs already in --out",
+    )
     ap.add_argument("expected", type=Path, help="the file of expected digests (written by record)")
     ap.add_argument("--out", type=Path, default=Path("/tmp/flocke-identity"), help="where the runs are written")
     ap.add_argument("--only", default="", help="comma-separated names of the runs (default: all)")
@@ -307,10 +309,10 @@ def main(argv: list[str] | None = None) -> int:
     if unknown:
         print(f"unknown run(s): {', '.join(unknown)} (known: {', '.join(RUNS)})", file=sys.stderr)
         return 2
-    if a.mode == "check" and not a.expected.is_file():
+    if a.mode in ("check", "compare") and not a.expected.is_file():
         print(f"{a.expected}: no such file (write it with `record`)", file=sys.stderr)
         return 2
-    got = adopt(names, a.out) if a.mode == "adopt" else run_set(names, a.out)
+    got = adopt(names, a.out) if a.mode in ("adopt", "compare") else run_set(names, a.out)
     if a.mode in ("record", "adopt"):
         old = json.loads(a.expected.read_text()) if a.expected.is_file() else {}
         old.update(got)

@@ -43,6 +43,7 @@ from flocke.config import BrainConfig
 from flocke.neural import NeuralCore
 from flocke.neural.actor_learning import PerturbationResidual
 from flocke.neural.cerebellum import Cerebellum
+from flocke.neural.plasticity import PlasticElements
 from flocke.spinal.babbling import MotorBabbling
 from flocke.spinal.cpg import CPG, cpg_joint_amplitudes
 from flocke.spinal.gate import CompetenceGate
@@ -149,42 +150,30 @@ class Brain:
         gait = [j for j in range(morphology.n_joints) if JOINT_ROLES[j % n_roles] in GAIT_ROLES]
         self.attribution = Attribution(gait, morphology.n_joints)
         self.relay_only = cfg.actor.residual == "relay"
-        self.frozen: set[str] = set()
+        self.plastic = PlasticElements()  # every learner's freeze and thaw, registered as built
+        for part in (self.neural, self.residual, self.cerebellum, self.cognition):
+            if part is not None:
+                self.plastic.register(part.plastic_elements())
 
     def freeze(self, element: str) -> bool:
-        """Freezes a plastic element (`flocke.config.FREEZABLE`); returns False if this brain has none.
+        """Freezes a plastic element or group (``freeze.<element>``); returns False if this brain has none.
 
         From now on its learnt state stays bit-identical while everything else keeps running.
         """
-        if element in self.frozen:
-            return True
-        if element == "rstdp":
-            if not self.neural.driven:
-                return False
-            self.neural.net.freeze_weights()
-        elif element == "critic":
-            if not self.neural.driven:
-                return False
-            self.neural.critic.frozen = True
-        elif element == "actor_learning":
-            if self.residual is None:
-                return False
-            self.residual.frozen = True
-        elif element == "cerebellum":
-            if self.cerebellum is None:
-                return False
-            self.cerebellum.frozen = True
-        elif element == "phase_feedforward":
-            if self.cerebellum is None or self.cerebellum.ff is None:
-                return False
-            self.cerebellum.ff_frozen = True
-        else:
-            step = self.cognition.pipeline.get(element) if self.cognition is not None else None
-            if step is None:
-                return False
-            step.frozen = True
-        self.frozen.add(element)
-        return True
+        return self.plastic.freeze(element)
+
+    def freeze_all(self) -> None:
+        """Freezes every plastic element (``freeze.all``)."""
+        self.plastic.freeze_all()
+
+    def thaw(self) -> None:
+        """Undoes every `freeze` (the elements learn again, as the configuration built them)."""
+        self.plastic.thaw()
+
+    @property
+    def frozen(self) -> set[str]:
+        """The freeze switches fired so far."""
+        return self.plastic.frozen
 
     @property
     def steering_signal(self) -> float:
@@ -265,20 +254,6 @@ class Brain:
         self._sum_w += self.gate.w
         self._n += 1
         return self.action
-
-    def thaw(self) -> None:
-        """Undoes every `freeze` (the elements learn again, as the configuration built them)."""
-        if self.neural.driven:
-            self.neural.net.learning = self.cfg.rstdp.enabled
-            self.neural.critic.frozen = False
-        if self.residual is not None:
-            self.residual.frozen = False
-        if self.cerebellum is not None:
-            self.cerebellum.frozen = self.cerebellum.ff_frozen = False
-        if self.cognition is not None:
-            for step in self.cognition.pipeline.steps:
-                step.frozen = False
-        self.frozen.clear()
 
     def _deafferent(self, obs: np.ndarray, info: dict) -> tuple[np.ndarray, dict]:
         """Copies of ``obs`` and ``info`` with the sensory world's block and percepts silenced."""

@@ -22,7 +22,6 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from flocke.config import FREEZABLE
 from flocke.neural.network import IN_PLACE_STATE
 
 if TYPE_CHECKING:
@@ -117,8 +116,7 @@ class _NoLog:
 def _evaluate(run: Run, steps: int, relay: bool) -> float:
     """Mean forward speed over ``steps`` steps from the run's current state, all learning frozen."""
     brain = run.brain
-    for element in FREEZABLE:
-        brain.freeze(element)
+    brain.freeze_all()
     brain.relay_only = relay or brain.relay_only
     start = run.curve.state_dict()
     run.curve = LearningCurve(run.cfg.log.stats_every)

@@ -18,7 +18,7 @@ import numpy as np
 from flocke import __version__, checkpoint, flog, rundir
 from flocke.body.perturb import EVENT_KIND
 from flocke.brain import Brain
-from flocke.config import BASELINES, FREEZABLE, RunConfig
+from flocke.config import BASELINES, PLASTIC_ELEMENTS, RunConfig
 from flocke.learning_curve import LearningCurve, credit_evaluation
 from flocke.metrics import RunMetrics
 from flocke.run_contract import (
@@ -64,7 +64,8 @@ class Run:
         self._competence_tail: deque[float] = deque(maxlen=cfg.log.stats_every)
         self.perturbations = self.env.perturbations  # the world switches them on (`flocke.body.perturb`)
         self.curve = LearningCurve(cfg.log.stats_every)
-        self._freeze_at = {e: cfg.freeze.step_of(e) for e in FREEZABLE if cfg.freeze.step_of(e) is not None}
+        steps = {e.name: cfg.freeze.step_of(e.name) for e in PLASTIC_ELEMENTS}
+        self._freeze_at = {e: k for e, k in steps.items() if k is not None}  # switch → step, in the table's order
         self.events: list[dict] = []  # perturbations and freezes, as written to the log
         self._due = set(self._freeze_at.values())
         self._pending: list[dict] = []  # due before a restored step under this configuration, not yet logged

@@ -30,6 +30,8 @@ from flocke.neural.network import SpikingNetwork
 class HebbianLearning(Step):
     """Sampled, event-driven coincidence learning."""
 
+    learns = True
+
     @classmethod
     def build(cls, ctx: StepContext) -> HebbianLearning:
         """Step 13, Hebbian learning, for this brain (`Step.build`)."""
@@ -80,6 +82,10 @@ class HebbianLearning(Step):
         )  # fmt: skip
         state.hebbian_updates = n
         self.updates += n
+
+    def learnt(self) -> tuple[np.ndarray, ...]:
+        """The synapse updates it has written (its changes live in the network's plastic weights, with R-STDP's)."""
+        return (np.array([self.updates]),)
 
     def state_dict(self) -> dict:
         """Counts (the generator is saved by the loop)."""

@@ -24,6 +24,7 @@ from flocke.cognition.substrate import NoiseScale
 from flocke.cognition.synaptogenesis import SpikeWindow
 from flocke.cognition.telemetry import Telemetry
 from flocke.config import COGNITIVE_STEPS, STEP_NAMES, CognitionConfig, CognitiveStepSpec
+from flocke.neural.plasticity import Plastic
 
 if TYPE_CHECKING:
     from flocke.behavior import BehaviorLayer
@@ -161,6 +162,14 @@ class CognitiveLoop:
             self.probe.measure(self.neural.drive)
             if prof is not None:
                 prof.add("pci", time.perf_counter_ns() - t0)
+
+    def plastic_elements(self) -> list[Plastic]:
+        """The steps that learn (world model, synaptogenesis, Hebbian learning, where they run)."""
+        return [
+            Plastic(s.name, lambda s=s: setattr(s, "frozen", True), lambda s=s: setattr(s, "frozen", False), s.learnt)
+            for s in self.pipeline.steps
+            if s.learns
+        ]
 
     # ---------------------------------------------------------------- reporting
     def window_stats(self) -> dict:

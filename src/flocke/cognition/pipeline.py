@@ -87,6 +87,7 @@ class Step(ABC):
 
     number = 0  # 1–15 (paper §3.7), set from the step's row
     name = ""  # its row's name
+    learns = False  # a plastic element (`learnt`; frozen by ``freeze.<name>``)
     frozen = False  # a learning step's learnt state stays bit-identical while it still runs (freeze switches)
 
     @classmethod
@@ -101,6 +102,10 @@ class Step(ABC):
         Args:
             state: this tick's state (read and written in place).
         """
+
+    def learnt(self) -> tuple[np.ndarray, ...]:
+        """What a step that `learns` has learnt (copies)."""
+        raise NotImplementedError(f"step {self.name!r} does not learn")
 
     def state_dict(self) -> dict:
         """Everything the step carries from tick to tick (for checkpoints)."""

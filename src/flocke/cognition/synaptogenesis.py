@@ -93,6 +93,8 @@ class Astrocytes:
 class Synaptogenesis(Step):
     """Concept nodes (centroids) in a bounded knowledge graph, and the astrocyte field."""
 
+    learns = True
+
     @classmethod
     def build(cls, ctx: StepContext) -> Synaptogenesis:
         """Step 12, synaptogenesis, for this brain (`Step.build`)."""
@@ -224,6 +226,10 @@ class Synaptogenesis(Step):
             self.previous = -1
         self.formed += 1
         return i
+
+    def learnt(self) -> tuple[np.ndarray, ...]:
+        """The concepts' centroids and usage and the graph's edges (copies)."""
+        return self.centroids.copy(), self.usage.copy(), self.edges.copy()
 
     def state_dict(self) -> dict:
         """Graph, candidates, astrocytes and counters (for checkpoints)."""

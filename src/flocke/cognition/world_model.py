@@ -29,6 +29,8 @@ ACH_RANGE = (0.25, 2.0)  # acetylcholine's factor on the learning rate stays in 
 class WorldModel(Step):
     """s(t) + action → hidden → ŝ(t+1) MLP (16 + 12 → hidden → 16 on a quadruped), trained by one SGD step per tick."""
 
+    learns = True
+
     @classmethod
     def build(cls, ctx: StepContext) -> WorldModel:
         """Step 3, world model, for this brain (`Step.build`)."""
@@ -114,6 +116,10 @@ class WorldModel(Step):
         """∂Δŝ/∂a (16 × 12) at the current state and command, into ``out``."""
         action_jacobian(self.W1, self.W2, self.h_now, self.n_state, out)
         return out
+
+    def learnt(self) -> tuple[np.ndarray, ...]:
+        """The MLP's weights and biases (copies)."""
+        return self.W1.copy(), self.b1.copy(), self.W2.copy(), self.b2.copy()
 
     def state_dict(self) -> dict:
         """Weights and error statistics (for checkpoints)."""

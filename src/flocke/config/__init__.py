@@ -33,13 +33,18 @@ from flocke.config.defaults.cognition import (
 )
 from flocke.config.defaults.controls import (
     FREEZABLE,
+    LESIONS,
+    PLASTIC_ELEMENTS,
     AttributionConfig,
     FreezeConfig,
     FrictionConfig,
     InjuryConfig,
     PayloadConfig,
     PerturbConfig,
+    PlasticElement,
     SlopeConfig,
+    element_names,
+    parts_of,
 )
 from flocke.config.defaults.env import BodyConfig, EnvConfig, SensoryConfig, TerrainConfig
 from flocke.config.defaults.neural import (
@@ -71,6 +76,8 @@ __all__ = [
     "COGNITIVE_STEPS",
     "FREEZABLE",
     "LEARNING_PRESETS",
+    "LESIONS",
+    "PLASTIC_ELEMENTS",
     "POPULATION_NAMES",
     "PRESETS",
     "STEERING_MODES",
@@ -114,6 +121,7 @@ __all__ = [
     "PayloadConfig",
     "PerturbConfig",
     "PlannerConfig",
+    "PlasticElement",
     "PlotConfig",
     "RSTDPConfig",
     "ReflexConfig",
@@ -134,8 +142,10 @@ __all__ = [
     "check",
     "config_changes",
     "config_names",
+    "element_names",
     "load_config_file",
     "override",
+    "parts_of",
     "setting",
     "settings",
     "to_dict",

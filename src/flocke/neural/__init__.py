@@ -9,6 +9,7 @@ from flocke.config import BrainConfig
 from flocke.neural.actor_critic import Actor, Critic
 from flocke.neural.encoding import DriveLayout, PopulationCode, SensoryEncoder, assemble_drive
 from flocke.neural.network import SpikingNetwork
+from flocke.neural.plasticity import Plastic
 
 _NONE = np.zeros(0)
 
@@ -66,6 +67,17 @@ class NeuralCore:
         self._rate_sums = {name: 0.0 for name in pops}
         self._reward_sum = 0.0
         self._n = 0
+
+    def plastic_elements(self) -> list[Plastic]:
+        """R-STDP's plastic weights and the critic, when the network is driven (else nothing learns)."""
+        if not self.driven:
+            return []
+        net, critic = self.net, self.critic
+        return [
+            Plastic("rstdp", net.freeze_weights, net.thaw_weights, lambda: (net.plastic_weights(),)),
+            Plastic("critic", lambda: setattr(critic, "frozen", True), lambda: setattr(critic, "frozen", False),
+                    critic.learnt),
+        ]  # fmt: skip
 
     def step(
         self,

@@ -104,6 +104,10 @@ class Critic:
         self._started = False
         self.frozen = False  # freeze switch: δ is still computed, the readout and R̄ stay fixed
 
+    def learnt(self) -> tuple[np.ndarray, ...]:
+        """The readout w and (b, R̄) (copies)."""
+        return self.w.copy(), np.array([self.b, self.average_reward])
+
     def update(self, critic_counts: np.ndarray, reward: float) -> float:
         """Reads V(t), computes δ for the transition that earned ``reward``, learns; returns R(t)."""
         c = self.cfg

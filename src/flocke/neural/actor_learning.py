@@ -34,6 +34,7 @@ import numpy as np
 
 from flocke.body.legs import GAIT_ROLES, JOINT_ROLES, LegLayout
 from flocke.config import ActorLearningConfig
+from flocke.neural.plasticity import Plastic
 
 
 def phase_basis(phase: np.ndarray, harmonics: int, out: np.ndarray) -> np.ndarray:
@@ -101,6 +102,11 @@ class PerturbationResidual:
         self._rng = rng
         self._decay = dt / cfg.trace_tau
         self._step = cfg.rate / (2.0 * cfg.window * cfg.sigma) if cfg.sigma > 0 else 0.0
+
+    def plastic_elements(self) -> list[Plastic]:
+        """θ, the one element the residual learns."""
+        return [Plastic("actor_learning", lambda: setattr(self, "frozen", True), lambda: setattr(self, "frozen", False),
+                        lambda: (self.theta.copy(),))]  # fmt: skip
 
     def basis(self, phase: np.ndarray, m_cpg: np.ndarray) -> np.ndarray:
         """B(t), (n_joints, n_coef), at the legs' CPG phases ``phase`` and CPG command ``m_cpg``

@@ -31,6 +31,7 @@ import numpy as np
 from flocke.body.legs import JOINT_ROLES, QUADRUPED, LegLayout
 from flocke.body.observation import ObservationLayout
 from flocke.config import CerebellumConfig
+from flocke.neural.plasticity import Plastic
 from flocke.spinal.vestibular import leg_extensions
 
 
@@ -338,8 +339,21 @@ class Cerebellum:
             if cfg.tilt
             else None
         )
-        self.frozen = False  # freeze switch: W_PF fixed, predictions and DCN corrections go on
-        self.ff_frozen = False  # the phase feedforward's own freeze switch (the table is read, not learnt)
+        self.fm_frozen = False  # W_PF fixed; predictions and DCN corrections go on
+        self.ff_frozen = False  # the phase feedforward's table is read, not learnt
+        self.tilt_frozen = False  # the tonic tilt drive is applied, not learnt
+
+    def plastic_elements(self) -> list[Plastic]:
+        """The forward model, and the phase feedforward and tilt drive where they exist."""
+        out = [self._element("forward_model", "fm_frozen", lambda: (self.fm.W.copy(),))]
+        if self.ff is not None:
+            out.append(self._element("phase_feedforward", "ff_frozen", lambda: (self.ff.V.copy(),)))
+        if self.tilt is not None:
+            out.append(self._element("tilt_drive", "tilt_frozen", lambda: (self.tilt.drive.copy(),)))
+        return out
+
+    def _element(self, name: str, flag: str, learnt) -> Plastic:
+        return Plastic(name, lambda: setattr(self, flag, True), lambda: setattr(self, flag, False), learnt)
 
     def sense(self, obs: np.ndarray) -> np.ndarray:
         """s(t): normalised joint angles and the 4 IMU channels."""
@@ -356,14 +370,12 @@ class Cerebellum:
         s = self.sense(obs)
         self.predicted_joints[:] = self.fm.prediction[: self.n_joints]
         had_prediction = self.fm._has_prediction
-        plastic = not self.frozen
-        if self.cfg.learn_min_upright > 0.0:  # no climbing-fibre learning while lying or falling
-            plastic = plastic and upright >= self.cfg.learn_min_upright
-        err = self.fm.learn(s, plastic=self.cfg.learn and plastic)
+        steady = self.cfg.learn_min_upright <= 0.0 or upright >= self.cfg.learn_min_upright  # not lying or falling
+        err = self.fm.learn(s, plastic=self.cfg.learn and steady and not self.fm_frozen)
         if self.ff is not None:
-            self.ff.learn(s[: self.n_joints], plastic=plastic and not self.ff_frozen)
+            self.ff.learn(s[: self.n_joints], plastic=steady and not self.ff_frozen)
         if self.tilt is not None:
-            self.tilt.learn(upright, roll, pitch, plastic=not self.frozen)
+            self.tilt.learn(upright, roll, pitch, plastic=not self.tilt_frozen)
         if had_prediction:
             self._sum_error += err
             self.error_total += err

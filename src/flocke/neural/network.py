@@ -214,6 +214,10 @@ class SpikingNetwork:
             self.bring_up_to_date()
         self.learning = False
 
+    def thaw_weights(self) -> None:
+        """Lets the plastic weights learn again (as the configuration built the network)."""
+        self.learning = self.plasticity.enabled
+
     def bring_up_to_date(self) -> None:
         """Closes the epoch: all pending reward and the epoch's Δw^LTP go into the weights."""
         P = self._plastic

@@ -2,50 +2,88 @@
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 
 from flocke.config.schema import setting
 
-FREEZABLE = (
-    "rstdp",
-    "critic",
-    "actor_learning",
-    "cerebellum",
-    "phase_feedforward",
-    "hebbian",
-    "synaptogenesis",
-    "world_model",
-)
-
 
 @dataclass(frozen=True)
-class FreezeConfig:
-    """Freeze switches: from step k on (None = never), an element's learnt state stays bit-identical.
+class PlasticElement:
+    """A row of the table of plastic elements: its freeze switch ``freeze.<name>``.
 
-    ``all`` freezes every element from its step on; an element with its own step freezes at the
-    earlier of the two. Everything else (spiking, the critic's readout, the forward model's
-    predictions and corrections, the cognitive loop) keeps running. See docs/learning.md.
+    Attributes:
+        name: the element (the learner registers its freeze and thaw under it as it is built).
+        doc: what freezing it keeps fixed.
+        parts: for a group, the elements it freezes together (empty for an element).
+        in_all: ``freeze.all`` fires this switch (a group's parts freeze with the group).
     """
 
-    all: int | None = setting(None, ge=0, doc="step from which every plastic element below is frozen")
-    rstdp: int | None = setting(None, ge=0, doc="R-STDP (Eq. 2): plastic weights, also in dream replay")
-    critic: int | None = setting(None, ge=0, doc="the critic's value readout and its average reward R̄")
-    actor_learning: int | None = setting(None, ge=0, doc="the actor's learnt residual (its perturbations go on)")
-    cerebellum: int | None = setting(
-        None, ge=0, doc="W_PF (Eq. 3), the phase feedforward, the tilt drive; corrections read them frozen"
-    )
-    phase_feedforward: int | None = setting(
-        None, ge=0, doc="the cerebellum's phase feedforward only (W_PF and the tilt drive learn on)"
-    )
-    hebbian: int | None = setting(None, ge=0, doc="cognitive step 13's coincidence learning")
-    synaptogenesis: int | None = setting(None, ge=0, doc="cognitive step 12's concept nodes and edges")
-    world_model: int | None = setting(None, ge=0, doc="cognitive step 2's MLP")
+    name: str
+    doc: str
+    parts: tuple[str, ...] = ()
+    in_all: bool = True
 
-    def step_of(self, element: str) -> int | None:
-        """The step from which ``element`` is frozen (None = never)."""
-        own = getattr(self, element)
-        steps = [k for k in (own, self.all) if k is not None]
-        return min(steps) if steps else None
+
+PLASTIC_ELEMENTS: tuple[PlasticElement, ...] = (
+    PlasticElement("rstdp", "R-STDP (Eq. 2): plastic weights, also in dream replay"),
+    PlasticElement("critic", "the critic's value readout and its average reward R̄"),
+    PlasticElement("actor_learning", "the actor's learnt residual (its perturbations go on)"),
+    PlasticElement(
+        "cerebellum",
+        "W_PF (Eq. 3), the phase feedforward, the tilt drive; corrections read them frozen",
+        parts=("forward_model", "phase_feedforward", "tilt_drive"),
+    ),
+    PlasticElement("phase_feedforward", "the cerebellum's phase feedforward only (W_PF and the tilt drive learn on)"),
+    PlasticElement("hebbian", "cognitive step 13's coincidence learning"),
+    PlasticElement("synaptogenesis", "cognitive step 12's concept nodes and edges"),
+    PlasticElement("world_model", "cognitive step 3's MLP"),
+    PlasticElement(
+        "forward_model", "the cerebellum's W_PF only (the phase feedforward and the tilt drive learn on)", in_all=False
+    ),
+    PlasticElement(
+        "tilt_drive", "the cerebellum's tonic tilt drive only (W_PF and the feedforward learn on)", in_all=False
+    ),
+)
+FREEZABLE = tuple(e.name for e in PLASTIC_ELEMENTS if e.in_all)  # the switches ``freeze.all`` fires, in order
+LESIONS = tuple(e.name for e in PLASTIC_ELEMENTS if not e.parts)  # one element each: a lesion arm per element
+
+
+def element_names() -> tuple[str, ...]:
+    """The plastic elements a learner may register (every row but the groups)."""
+    return LESIONS
+
+
+def parts_of(name: str) -> tuple[str, ...]:
+    """The elements switch ``name`` freezes (itself, or a group's parts)."""
+    for e in PLASTIC_ELEMENTS:
+        if e.name == name:
+            return e.parts or (name,)
+    raise KeyError(f"unknown plastic element {name!r} (known: {', '.join(e.name for e in PLASTIC_ELEMENTS)})")
+
+
+def _step_of(self, element: str) -> int | None:
+    """The step from which switch ``element`` fires (None = never): its own or ``all``'s, the earlier."""
+    own = getattr(self, element)
+    in_all = next(e.in_all for e in PLASTIC_ELEMENTS if e.name == element)
+    steps = [k for k in (own, self.all if in_all else None) if k is not None]
+    return min(steps) if steps else None
+
+
+FreezeConfig = dataclasses.make_dataclass(
+    "FreezeConfig",
+    [("all", int | None, setting(None, ge=0, doc="step from which every plastic element below is frozen"))]
+    + [(e.name, int | None, setting(None, ge=0, doc=e.doc)) for e in PLASTIC_ELEMENTS],
+    frozen=True,
+    namespace={"step_of": _step_of, "__module__": __name__},
+)
+FreezeConfig.__doc__ = """Freeze switches: from step k on (None = never), an element's learnt state stays bit-identical.
+
+    One switch per row of `PLASTIC_ELEMENTS`. ``all`` fires every switch of `FREEZABLE` from its
+    step on (the cerebellum's parts freeze with ``cerebellum``); an element with its own step
+    freezes at the earlier of the two. Everything else (spiking, the critic's readout, the forward
+    model's predictions and corrections, the cognitive loop) keeps running. See docs/learning.md.
+    """
 
 
 @dataclass(frozen=True)
