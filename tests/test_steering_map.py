@@ -98,7 +98,7 @@ def test_the_map_resumes_exactly_from_its_state():
     assert np.array_equal(a.net.plastic_weights(), b.net.plastic_weights())
 
 
-def test_a_brain_freezes_the_map_with_rstdp_or_alone():
+def test_a_brain_freezes_the_map_alone_or_with_everything():
     from flocke.brain import Brain
     from flocke.config import override
     from flocke.configure import resolve, validate
@@ -111,10 +111,13 @@ def test_a_brain_freezes_the_map_with_rstdp_or_alone():
         )
     )
     env = make_env(cfg)
-    for element in ("rstdp", "steering_map"):
-        brain = Brain(cfg.brain, env.morphology, env.dt, cfg.seed, senses_world=False, has_goal=True)
-        assert brain.freeze(element)
-        assert not brain.steering_map.net.learning
-        assert brain.neural.net.learning == (element == "steering_map")
-        brain.thaw()
-        assert brain.steering_map.net.learning and brain.neural.net.learning
+    brain = Brain(cfg.brain, env.morphology, env.dt, cfg.seed, senses_world=False, has_goal=True)
+    assert "steering_map" in brain.plastic.names
+    assert brain.freeze("steering_map")
+    assert not brain.steering_map.net.learning and brain.neural.net.learning
+    brain.thaw()
+    assert brain.freeze("rstdp")
+    assert brain.steering_map.net.learning and not brain.neural.net.learning
+    brain.thaw()
+    brain.freeze_all()
+    assert not brain.steering_map.net.learning and not brain.neural.net.learning

@@ -68,7 +68,28 @@ PRESETS["Btilt"] = {
 # the critic learn on. The variant whose plastic arm beats its frozen twin after the injury and
 # under the payload.
 PRESETS["Bcons"] = {**PRESETS["Btilt"], "freeze.phase_feedforward": 5000}
-LEARNING_PRESETS = ("Bff", "Bwp", "Btilt", "Bcons")  # flocke's, not the paper's
+
+# The course preset (flocke's; docs/course.md): Bcons walking toward the goal beacon, its course keeping
+# given the turning authority a weakened leg's veer needs (gain 0.3: the paper's 0.05 turns the Go2 at
+# ≤ 0.1 rad/s, an injured hind leg veers it at 0.3–0.4 rad/s), and the nuclei's yaw drive learnt from
+# the course error, which takes over a constant veer from the proportional course keeping.
+PRESETS["Bcourse"] = {
+    **PRESETS["Bcons"],
+    "env.goal.enabled": True,
+    "brain.course.gain": 0.3,
+    "brain.cerebellum.yaw": True,
+}
+
+# The learnt-steering preset (flocke's; docs/course.md): Bcourse whose network adds a steering map learnt
+# by R-STDP (the goal's bearing → push-pull turn pools), with the map's exploration and its constants.
+PRESETS["Bmap"] = {
+    **PRESETS["Bcourse"],
+    "brain.steering_map.enabled": True,
+    "brain.steering_map.a_minus": 0.006,
+    "brain.steering_map.eta": 0.05,
+    "brain.steering_map.exploration": 3.0,
+}
+LEARNING_PRESETS = ("Bff", "Bwp", "Btilt", "Bcons", "Bcourse", "Bmap")  # flocke's, not the paper's
 
 # Baselines: controllers other than the brain, run by `flocke.learners.train` on the same
 # environment and measured by the same metrics (the PPO baseline, paper §4.3).

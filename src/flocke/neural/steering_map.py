@@ -33,6 +33,7 @@ from flocke.body.legs import LegLayout
 from flocke.config import RSTDPConfig, SNNConfig, SteeringMapConfig
 from flocke.neural.encoding import PoolRates
 from flocke.neural.network import SpikingNetwork
+from flocke.neural.plasticity import Plastic
 from flocke.neural.wiring import Population, Wiring
 
 PROJECTION_NAMES = ("bearing->turn_e", "turn_e->turn_i", "turn_i->turn_e")
@@ -168,7 +169,11 @@ class SteeringMap:
 
     def thaw(self) -> None:
         """Undoes `freeze`."""
-        self.net.learning = self.net.plasticity.enabled
+        self.net.thaw_weights()
+
+    def plastic_elements(self) -> list[Plastic]:
+        """The map's R-STDP, registered as ``steering_map``."""
+        return [Plastic("steering_map", self.freeze, self.thaw, lambda: (self.net.plastic_weights(),))]
 
     def preference(self, bins: int = 8) -> list[float]:
         """Per bearing sector (``bins`` equal sectors from −π), mean weight onto the left pool minus the right's."""

@@ -2,56 +2,93 @@
 
 from __future__ import annotations
 
+import dataclasses
+import math
 from dataclasses import dataclass, field
 
 from flocke.config.schema import setting
 
-FREEZABLE = (
-    "rstdp",
-    "critic",
-    "actor_learning",
-    "cerebellum",
-    "phase_feedforward",
-    "yaw_drive",
-    "steering_map",
-    "hebbian",
-    "synaptogenesis",
-    "world_model",
-)
-
 
 @dataclass(frozen=True)
-class FreezeConfig:
-    """Freeze switches: from step k on (None = never), an element's learnt state stays bit-identical.
+class PlasticElement:
+    """A row of the table of plastic elements: its freeze switch ``freeze.<name>``.
 
-    ``all`` freezes every element from its step on; an element with its own step freezes at the
-    earlier of the two. Everything else (spiking, the critic's readout, the forward model's
-    predictions and corrections, the cognitive loop) keeps running. See docs/learning.md.
+    Attributes:
+        name: the element (the learner registers its freeze and thaw under it as it is built).
+        doc: what freezing it keeps fixed.
+        parts: for a group, the elements it freezes together (empty for an element).
+        in_all: ``freeze.all`` fires this switch (a group's parts freeze with the group).
     """
 
-    all: int | None = setting(None, ge=0, doc="step from which every plastic element below is frozen")
-    rstdp: int | None = setting(None, ge=0, doc="R-STDP (Eq. 2): plastic weights, also in dream replay")
-    critic: int | None = setting(None, ge=0, doc="the critic's value readout and its average reward R̄")
-    actor_learning: int | None = setting(None, ge=0, doc="the actor's learnt residual (its perturbations go on)")
-    cerebellum: int | None = setting(
-        None, ge=0, doc="W_PF (Eq. 3), the phase feedforward, the tilt and yaw drives; corrections read them frozen"
-    )
-    phase_feedforward: int | None = setting(
-        None, ge=0, doc="the cerebellum's phase feedforward only (W_PF and the tilt drive learn on)"
-    )
-    yaw_drive: int | None = setting(None, ge=0, doc="the cerebellum's yaw drive only (`cerebellum` freezes it too)")
-    steering_map: int | None = setting(
-        None, ge=0, doc="the steering map's R-STDP only (`rstdp` freezes it with the network's)"
-    )
-    hebbian: int | None = setting(None, ge=0, doc="cognitive step 13's coincidence learning")
-    synaptogenesis: int | None = setting(None, ge=0, doc="cognitive step 12's concept nodes and edges")
-    world_model: int | None = setting(None, ge=0, doc="cognitive step 2's MLP")
+    name: str
+    doc: str
+    parts: tuple[str, ...] = ()
+    in_all: bool = True
 
-    def step_of(self, element: str) -> int | None:
-        """The step from which ``element`` is frozen (None = never)."""
-        own = getattr(self, element)
-        steps = [k for k in (own, self.all) if k is not None]
-        return min(steps) if steps else None
+
+PLASTIC_ELEMENTS: tuple[PlasticElement, ...] = (
+    PlasticElement("rstdp", "R-STDP (Eq. 2): plastic weights, also in dream replay"),
+    PlasticElement("critic", "the critic's value readout and its average reward R̄"),
+    PlasticElement("actor_learning", "the actor's learnt residual (its perturbations go on)"),
+    PlasticElement(
+        "cerebellum",
+        "W_PF (Eq. 3), the phase feedforward, the tilt and yaw drives; corrections read them frozen",
+        parts=("forward_model", "phase_feedforward", "tilt_drive", "yaw_drive"),
+    ),
+    PlasticElement("phase_feedforward", "the cerebellum's phase feedforward only (W_PF and the tilt drive learn on)"),
+    PlasticElement(
+        "steering_map", "the steering map's R-STDP (bearing → turn pools); its spiking and exploration go on"
+    ),
+    PlasticElement("hebbian", "cognitive step 13's coincidence learning"),
+    PlasticElement("synaptogenesis", "cognitive step 12's concept nodes and edges"),
+    PlasticElement("world_model", "cognitive step 3's MLP"),
+    PlasticElement(
+        "forward_model", "the cerebellum's W_PF only (the phase feedforward and the tilt drive learn on)", in_all=False
+    ),
+    PlasticElement(
+        "tilt_drive", "the cerebellum's tonic tilt drive only (W_PF and the feedforward learn on)", in_all=False
+    ),
+    PlasticElement("yaw_drive", "the cerebellum's tonic yaw drive only (the rest of it learns on)", in_all=False),
+)
+FREEZABLE = tuple(e.name for e in PLASTIC_ELEMENTS if e.in_all)  # the switches ``freeze.all`` fires, in order
+LESIONS = tuple(e.name for e in PLASTIC_ELEMENTS if not e.parts)  # one element each: a lesion arm per element
+
+
+def element_names() -> tuple[str, ...]:
+    """The plastic elements a learner may register (every row but the groups)."""
+    return LESIONS
+
+
+def parts_of(name: str) -> tuple[str, ...]:
+    """The elements switch ``name`` freezes (itself, or a group's parts)."""
+    for e in PLASTIC_ELEMENTS:
+        if e.name == name:
+            return e.parts or (name,)
+    raise KeyError(f"unknown plastic element {name!r} (known: {', '.join(e.name for e in PLASTIC_ELEMENTS)})")
+
+
+def _step_of(self, element: str) -> int | None:
+    """The step from which switch ``element`` fires (None = never): its own or ``all``'s, the earlier."""
+    own = getattr(self, element)
+    in_all = next(e.in_all for e in PLASTIC_ELEMENTS if e.name == element)
+    steps = [k for k in (own, self.all if in_all else None) if k is not None]
+    return min(steps) if steps else None
+
+
+FreezeConfig = dataclasses.make_dataclass(
+    "FreezeConfig",
+    [("all", int | None, setting(None, ge=0, doc="step from which every plastic element below is frozen"))]
+    + [(e.name, int | None, setting(None, ge=0, doc=e.doc)) for e in PLASTIC_ELEMENTS],
+    frozen=True,
+    namespace={"step_of": _step_of, "__module__": __name__},
+)
+FreezeConfig.__doc__ = """Freeze switches: from step k on (None = never), an element's learnt state stays bit-identical.
+
+    One switch per row of `PLASTIC_ELEMENTS`. ``all`` fires every switch of `FREEZABLE` from its
+    step on (the cerebellum's parts freeze with ``cerebellum``); an element with its own step
+    freezes at the earlier of the two. Everything else (spiking, the critic's readout, the forward
+    model's predictions and corrections, the cognitive loop) keeps running. See docs/learning.md.
+    """
 
 
 @dataclass(frozen=True)
@@ -60,7 +97,9 @@ class InjuryConfig:
 
     onset: int | None = setting(None, ge=0, doc="step it starts (unset = never)")
     torque_scale: float = setting(0.4, ge=0.0, le=10.0, doc="factor on the motor torque of the joints")
-    joints: str = setting("RR", doc="comma-separated legs (FL, FR, RL, RR) and/or joint names (RR_calf_joint)")
+    joints: str = setting(
+        "RR", doc="comma-separated legs (RR), joint roles on every leg (hip, thigh, calf), joints (RR_calf)"
+    )
 
 
 @dataclass(frozen=True)
@@ -76,10 +115,13 @@ class PayloadConfig:
 
 @dataclass(frozen=True)
 class SlopeConfig:
-    """The ground tilts by ``degrees`` from ``onset``: uphill along world +x (gravity is rotated)."""
+    """The ground tilts by ``degrees`` from ``onset``: uphill toward ``azimuth`` (gravity is rotated)."""
 
     onset: int | None = setting(None, ge=0, doc="step it starts (unset = never)")
-    degrees: float = setting(5.0, ge=-30.0, le=30.0, doc="+ uphill when walking along +x")
+    degrees: float = setting(5.0, ge=-30.0, le=30.0, doc="+ uphill when walking toward the azimuth")
+    azimuth: float = setting(
+        0.0, ge=-math.pi, le=math.pi, doc="rad, the uphill direction from world +x (the initial heading, + left)"
+    )
 
 
 @dataclass(frozen=True)
@@ -91,6 +133,15 @@ class FrictionConfig:
 
 
 @dataclass(frozen=True)
+class ImuBiasConfig:
+    """A sensor fault from ``onset``: the IMU reports the trunk's orientation tilted by a fixed roll and pitch."""
+
+    onset: int | None = setting(None, ge=0, doc="step it starts (unset = never)")
+    roll: float = setting(0.05, ge=-0.5, le=0.5, doc="rad added to the reported roll (+ right side low)")
+    pitch: float = setting(0.0, ge=-0.5, le=0.5, doc="rad added to the reported pitch (+ nose low)")
+
+
+@dataclass(frozen=True)
 class PerturbConfig:
     """Perturbations of body and world, each with its onset step (flocke's; docs/learning.md)."""
 
@@ -98,6 +149,7 @@ class PerturbConfig:
     payload: PayloadConfig = field(default_factory=PayloadConfig)
     slope: SlopeConfig = field(default_factory=SlopeConfig)
     friction: FrictionConfig = field(default_factory=FrictionConfig)
+    imu_bias: ImuBiasConfig = field(default_factory=ImuBiasConfig)
 
 
 @dataclass(frozen=True)
