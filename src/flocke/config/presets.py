@@ -89,7 +89,20 @@ PRESETS["Bmap"] = {
     "brain.steering_map.eta": 0.05,
     "brain.steering_map.exploration": 3.0,
 }
-LEARNING_PRESETS = ("Bff", "Bwp", "Btilt", "Bcons", "Bcourse", "Bmap")  # flocke's, not the paper's
+
+# The course baseline without the spiking network (flocke's; docs/course.md): configuration A with
+# Bcourse's non-spiking adaptive elements — the cerebellum's forward model, phase feedforward
+# (consolidated at step 5,000), tilt and yaw drives — and its course keeping: what the network adds
+# to Bcourse is what Bcourse does beyond it.
+_CEREBELLUM_OF_BCOURSE = {k: v for k, v in PRESETS["Bcourse"].items() if k.startswith("brain.cerebellum.")}
+PRESETS["Acourse"] = {
+    **PRESETS["A"],
+    **_CEREBELLUM_OF_BCOURSE,
+    "freeze.phase_feedforward": PRESETS["Bcourse"]["freeze.phase_feedforward"],
+    "env.goal.enabled": True,
+    "brain.course.gain": PRESETS["Bcourse"]["brain.course.gain"],
+}
+LEARNING_PRESETS = ("Bff", "Bwp", "Btilt", "Bcons", "Bcourse", "Bmap", "Acourse")  # flocke's, not the paper's
 
 # Baselines: controllers other than the brain, run by `flocke.learners.train` on the same
 # environment and measured by the same metrics (the PPO baseline, paper §4.3).
