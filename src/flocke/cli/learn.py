@@ -32,7 +32,9 @@ def add_parser(sub, name: str) -> None:
     r.add_argument("--steps", type=int, default=50_000, help="steps of every run (default 50000)")
     r.add_argument("--branch-at", type=int, default=10_000, help="branch step = perturbation onset (default 10000)")
     r.add_argument("--eval-window", type=int, default=10_000, help="last steps whose speed is compared (10000)")
-    r.add_argument("--workers", type=int, default=2, help="processes at once (default 2)")
+    r.add_argument("--workers", type=int, help="runs at a time (default 2; Ray: the cluster's CPUs)")
+    r.add_argument("--backend", choices=("local", "ray"), default="local", help="local process pool or Ray")
+    r.add_argument("--address", help="Ray cluster address (auto, host:port, ray://…); needs --backend ray")
     r.add_argument("--no-report", action="store_true", help="do not write report.md at the end")
     r.add_argument(
         "--gain-twin",
@@ -40,6 +42,13 @@ def add_parser(sub, name: str) -> None:
         metavar="PERTURBATIONS",
         help="e.g. injury,payload: after these perturbations add a frozen branch at the plastic arm's command "
         "gain (flocke's stricter control; may be added to a finished experiment)",
+    )
+    r.add_argument(
+        "--lesions",
+        default="",
+        metavar="ELEMENTS",
+        help="e.g. critic,tilt_drive: add a branch per element with only that element frozen (may be added to a "
+        "finished experiment)",
     )
     r.set_defaults(handler=main_run)
     q = verbs.add_parser("report", help="write report.md, results.json and curves of an experiment")
@@ -50,14 +59,14 @@ def add_parser(sub, name: str) -> None:
 
 
 def main_run(args: argparse.Namespace) -> int:
-    """Validates the design, runs the missing jobs with a progress bar, writes the report."""
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
-
+    """Validates the design, runs the missing jobs through the sweep engine with a progress display, reports."""
     from flocke.cli import UsageError
     from flocke.cli._common import parse_sets
+    from flocke.cli.ablate import SweepDisplay, _backend
     from flocke.config import ConfigError
+    from flocke.experiments.backends import BackendError
     from flocke.experiments.learning import Design, jobs, run
-    from flocke.rundir import RunDirLocked
+    from flocke.extras import MissingExtra
 
     try:
         seeds = tuple(int(s) for s in _csv(args.seeds))
@@ -65,8 +74,8 @@ def main_run(args: argparse.Namespace) -> int:
         raise UsageError(f"--seeds {args.seeds!r}: expected comma-separated integers") from None
     if any(not 0 <= s < 2**32 for s in seeds):
         raise UsageError(f"--seeds {args.seeds!r}: seeds must lie in [0, 2^32)")
-    if args.workers < 1:
-        raise UsageError(f"--workers {args.workers} must be at least 1")
+    if args.workers is None and args.backend == "local":
+        args.workers = 2
     try:
         design = Design(
             seeds=seeds,
@@ -78,34 +87,60 @@ def main_run(args: argparse.Namespace) -> int:
             config=args.config,
             overrides=parse_sets(args.set),
             gain_twin=_csv(args.gain_twin) if args.gain_twin else (),
+            lesions=_csv(args.lesions) if args.lesions else (),
         )
         design.validate()
         for j in jobs(design)[: len(design.rows)]:  # resolve one brain configuration: bad overrides fail here
             from flocke.experiments.learning import job_config
 
             job_config(design, j, args.out)
-    except ConfigError as e:
+        backend = _backend(args)
+    except (ConfigError, BackendError, MissingExtra) as e:
         raise UsageError(str(e)) from None
+    if args.out.exists() and not args.out.is_dir():
+        raise UsageError(f"output path {str(args.out)!r} exists and is not a directory")
     total = len(jobs(design))
-    with Progress(
-        TextColumn("[bold]learning experiment"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
-        TextColumn("{task.fields[last]}"), console=console,
-    ) as bar:  # fmt: skip
-        task = bar.add_task("runs", total=total, last="")
+    command = _command_line(args)
+    try:
+        with SweepDisplay(total) as display:
+            result = run(design, args.out, backend=backend, on_update=display.update, command=command)
+    except ConfigError as e:  # another design in the directory, or another process running it
+        raise UsageError(str(e)) from None
+    console.print(
+        f"{total} runs in {args.out}: {result.done} finished, {result.skipped} already done, {result.failed} failed"
+        + (f", {result.blocked} waiting on a failed run" if result.blocked else "")
+        + f" ({result.wall_s / 60:.1f} min this invocation)"
+    )
+    if result.failed or result.blocked:
+        from flocke.experiments.store import Store
 
-        def progress(done: int, n: int, job) -> None:
-            bar.update(task, completed=done, last=job.path)
-
-        try:
-            wall = run(design, args.out, workers=args.workers, progress=progress)
-        except (ConfigError, RunDirLocked) as e:
-            raise UsageError(str(e)) from None
-    console.print(f"{total} runs in {args.out} ({wall / 60:.1f} min this invocation)")
+        with Store(args.out) as store:
+            for r in store.runs("failed"):
+                last = [ln for ln in (r.error or "").strip().splitlines() if ln.strip()]
+                console.print(f"[red]failed:[/] {r.name}: {last[-1] if last else '?'}")
+        return 1
     if not args.no_report:
         from flocke.experiments.learning_report import write_report
 
         console.print(f"report: {write_report(args.out)}")
     return 0
+
+
+def _command_line(args: argparse.Namespace) -> str:
+    """The command that reruns (completes) the experiment."""
+    import shlex
+
+    parts = ["flocke", "learn", "run", "--out", str(args.out), "--seeds", args.seeds, "--rows", args.rows]
+    parts += ["--perturbations", args.perturbations, "--config", args.config, "--steps", str(args.steps)]
+    parts += ["--branch-at", str(args.branch_at), "--eval-window", str(args.eval_window), "--backend", args.backend]
+    for flag, value in (("--gain-twin", args.gain_twin), ("--lesions", args.lesions), ("--address", args.address)):
+        if value:
+            parts += [flag, value]
+    if args.workers:
+        parts += ["--workers", str(args.workers)]
+    for item in args.set:
+        parts += ["--set", item]
+    return shlex.join(parts)
 
 
 def main_report(args: argparse.Namespace) -> int:

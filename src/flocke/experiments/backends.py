@@ -3,7 +3,9 @@
 A backend takes jobs and reports what happens to them to a `Listener`; it never touches
 the results store (the coordinator in `flocke.experiments.runner` does). Both backends
 run each job in a fresh single-threaded process through `flocke.experiments.worker`, so
-a run gives the same summary on either.
+a run gives the same summary on either. A job with a ``source`` continues that run
+directory's checkpoint (a branch, `flocke.train.branch`): the backend makes the source's
+files available to the worker (`worker.SOURCE_FILES`) and passes it on.
 """
 
 from __future__ import annotations
@@ -38,6 +40,7 @@ class Job:
         cfg: its resolved configuration (`flocke.config.to_dict`).
         steps: its number of steps (for progress).
         tmp: the temporary directory the run is written to (must not exist yet).
+        source: a finished run directory whose checkpoint the run continues, or None (a run from step 0).
     """
 
     key: str
@@ -45,6 +48,7 @@ class Job:
     cfg: dict
     steps: int
     tmp: Path
+    source: Path | None = None
 
 
 class Listener(Protocol):
@@ -134,7 +138,7 @@ class LocalBackend:
                     life_r, life_w = ctx.Pipe(duplex=False)
                     proc = ctx.Process(
                         target=worker.child_main,
-                        args=(self.execute, job.cfg, str(job.tmp), send, life_r),
+                        args=(self.execute, job.cfg, str(job.tmp), send, life_r, job.source),
                         name=f"flocke-{job.name}",
                     )
                     proc.start()
@@ -256,7 +260,8 @@ class RayBackend:
             while pending or in_flight:
                 while pending and len(in_flight) < limit:
                     job = pending.popleft()
-                    ref = task.options(runtime_env={"env_vars": dict(worker.THREAD_ENV)}).remote(job.cfg)
+                    source = worker.source_files(job.source) if job.source is not None else None
+                    ref = task.options(runtime_env={"env_vars": dict(worker.THREAD_ENV)}).remote(job.cfg, source)
                     in_flight[ref] = job
                     listener.started(job, f"ray:{ref.hex()[:12]}")
                 done, _ = ray.wait(list(in_flight), num_returns=1, timeout=POLL_SECONDS)

@@ -18,10 +18,16 @@ and, for each perturbation named in ``gain_twin`` (flocke's stricter control; no
                          frozen branch's command gain over the evaluation window: is what the
                          plastic arm gains more than a larger gait amplitude?
 
+and, for each element named in ``lesions`` (a row of `flocke.config.LESIONS`)
+
+    lesion-<element>  the branch with only that element frozen at the branch step
+
 Rows: ``core`` (B's neural core: behavior layer and sensory world off, so speed measures
-locomotion) and ``full`` (configuration B). Every run is a run directory; a job whose
-directory has a summary is done, so rerunning the command completes an interrupted
-experiment. Results are compared by `flocke.experiments.paired`.
+locomotion) and ``full`` (configuration B). The experiment is a graph of tasks run by the
+sweep engine (`flocke.experiments.runner.run_tasks`) on the local process pool or Ray: its
+directory is a sweep directory (the store ``results.sqlite`` beside the run directories,
+``design.json`` beside them), so rerunning the command completes an interrupted experiment.
+Results are compared by `flocke.experiments.paired`.
 """
 
 from __future__ import annotations
@@ -29,20 +35,16 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
-import multiprocessing
-import os
-import shutil
 import statistics
-import time
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from flocke import flog, rundir
-from flocke.config import ConfigError, RunConfig, override
+from flocke import flog
+from flocke.config import LESIONS, ConfigError, RunConfig, override
 from flocke.configure import resolve, validate
-from flocke.experiments.worker import THREAD_ENV, exit_with_coordinator
-from flocke.rundir import LOG_FILE, SUMMARY_FILE
+from flocke.experiments.runner import SweepResult, SweepState, Task, run_tasks
+from flocke.rundir import LOG_FILE
 
 PERTURBATIONS = {
     "none": {},
@@ -54,6 +56,7 @@ ROWS = {
     "full": {},
 }
 ARMS = ("plastic", "frozen", "gain-matched-A", "gain-matched-frozen")
+LESION_PREFIX = "lesion-"  # the arm of a branch with one element frozen: lesion-<element>
 
 
 @dataclass(frozen=True)
@@ -70,6 +73,7 @@ class Design:
     config: str = "B"  # the brain's preset (B = the paper's constants, or a learning preset)
     overrides: dict = field(default_factory=dict)  # applied to every brain run (to A only its log.* settings)
     gain_twin: tuple[str, ...] = ()  # the perturbations whose frozen branch gets its gain-matched twin
+    lesions: tuple[str, ...] = ()  # plastic elements each frozen alone in a branch of its own (`LESIONS`)
 
     def validate(self) -> None:
         """Raises `ConfigError` naming a bad setting."""
@@ -86,6 +90,9 @@ class Design:
         for p in self.gain_twin:
             if p not in self.perturbations or p == "none":
                 raise ConfigError(f"gain twin {p!r}: name perturbations of the design other than none")
+        for e in self.lesions:
+            if e not in LESIONS:
+                raise ConfigError(f"lesion {e!r}: name plastic elements ({', '.join(LESIONS)})")
         if not 0 < self.eval_window <= self.steps - self.branch_at:
             raise ConfigError(f"eval_window {self.eval_window} must lie in (0, steps − branch step]")
 
@@ -106,6 +113,11 @@ class Job:
         if self.kind == "pretrain":
             return f"pretrain/{self.row}/s{self.seed}"
         return f"{self.row}/{self.perturbation}/{self.arm}/s{self.seed}"
+
+    @property
+    def lesion(self) -> str | None:
+        """The element a lesion arm freezes alone, or None."""
+        return self.arm.removeprefix(LESION_PREFIX) if self.arm.startswith(LESION_PREFIX) else None
 
     def needs(self) -> list[Job]:
         """Jobs that must finish first."""
@@ -136,6 +148,10 @@ def jobs(design: Design) -> list[Job]:
     for row in design.rows:
         for p in design.gain_twin:
             out += [Job("branch", row, s, p, "gain-matched-frozen") for s in design.seeds]
+    for row in design.rows:
+        for p in design.perturbations:
+            for e in design.lesions:
+                out += [Job("branch", row, s, p, LESION_PREFIX + e) for s in design.seeds]
     return out
 
 
@@ -180,8 +196,12 @@ def job_config(design: Design, job: Job, root: Path) -> RunConfig:
         return brain_config(design, job.row, job.seed, design.branch_at, {"attribution.credit_steps": 0})
     pert = _perturb(design, job.perturbation)
     if job.kind == "branch":
-        frozen = {"freeze.all": design.branch_at, "attribution.credit_steps": 0}
-        extra = {**pert, **(frozen if job.arm != "plastic" else {"attribution.credit_steps": design.credit_steps})}
+        if job.arm == "plastic":
+            freeze = {"attribution.credit_steps": design.credit_steps}
+        else:
+            switch = f"freeze.{job.lesion}" if job.lesion else "freeze.all"
+            freeze = {switch: design.branch_at, "attribution.credit_steps": 0}
+        extra = {**pert, **freeze}
         cfg = brain_config(design, job.row, job.seed, design.steps, extra)
         if job.arm == "gain-matched-frozen":
             ratio = _eval_gain(design, job, root, "plastic") / _eval_gain(design, job, root, "frozen")
@@ -194,84 +214,78 @@ def job_config(design: Design, job: Job, root: Path) -> RunConfig:
     return validate(override(cfg, {**pert, **logs, "brain.cpg.gain": round(gain / w_max, 6)}))
 
 
-def run_job(design: Design, job: Job, root: str) -> str:
-    """Runs one job into its directory (a worker process's entry point); returns the path."""
-    from flocke.learners import train
-    from flocke.train import branch
+def tasks(design: Design) -> list[Task]:
+    """The experiment as a graph of tasks for the sweep engine (a job's configuration derived when it runs)."""
 
-    root_p = Path(root)
-    out = root_p / job.path
-    if (out / SUMMARY_FILE).is_file():
-        return job.path
-    if out.exists():
-        shutil.rmtree(out)  # an interrupted attempt
-    tmp = out.with_name(out.name + ".partial")
-    if tmp.exists():  # an interrupted attempt — unless a process (a killed run's worker) still writes it
-        with rundir.lock(tmp, "flocke learn run"):
-            pass
-        shutil.rmtree(tmp)
-    tmp.mkdir(parents=True)
-    cfg = job_config(design, job, root_p)
-    if job.kind == "branch":
-        branch(root_p / Job("pretrain", job.row, job.seed).path, cfg, tmp)
+    def config(job: Job) -> Callable[[Path], RunConfig]:
+        return lambda root: job_config(design, job, root)
+
+    out = []
+    for j in jobs(design):
+        static = j.kind != "gain-matched-A" and j.arm != "gain-matched-frozen"  # else it reads finished runs
+        out.append(
+            Task(
+                j.path,
+                job_config(design, j, Path()) if static else config(j),
+                needs=tuple(n.path for n in j.needs()),
+                source=Job("pretrain", j.row, j.seed).path if j.kind == "branch" else None,
+                ablation=j.arm or j.kind,
+                tags={"experiment_row": j.row, "perturbation": j.perturbation, "arm": j.arm or j.kind},
+            )
+        )
+    return out
+
+
+def record_design(design: Design, root: Path) -> Design:
+    """Writes ``design.json`` into a new experiment directory, or checks it against the one there.
+
+    Gain-matched twins and lesions may join a finished design (and stay in it); anything else
+    differing is another experiment.
+
+    Raises:
+        ConfigError: ``root`` holds another design.
+    """
+    design.validate()
+    root.mkdir(parents=True, exist_ok=True)
+    record = root / "design.json"
+    stored = dataclasses.asdict(design)
+    joining = ("gain_twin", "lesions")
+    if record.is_file():
+        old = json.loads(record.read_text())
+        new = json.loads(json.dumps(stored))
+        if {k: v for k, v in old.items() if k not in joining} != {k: v for k, v in new.items() if k not in joining}:
+            raise ConfigError(f"{root} holds another design ({record}); use a new directory")
+        twins = tuple(p for p in design.perturbations if p in {*old.get("gain_twin", ()), *new["gain_twin"]})
+        lesions = tuple(e for e in LESIONS if e in {*old.get("lesions", ()), *new["lesions"]})
+        design = dataclasses.replace(design, gain_twin=twins, lesions=lesions)
+        if twins != tuple(old.get("gain_twin", ())) or lesions != tuple(old.get("lesions", ())):
+            record.write_text(json.dumps(dataclasses.asdict(design), indent=2) + "\n")
     else:
-        train(cfg, tmp)
-    s = json.loads((tmp / SUMMARY_FILE).read_text())
-    s.update({"experiment_row": job.row, "perturbation": job.perturbation, "arm": job.arm or job.kind})
-    (tmp / SUMMARY_FILE).write_text(json.dumps(s, indent=2) + "\n")
-    tmp.rename(out)
-    return job.path
+        record.write_text(json.dumps(stored, indent=2) + "\n")
+    return design
 
 
-def run(design: Design, root: str | Path, workers: int = 2, progress=None) -> float:
-    """Runs every job not yet done, ``workers`` at a time; returns the wall time (s).
+def run(
+    design: Design,
+    root: str | Path,
+    workers: int = 2,
+    backend=None,
+    on_update: Callable[[SweepState], None] | None = None,
+    command: str = "",
+) -> SweepResult:
+    """Runs every job of the experiment not yet done through the sweep engine; returns the sweep's result.
 
     Args:
         design: what to run.
         root: the experiment's directory (created; ``design.json`` records the design).
-        workers: processes at once.
-        progress: called with (done, total, job) after each finished job, or None.
+        workers: processes at once on the local pool (when ``backend`` is None).
+        backend: a `flocke.experiments.backends.LocalBackend` or `RayBackend` (default: a local pool).
+        on_update: called with the engine's `SweepState` after every event.
+        command: the command line, for the store's session record.
     """
-    design.validate()
+    from flocke.experiments.backends import LocalBackend
+
     root = Path(root)
-    root.mkdir(parents=True, exist_ok=True)
-    record = root / "design.json"
-    stored = dataclasses.asdict(design)
-    if record.is_file():
-        old = json.loads(record.read_text())
-        new = json.loads(json.dumps(stored))
-        if {k: v for k, v in old.items() if k != "gain_twin"} != {k: v for k, v in new.items() if k != "gain_twin"}:
-            raise ConfigError(f"{root} holds another design ({record}); use a new directory")
-        twins = tuple(p for p in design.perturbations if p in {*old.get("gain_twin", ()), *new["gain_twin"]})
-        design = dataclasses.replace(design, gain_twin=twins)  # twins join a finished design, and stay in it
-        if twins != tuple(old.get("gain_twin", ())):
-            record.write_text(json.dumps(dataclasses.asdict(design), indent=2) + "\n")
-    else:
-        record.write_text(json.dumps(stored, indent=2) + "\n")
-    todo = [j for j in jobs(design) if not (root / j.path / SUMMARY_FILE).is_file()]
-    done = {j for j in jobs(design) if j not in todo}
-    total = len(jobs(design))
-    t0 = time.perf_counter()
-    os.environ.update(THREAD_ENV)  # one thread per worker process
-    ctx = multiprocessing.get_context("forkserver")
-    life_r, life_w = ctx.Pipe(duplex=False)  # a worker ends itself when this process is gone (even by SIGKILL)
-    with (
-        life_r,
-        life_w,
-        ProcessPoolExecutor(
-            max_workers=workers, mp_context=ctx, initializer=exit_with_coordinator, initargs=(life_r,)
-        ) as pool,
-    ):
-        running = {}
-        while todo or running:
-            for j in [j for j in todo if all(n in done for n in j.needs())][: max(0, workers - len(running))]:
-                todo.remove(j)
-                running[pool.submit(run_job, design, j, str(root))] = j
-            finished, _ = wait(running, return_when=FIRST_COMPLETED)
-            for f in finished:
-                j = running.pop(f)
-                f.result()  # a failed job stops the experiment with its error; rerunning resumes
-                done.add(j)
-                if progress is not None:
-                    progress(len(done), total, j)
-    return time.perf_counter() - t0
+    design = record_design(design, root)
+    graph = tasks(design)
+    return run_tasks(graph, root, backend or LocalBackend(workers), command, on_update, dataclasses.asdict(design))

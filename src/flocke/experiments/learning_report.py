@@ -12,6 +12,11 @@ with speed = mean forward speed over the evaluation window (the run's last steps
 
 Where the experiment has the gain-matched frozen twin (flocke's), one more verdict: plastic −
 gain-matched frozen > 2 paired s.e. (and > 0) — more is learnt than a larger gait amplitude.
+Lesion arms (one element frozen each) are reported as plastic − lesion, without a verdict.
+
+The summaries are read from the experiment's store (`flocke.experiments.store`), where the
+sweep engine records them; an experiment directory written before it had one is read from
+its run directories.
 """
 
 from __future__ import annotations
@@ -21,8 +26,9 @@ from pathlib import Path
 
 import numpy as np
 
-from flocke.experiments.learning import ARMS, Design
+from flocke.experiments.learning import ARMS, LESION_PREFIX, Design
 from flocke.experiments.paired import Paired, by_seed, load_summaries, paired
+from flocke.experiments.store import STORE_FILE, Store
 
 SHARE_MIN = 0.05
 
@@ -33,7 +39,20 @@ def _design(root: Path) -> Design:
     d["rows"] = tuple(d["rows"])
     d["perturbations"] = tuple(d["perturbations"])
     d["gain_twin"] = tuple(d.get("gain_twin", ()))
+    d["lesions"] = tuple(d.get("lesions", ()))
     return Design(**d)
+
+
+def summaries(root: Path) -> list[dict]:
+    """Every finished run's summary, its configuration as ``settings`` (from the store where there is one)."""
+    if not (root / STORE_FILE).is_file():
+        return load_summaries(root)
+    with Store(root) as store:
+        return [
+            {**r.summary, "_dir": str(root / r.name), "settings": json.loads(r.config_json)}
+            for r in store.runs("done")
+            if (root / r.name).is_dir()
+        ]
 
 
 def _side(summaries: list[dict], row: str, pert: str, arm: str, metric: str) -> dict[int, float]:
@@ -52,14 +71,14 @@ def evaluate(root: str | Path) -> dict:
     """Every paired figure and verdict of an experiment directory (a JSON-ready dict)."""
     root = Path(root)
     design = _design(root)
-    summaries = load_summaries(root)
+    summaries_ = summaries(root)
     a, b = design.steps - design.eval_window, design.steps
     speed = f"speed@{a}-{b}"
     out: dict = {"design": json.loads((root / "design.json").read_text()), "metric": speed, "rows": {}}
     for row in design.rows:
         rows = {}
         for pert in design.perturbations:
-            sides = {arm: _side(summaries, row, pert, arm, speed) for arm in ARMS}
+            sides = {arm: _side(summaries_, row, pert, arm, speed) for arm in ARMS}
             res: dict = {"means": {k: (float(np.mean(list(v.values()))) if v else None) for k, v in sides.items()}}
             res["n"] = {k: len(v) for k, v in sides.items()}
             if len(sides["plastic"]) >= 2 and len(sides["frozen"]) >= 2:
@@ -77,12 +96,20 @@ def evaluate(root: str | Path) -> dict:
                 pt = paired(sides["gain-matched-frozen"], sides["plastic"], speed)
                 res["plastic_minus_gain_matched_frozen"] = pt.as_dict()
                 res["target_beats_gain_twin"] = _beats(pt, 2.0)
-            full = _side(summaries, row, pert, "plastic", "credit_speed_full")
-            relay = _side(summaries, row, pert, "plastic", "credit_speed_relay")
+            lesions = {e: _side(summaries_, row, pert, LESION_PREFIX + e, speed) for e in design.lesions}
+            if lesions:
+                res["lesions"] = {
+                    e: {"mean": float(np.mean(list(v.values()))) if v else None, "n": len(v)}
+                    | ({"plastic_minus_lesion": paired(v, sides["plastic"], speed).as_dict()}
+                       if len(v) >= 2 and len(sides["plastic"]) >= 2 else {})
+                    for e, v in lesions.items()
+                }  # fmt: skip
+            full = _side(summaries_, row, pert, "plastic", "credit_speed_full")
+            relay = _side(summaries_, row, pert, "plastic", "credit_speed_relay")
             if len(full) >= 2:
                 pc = paired(relay, full, "actor_credit")
                 res["residual_credit"] = pc.as_dict()
-                share = [v for v in _side(summaries, row, pert, "plastic", "residual_command_share").values()]
+                share = [v for v in _side(summaries_, row, pert, "plastic", "residual_command_share").values()]
                 res["residual_command_share"] = float(np.mean(share)) if share else None
                 res["target_residual"] = bool(
                     res["residual_command_share"] is not None
@@ -90,7 +117,7 @@ def evaluate(root: str | Path) -> dict:
                     and _beats(pc, 2.0)
                 )
             for k in ("relay_r2", "recovery", "actor_competence", "actor_credit_competence", "command_gain"):
-                v = _side(summaries, row, pert, "plastic", k)
+                v = _side(summaries_, row, pert, "plastic", k)
                 res[f"plastic_{k}"] = float(np.mean(list(v.values()))) if v else None
             rows[pert] = res
         out["rows"][row] = rows
@@ -100,10 +127,12 @@ def evaluate(root: str | Path) -> dict:
 def curves(root: Path, row: str, pert: str) -> dict[str, tuple[list[float], list[float], list[float]]]:
     """(steps, mean, s.e.) of the speed curve of each arm over its seeds."""
     out = {}
+    every = summaries(root)
     for arm in ARMS:
         cs = []
         window = None
-        for s in load_summaries(root / row / pert / arm):
+        mine = {"experiment_row": row, "perturbation": pert, "arm": arm}
+        for s in sorted((s for s in every if all(s.get(k) == v for k, v in mine.items())), key=lambda s: s["_dir"]):
             lc = s.get("learning_curve") or {}
             if lc.get("v_forward"):
                 cs.append(lc["v_forward"])
@@ -177,6 +206,12 @@ def write_report(root: str | Path, out: str | Path | None = None) -> Path:
                 f"{_num(r['plastic_actor_competence'], 3)} | {_num(r['plastic_actor_credit_competence'], 3)} | "
                 f"{_num(r['plastic_command_gain'], 3)} |"
             )
+        lesioned = [(pert, e, x) for pert, r in rows.items() for e, x in r.get("lesions", {}).items()]
+        if lesioned:
+            lines += ["", "| perturbation | lesion (one element frozen) | speed | plastic − lesion |"]
+            lines.append("|---|---|---|---|")
+            for pert, e, x in lesioned:
+                lines.append(f"| {pert} | `{e}` | {_num(x['mean'])} | {_cell(x.get('plastic_minus_lesion'))} |")
         lines.append("")
         plots += _plot(root, dest, row, list(rows))
     for p in plots:

@@ -240,12 +240,12 @@ class Store:
             )
             return int(cur.lastrowid)
 
-    def touch_session(self, session: int, done: int, failed: int) -> None:
-        """Records the session's progress (and that it was alive now)."""
+    def touch_session(self, session: int, done: int, failed: int, skipped: int | None = None) -> None:
+        """Records the session's progress (and that it was alive now); ``skipped`` grows as rounds find runs done."""
         with self.db:
             self.db.execute(
-                "UPDATE sessions SET last_seen = ?, done = ?, failed = ? WHERE id = ?",
-                (time.time(), done, failed, session),
+                "UPDATE sessions SET last_seen = ?, done = ?, failed = ?, skipped = COALESCE(?, skipped) WHERE id = ?",
+                (time.time(), done, failed, skipped, session),
             )
 
     def end_session(self, session: int, status: str) -> None:

@@ -135,13 +135,16 @@ class RunSpec:
 
     Attributes:
         cfg: its fully resolved configuration.
-        ablation: the ablation's name ("" for the un-ablated condition).
+        ablation: the ablation's name ("" for the un-ablated condition) or an experiment's arm.
         key: `config_key` of ``cfg``.
+        directory: its run directory inside the sweep's ("" = the name below; an experiment's
+            runs have their own layout, e.g. ``core/injury/plastic/s7``).
     """
 
     cfg: RunConfig
     ablation: str
     key: str
+    directory: str = ""
 
     @property
     def label(self) -> str:
@@ -151,7 +154,9 @@ class RunSpec:
 
     @property
     def name(self) -> str:
-        """The run directory's name: ``<body>-<config>-<terrain>[-<ablation>]-s<seed>-<key prefix>``."""
+        """The run directory's name: ``<body>-<config>-<terrain>[-<ablation>]-s<seed>-<key prefix>`` or `directory`."""
+        if self.directory:
+            return self.directory
         c = self.cfg
         parts = [c.body.name, c.config, c.terrain.name] + ([self.ablation] if self.ablation else [])
         return "-".join(parts) + f"-s{c.seed}-{self.key[:8]}"
