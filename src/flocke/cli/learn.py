@@ -50,6 +50,26 @@ def add_parser(sub, name: str) -> None:
         help="e.g. critic,tilt_drive: add a branch per element with only that element frozen (may be added to a "
         "finished experiment)",
     )
+    r.add_argument(
+        "--family-draw",
+        type=int,
+        metavar="SEED",
+        help="draw the perturbations from the perturbation family by this seed (docs/course.md) instead of "
+        "--perturbations; the unperturbed condition stays",
+    )
+    r.add_argument("--members", type=int, help="members drawn with --family-draw (default 12)")
+    r.add_argument(
+        "--onset",
+        metavar="FIRST-LAST",
+        help="steps a member's onset is drawn from (default: the branch step to 5,000 after it)",
+    )
+    r.add_argument(
+        "--baselines",
+        default="",
+        metavar="CONFIGS",
+        help="e.g. Acourse,ppo: other configurations run straight under each perturbation, beside the brain",
+    )
+    r.add_argument("--no-gain-matched", action="store_true", help="leave out the gain-matched A control")
     r.set_defaults(handler=main_run)
     q = verbs.add_parser("report", help="write report.md, results.json and curves of an experiment")
     q.add_argument("dir", type=Path, help="the experiment's directory")
@@ -76,6 +96,17 @@ def main_run(args: argparse.Namespace) -> int:
         raise UsageError(f"--seeds {args.seeds!r}: seeds must lie in [0, 2^32)")
     if args.workers is None and args.backend == "local":
         args.workers = 2
+    onset = None
+    if args.onset is not None:
+        lo, sep, hi = args.onset.partition("-")
+        try:
+            onset = (int(lo), int(hi if sep else lo))
+        except ValueError:
+            raise UsageError(f"--onset {args.onset!r}: expected FIRST-LAST steps, e.g. 10000-15000") from None
+    if args.family_draw is None and (onset is not None or args.members is not None):
+        raise UsageError("--members and --onset need --family-draw")
+    if args.family_draw is not None and args.perturbations != "none,injury,payload":
+        raise UsageError("--perturbations and --family-draw exclude each other: the family draws the perturbations")
     try:
         design = Design(
             seeds=seeds,
@@ -88,6 +119,11 @@ def main_run(args: argparse.Namespace) -> int:
             overrides=parse_sets(args.set),
             gain_twin=_csv(args.gain_twin) if args.gain_twin else (),
             lesions=_csv(args.lesions) if args.lesions else (),
+            family_draw=args.family_draw,
+            members=(12 if args.members is None else args.members) if args.family_draw is not None else 0,
+            onset=onset,
+            baselines=_csv(args.baselines) if args.baselines else (),
+            gain_matched=not args.no_gain_matched,
         )
         design.validate()
         for j in jobs(design)[: len(design.rows)]:  # resolve one brain configuration: bad overrides fail here
@@ -133,9 +169,19 @@ def _command_line(args: argparse.Namespace) -> str:
     parts = ["flocke", "learn", "run", "--out", str(args.out), "--seeds", args.seeds, "--rows", args.rows]
     parts += ["--perturbations", args.perturbations, "--config", args.config, "--steps", str(args.steps)]
     parts += ["--branch-at", str(args.branch_at), "--eval-window", str(args.eval_window), "--backend", args.backend]
-    for flag, value in (("--gain-twin", args.gain_twin), ("--lesions", args.lesions), ("--address", args.address)):
+    for flag, value in (("--gain-twin", args.gain_twin), ("--lesions", args.lesions), ("--address", args.address),
+                        ("--baselines", args.baselines), ("--onset", args.onset)):  # fmt: skip
         if value:
             parts += [flag, value]
+    if args.family_draw is not None:
+        parts += [
+            "--family-draw",
+            str(args.family_draw),
+            "--members",
+            str(12 if args.members is None else args.members),
+        ]
+    if args.no_gain_matched:
+        parts.append("--no-gain-matched")
     if args.workers:
         parts += ["--workers", str(args.workers)]
     for item in args.set:

@@ -75,6 +75,7 @@ def evaluate_family(
     row: str | None = None,
     before: int = 5000,
     every: int = 1000,
+    baselines: Iterable[str] = (),
 ) -> dict:
     """The course figures and verdicts (a JSON-ready dict).
 
@@ -86,6 +87,7 @@ def evaluate_family(
         row: the experiment row, or None where summaries carry none.
         before: steps before an onset that its recovery compares with.
         every: the track's sample interval (the stats window).
+        baselines: the arms of straight runs of other configurations (reported beside, no verdict).
     """
     a, b = window
     prog, speed = f"progress@{a}-{b}", f"speed@{a}-{b}"
@@ -116,6 +118,13 @@ def evaluate_family(
             le = by_seed(summaries, prog, _where(row, name, f"lesion-{e}"))
             q = _pair(le, pl, prog)
             entry[f"plastic_minus_lesion-{e}"] = q.as_dict() if q else None
+        for arm in baselines:
+            ba = by_seed(summaries, prog, _where(row, name, arm))
+            q = _pair(ba, pl, prog)
+            entry[arm] = _mean(ba)
+            entry[f"{arm}_speed"] = _mean(by_seed(summaries, speed, _where(row, name, arm)))
+            entry[f"plastic_minus_{arm}"] = q.as_dict() if q else None
+        entry["frozen_speed"] = _mean(by_seed(summaries, speed, _where(row, name, "frozen")))
         out["members"][name] = entry
     t = out["targets"]
     none = out["members"][NONE]
@@ -147,6 +156,11 @@ def evaluate_family(
     falls_p = sum(e["falls"]["plastic"] for e in out["members"].values())
     falls_f = sum(e["falls"]["frozen"] for e in out["members"].values())
     t["falls"] = {"plastic": falls_p, "frozen": falls_f, "rule": "plastic <= frozen", "met": falls_p <= falls_f}
+    t["baselines"] = {}
+    for arm in baselines:
+        fam_b = family_means(summaries, names, arm, prog, row)
+        q = _pair(fam_b, fam_p, prog)
+        t["baselines"][arm] = {"paired": q.as_dict() if q else None}
     t["lesions"] = {}
     for e in lesions:
         fam_l = family_means(summaries, names, f"lesion-{e}", prog, row)

@@ -22,6 +22,16 @@ and, for each element named in ``lesions`` (a row of `flocke.config.LESIONS`)
 
     lesion-<element>  the branch with only that element frozen at the branch step
 
+and, for each configuration named in ``baselines`` (another learner under the same world)
+
+    <config>      a straight run of that configuration (e.g. ``Acourse``: the course preset's
+                  non-spiking elements without the network; ``ppo``: SB3 PPO, learning on) with
+                  the same perturbation, the brain's row switches and its goal
+
+With ``family_draw`` set, the perturbations are ``none`` and ``members`` members of the
+perturbation family (`flocke.body.family`) drawn by that seed, each with its own onset, drawn in
+``onset`` (the branch step and later; frozen arms freeze at the branch step).
+
 Rows: ``core`` (B's neural core: behavior layer and sensory world off, so speed measures
 locomotion) and ``full`` (configuration B). The experiment is a graph of tasks run by the
 sweep engine (`flocke.experiments.runner.run_tasks`) on the local process pool or Ray: its
@@ -33,6 +43,7 @@ Results are compared by `flocke.experiments.paired`.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import json
 import math
 import statistics
@@ -41,7 +52,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from flocke import flog
-from flocke.config import LESIONS, ConfigError, RunConfig, override
+from flocke.body.family import Member, draw
+from flocke.config import BASELINES, LESIONS, ConfigError, RunConfig, config_names, override
 from flocke.configure import resolve, validate
 from flocke.experiments.runner import SweepResult, SweepState, Task, run_tasks
 from flocke.rundir import LOG_FILE
@@ -59,6 +71,11 @@ ARMS = ("plastic", "frozen", "gain-matched-A", "gain-matched-frozen")
 LESION_PREFIX = "lesion-"  # the arm of a branch with one element frozen: lesion-<element>
 
 
+@functools.lru_cache(maxsize=32)
+def _draw(n: int, seed: int, onset: tuple[int, int]) -> list[Member]:
+    return draw(n, seed, onset)
+
+
 @dataclass(frozen=True)
 class Design:
     """What the experiment runs."""
@@ -74,6 +91,37 @@ class Design:
     overrides: dict = field(default_factory=dict)  # applied to every brain run (to A only its log.* settings)
     gain_twin: tuple[str, ...] = ()  # the perturbations whose frozen branch gets its gain-matched twin
     lesions: tuple[str, ...] = ()  # plastic elements each frozen alone in a branch of its own (`LESIONS`)
+    family_draw: int | None = None  # perturbations drawn from the family by this seed (None: `PERTURBATIONS`)
+    members: int = 0  # members drawn (with family_draw)
+    onset: tuple[int, int] | None = None  # the range of a member's onset (default: the branch step to +5,000)
+    baselines: tuple[str, ...] = ()  # other configurations run straight under each perturbation
+    gain_matched: bool = True  # the gain-matched A control of each plastic branch
+
+    def family(self) -> list[Member]:
+        """The drawn members (empty without ``family_draw``)."""
+        if self.family_draw is None:
+            return []
+        return _draw(self.members, self.family_draw, self.onset_range)
+
+    @property
+    def onset_range(self) -> tuple[int, int]:
+        """The range a member's onset is drawn from."""
+        return tuple(self.onset) if self.onset else (self.branch_at, self.branch_at + 5000)
+
+    @property
+    def perturbation_names(self) -> tuple[str, ...]:
+        """``none`` and the members' names with a family, else ``perturbations``."""
+        if self.family_draw is None:
+            return self.perturbations
+        return ("none", *(m.name for m in self.family()))
+
+    def perturbation(self, name: str) -> dict:
+        """The settings of perturbation ``name`` with its onset."""
+        if name == "none":
+            return {}
+        if self.family_draw is not None:
+            return next(m for m in self.family() if m.name == name).settings()
+        return {**PERTURBATIONS[name], f"perturb.{name}.onset": self.branch_at}
 
     def validate(self) -> None:
         """Raises `ConfigError` naming a bad setting."""
@@ -83,12 +131,28 @@ class Design:
         for p in self.perturbations:
             if p not in PERTURBATIONS:
                 raise ConfigError(f"unknown perturbation {p!r} (known: {', '.join(PERTURBATIONS)})")
+        if self.family_draw is not None:
+            if not 1 <= self.members <= 1000:
+                raise ConfigError(f"members {self.members}: draw between 1 and 1000 members of the family")
+            lo, hi = self.onset_range
+            if not self.branch_at <= lo <= hi < self.steps - self.eval_window:
+                raise ConfigError(
+                    f"onset {lo}–{hi}: onsets must lie between the branch step {self.branch_at} and the "
+                    f"evaluation window's start {self.steps - self.eval_window}"
+                )
+            if len(set(self.perturbation_names)) != len(self.perturbation_names):
+                raise ConfigError("two members of the draw share a name; draw again with another seed")
+        elif self.members or self.onset:
+            raise ConfigError("members and onset need a family draw (family_draw)")
+        for b in self.baselines:
+            if b not in config_names():
+                raise ConfigError(f"baseline {b!r}: name a configuration ({', '.join(config_names())})")
         if not self.seeds:
             raise ConfigError("the experiment needs at least one seed")
         if not 0 < self.branch_at < self.steps:
             raise ConfigError(f"the branch step must lie in (0, steps), got {self.branch_at} of {self.steps}")
         for p in self.gain_twin:
-            if p not in self.perturbations or p == "none":
+            if p not in self.perturbation_names or p == "none":
                 raise ConfigError(f"gain twin {p!r}: name perturbations of the design other than none")
         for e in self.lesions:
             if e not in LESIONS:
@@ -101,7 +165,7 @@ class Design:
 class Job:
     """One run of the experiment."""
 
-    kind: str  # pretrain | branch | gain-matched-A
+    kind: str  # pretrain | branch | gain-matched-A | baseline
     row: str
     seed: int
     perturbation: str = "none"
@@ -136,22 +200,28 @@ def jobs(design: Design) -> list[Job]:
     for row in design.rows:
         for s in design.seeds:
             out.append(Job("pretrain", row, s))
+    perts = design.perturbation_names
     for row in design.rows:
-        for p in design.perturbations:
+        for p in perts:
             for s in design.seeds:
                 out.append(Job("branch", row, s, p, "plastic"))
                 out.append(Job("branch", row, s, p, "frozen"))
-    for row in design.rows:
-        for p in design.perturbations:
-            for s in design.seeds:
-                out.append(Job("gain-matched-A", row, s, p, "gain-matched-A"))
+    if design.gain_matched:
+        for row in design.rows:
+            for p in perts:
+                for s in design.seeds:
+                    out.append(Job("gain-matched-A", row, s, p, "gain-matched-A"))
     for row in design.rows:
         for p in design.gain_twin:
             out += [Job("branch", row, s, p, "gain-matched-frozen") for s in design.seeds]
     for row in design.rows:
-        for p in design.perturbations:
+        for p in perts:
             for e in design.lesions:
                 out += [Job("branch", row, s, p, LESION_PREFIX + e) for s in design.seeds]
+    for row in design.rows:
+        for p in perts:
+            for b in design.baselines:
+                out += [Job("baseline", row, s, p, b) for s in design.seeds]
     return out
 
 
@@ -163,9 +233,19 @@ def brain_config(design: Design, row: str, seed: int, steps: int, extra: dict | 
 
 
 def _perturb(design: Design, p: str) -> dict:
-    if p == "none":
-        return {}
-    return {**PERTURBATIONS[p], f"perturb.{p}.onset": design.branch_at}
+    return design.perturbation(p)
+
+
+def baseline_config(design: Design, job: Job) -> RunConfig:
+    """A baseline's straight run: its configuration with the row's switches, the brain preset's goal,
+    the design's ``log.*``/``env.*``/``attribution.*`` overrides and the job's perturbation."""
+    brain = resolve(design.config, None, seed=job.seed, steps=design.steps)
+    goal = {f"env.goal.{f.name}": getattr(brain.env.goal, f.name) for f in dataclasses.fields(brain.env.goal)}
+    shared = {k: v for k, v in design.overrides.items() if k.split(".")[0] in ("log", "env", "attribution")}
+    row = {k: v for k, v in ROWS[job.row].items() if not k.startswith("brain.")}
+    cfg = resolve(job.arm, None, seed=job.seed, steps=design.steps)
+    extra = {"attribution.credit_steps": 0} if job.arm not in BASELINES else {}
+    return validate(override(cfg, {**row, **goal, **shared, **extra, **_perturb(design, job.perturbation)}))
 
 
 def window_median(run_dir: Path, key: str, start: int, stop: int) -> float | None:
@@ -192,6 +272,8 @@ def _eval_gain(design: Design, job: Job, root: Path, arm: str) -> float:
 
 def job_config(design: Design, job: Job, root: Path) -> RunConfig:
     """The resolved configuration of ``job`` (gain-matched A reads its plastic branch's gain)."""
+    if job.kind == "baseline":
+        return baseline_config(design, job)
     if job.kind == "pretrain":
         return brain_config(design, job.row, job.seed, design.branch_at, {"attribution.credit_steps": 0})
     pert = _perturb(design, job.perturbation)
@@ -249,16 +331,21 @@ def record_design(design: Design, root: Path) -> Design:
     root.mkdir(parents=True, exist_ok=True)
     record = root / "design.json"
     stored = dataclasses.asdict(design)
-    joining = ("gain_twin", "lesions")
+    joining = ("gain_twin", "lesions", "baselines")
     if record.is_file():
         old = json.loads(record.read_text())
         new = json.loads(json.dumps(stored))
         if {k: v for k, v in old.items() if k not in joining} != {k: v for k, v in new.items() if k not in joining}:
             raise ConfigError(f"{root} holds another design ({record}); use a new directory")
-        twins = tuple(p for p in design.perturbations if p in {*old.get("gain_twin", ()), *new["gain_twin"]})
+        twins = tuple(p for p in design.perturbation_names if p in {*old.get("gain_twin", ()), *new["gain_twin"]})
         lesions = tuple(e for e in LESIONS if e in {*old.get("lesions", ()), *new["lesions"]})
-        design = dataclasses.replace(design, gain_twin=twins, lesions=lesions)
-        if twins != tuple(old.get("gain_twin", ())) or lesions != tuple(old.get("lesions", ())):
+        baselines = tuple(b for b in config_names() if b in {*old.get("baselines", ()), *new["baselines"]})
+        design = dataclasses.replace(design, gain_twin=twins, lesions=lesions, baselines=baselines)
+        if (
+            twins != tuple(old.get("gain_twin", ()))
+            or lesions != tuple(old.get("lesions", ()))
+            or baselines != tuple(old.get("baselines", ()))
+        ):
             record.write_text(json.dumps(dataclasses.asdict(design), indent=2) + "\n")
     else:
         record.write_text(json.dumps(stored, indent=2) + "\n")

@@ -26,7 +26,8 @@ from pathlib import Path
 
 import numpy as np
 
-from flocke.experiments.learning import ARMS, LESION_PREFIX, Design
+from flocke.experiments.family_report import evaluate_family
+from flocke.experiments.learning import ARMS, LESION_PREFIX, Design, brain_config
 from flocke.experiments.paired import Paired, by_seed, load_summaries, paired
 from flocke.experiments.store import STORE_FILE, Store
 
@@ -40,6 +41,9 @@ def _design(root: Path) -> Design:
     d["perturbations"] = tuple(d["perturbations"])
     d["gain_twin"] = tuple(d.get("gain_twin", ()))
     d["lesions"] = tuple(d.get("lesions", ()))
+    d["baselines"] = tuple(d.get("baselines", ()))
+    if d.get("onset") is not None:
+        d["onset"] = tuple(d["onset"])
     return Design(**d)
 
 
@@ -77,7 +81,7 @@ def evaluate(root: str | Path) -> dict:
     out: dict = {"design": json.loads((root / "design.json").read_text()), "metric": speed, "rows": {}}
     for row in design.rows:
         rows = {}
-        for pert in design.perturbations:
+        for pert in design.perturbation_names:
             sides = {arm: _side(summaries_, row, pert, arm, speed) for arm in ARMS}
             res: dict = {"means": {k: (float(np.mean(list(v.values()))) if v else None) for k, v in sides.items()}}
             res["n"] = {k: len(v) for k, v in sides.items()}
@@ -119,8 +123,22 @@ def evaluate(root: str | Path) -> dict:
             for k in ("relay_r2", "recovery", "actor_competence", "actor_credit_competence", "command_gain"):
                 v = _side(summaries_, row, pert, "plastic", k)
                 res[f"plastic_{k}"] = float(np.mean(list(v.values()))) if v else None
+            res["baselines"] = {
+                b: {"mean": float(np.mean(list(v.values()))) if v else None, "n": len(v)}
+                for b in design.baselines
+                for v in [_side(summaries_, row, pert, b, speed)]
+            }
             rows[pert] = res
         out["rows"][row] = rows
+    if design.family_draw is not None:
+        members = [m.as_dict() for m in design.family()]
+        out["members"] = members
+        brain = brain_config(design, design.rows[0], design.seeds[0], design.steps)
+        before, every = brain.attribution.recovery_before, brain.log.stats_every
+        out["course"] = {
+            row: evaluate_family(summaries_, members, (a, b), design.lesions, row, before, every, design.baselines)
+            for row in design.rows
+        }
     return out
 
 
@@ -213,12 +231,94 @@ def write_report(root: str | Path, out: str | Path | None = None) -> Path:
             for pert, e, x in lesioned:
                 lines.append(f"| {pert} | `{e}` | {_num(x['mean'])} | {_cell(x.get('plastic_minus_lesion'))} |")
         lines.append("")
-        plots += _plot(root, dest, row, list(rows))
+        if "course" in res:
+            lines += _course_section(res, root, dest, row)
+        else:
+            plots += _plot(root, dest, row, list(rows))
     for p in plots:
         lines += [f"![{p}](plots/{p})", ""]
     path = dest / "report.md"
     path.write_text("\n".join(lines) + "\n")
     return path
+
+
+def _verdict(x) -> str:
+    return "undecided" if x is None else ("met" if x else "not met")
+
+
+def _course_section(res: dict, root: Path, dest: Path, row: str) -> list[str]:
+    """The course targets, the per-member table, the lesion table and the figures of a family design."""
+    c = res["course"][row]
+    t = c["targets"]
+    d = res["design"]
+    a, b = d["steps"] - d["eval_window"], d["steps"]
+    fam = t["family_plastic_minus_frozen"]
+    lines = [
+        f"## Course over the perturbation family (row `{row}`)",
+        "",
+        f"Progress = velocity made good toward the goal (m/s) over steps {a:,}–{b:,} "
+        "(`flocke compare … --metric progress@START-STOP`); family figures pair each seed's mean over the "
+        f"{len(res['members'])} members (draw seed {d['family_draw']}). Rules: docs/course.md.",
+        "",
+        "| target | figure | rule | verdict |",
+        "|---|---|---|---|",
+        f"| unperturbed progress ÷ speed | {_num(t['unperturbed_progress_over_speed']['value'], 3)} | "
+        f"{t['unperturbed_progress_over_speed']['rule']} | {_verdict(t['unperturbed_progress_over_speed']['met'])} |",
+        f"| family: plastic − frozen | {_cell(fam['paired'])} | {fam['rule']} | {_verdict(fam['met'])} |",
+        f"| recovery (progress after ÷ before the onset) | {_num(t['recovery']['value'], 3)} | "
+        f"{t['recovery']['rule']} | {_verdict(t['recovery']['met'])} |",
+        f"| no member harmed | harmed: {', '.join(t['no_harm_per_member']['harmed']) or 'none'} | "
+        f"{t['no_harm_per_member']['rule']} | {_verdict(t['no_harm_per_member']['met'])} |",
+        f"| falls | plastic {t['falls']['plastic']}, frozen {t['falls']['frozen']} | {t['falls']['rule']} | "
+        f"{_verdict(t['falls']['met'])} |",
+    ]
+    for e, x in t["lesions"].items():
+        lines.append(f"| freezing `{e}` alone costs | {_cell(x['paired'])} | {x['rule']} | {_verdict(x['met'])} |")
+    for arm, x in t["baselines"].items():
+        lines.append(f"| plastic − `{arm}` | {_cell(x['paired'])} | reported | — |")
+    base = list(t["baselines"])
+    lines += [
+        "",
+        "| member | onset | plastic | frozen | plastic − frozen | before onset | recovery | speed plastic / frozen | "
+        + "".join(f"{x} | " for x in base)
+        + "falls p / f |",
+        "|---|---|---|---|---|---|---|---|" + "---|" * len(base) + "---|",
+    ]
+    onsets = {m["name"]: m["onset"] for m in res["members"]}
+    for name, e in c["members"].items():
+        lines.append(
+            f"| {name} | {onsets.get(name, '—')} | {_num(e['plastic'], 3)} | {_num(e['frozen'], 3)} | "
+            f"{_cell(e['plastic_minus_frozen'])}{' (harm)' if e['harm'] else ''} | "
+            f"{_num(e.get('plastic_before'), 3)} | "
+            f"{_num(e.get('recovery'), 2)} | {_num(e['plastic_speed'], 3)} / {_num(e.get('frozen_speed'), 3)} | "
+            + "".join(f"{_num(e.get(x), 3)} | " for x in base)
+            + f"{e['falls']['plastic']} / {e['falls']['frozen']} |"
+        )
+    lesions = list(t["lesions"])
+    if lesions:
+        lines += ["", "Plastic − lesion (one element frozen at the branch step), progress, per member:", ""]
+        lines += ["| member | " + " | ".join(f"`{x}`" for x in lesions) + " |", "|---|" + "---|" * len(lesions)]
+        for name, e in c["members"].items():
+            lines.append(f"| {name} | " + " | ".join(_cell(e.get(f"plastic_minus_lesion-{x}")) for x in lesions) + " |")
+    lines.append("")
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:
+        return lines
+    from flocke.experiments.course_figures import progress_curves, trajectory_maps
+
+    (dest / "plots").mkdir(exist_ok=True)
+    every = [s for s in summaries(root) if s.get("experiment_row") == row]
+    names = list(c["members"])
+    arms = ["plastic", "frozen", *base]
+    maps, curve = f"course-maps-{row}.png", f"course-progress-{row}.png"
+    trajectory_maps(plt, every, names, arms, onsets, dest / "plots" / maps)
+    progress_curves(plt, every, [n for n in names if n != "none"], arms, dest / "plots" / curve)
+    lines += [f"![{maps}](plots/{maps})", "", f"![{curve}](plots/{curve})", ""]
+    return lines
 
 
 def _num(x: float | None, digits: int = 4) -> str:
