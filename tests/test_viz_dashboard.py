@@ -90,7 +90,16 @@ def test_run_detail_has_the_plots_signals(serve):
     status, d = serve()("/api/run?id=solo")
     assert status == 200
     figs = {f["key"]: f for f in d["figures"]}
-    assert set(figs) == {"locomotion", "learning", "gate", "forward_model", "behavior", "modulators", "signals"}
+    assert set(figs) == {
+        "locomotion",
+        "course",
+        "learning",
+        "gate",
+        "forward_model",
+        "behavior",
+        "modulators",
+        "signals",
+    }
     dist = figs["locomotion"]["panels"][0]
     assert dist["marks"] and len(dist["lines"][0]["x"]) == 500
     assert d["falls"] == [2500] and d["resets"] == [3000]

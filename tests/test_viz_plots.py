@@ -12,7 +12,18 @@ from vizdata import flocke_cli, write_synthetic_run
 
 pytest.importorskip("matplotlib")
 PNG = b"\x89PNG\r\n\x1a\n"
-ALL = {"locomotion", "learning", "gate", "forward_model", "behavior", "modulators", "signals", "spikes", "trajectory"}
+ALL = {
+    "locomotion",
+    "course",
+    "learning",
+    "gate",
+    "forward_model",
+    "behavior",
+    "modulators",
+    "signals",
+    "spikes",
+    "trajectory",
+}
 
 
 def pngs(d):
@@ -34,7 +45,7 @@ def test_every_figure_of_a_full_log(synthetic_run, tmp_path, capsys):
 def test_a_real_run_gets_its_figures_and_a_note_for_the_missing_raster(short_run, tmp_path, capsys):
     out = tmp_path / "p"
     assert main(["plot", str(short_run), "--out", str(out), "--dpi", "50"]) == 0
-    assert set(pngs(out)) == {"locomotion", "learning", "gate", "behavior", "signals", "trajectory"}
+    assert set(pngs(out)) == {"locomotion", "course", "learning", "gate", "behavior", "signals", "trajectory"}
     assert "no spike windows" in capsys.readouterr().out
 
 

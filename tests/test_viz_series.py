@@ -93,7 +93,16 @@ def test_modulator_names():
 def test_figures_follow_the_signals(synthetic_run, tmp_path):
     s = ser.from_log(flog.read(synthetic_run / "log.flog"))
     figs = {f.key: f for f in figures(s)}
-    assert list(figs) == ["locomotion", "learning", "gate", "forward_model", "behavior", "modulators", "signals"]
+    assert list(figs) == [
+        "locomotion",
+        "course",
+        "learning",
+        "gate",
+        "forward_model",
+        "behavior",
+        "modulators",
+        "signals",
+    ]
     mods = {p.key for p in figs["modulators"].panels}
     assert {"valence", "arousal", "da_reward", "da", "serotonin", "ne", "ach", "drives.hunger"} <= mods
     assert [t.key for t in figs["behavior"].timelines][:2] == ["behavior", "drive_dominant"]
@@ -114,4 +123,4 @@ def test_figures_follow_the_signals(synthetic_run, tmp_path):
         )
         w.write(flog.TRAINING, 5.0, {k: v for k, v in training_frame(1000).items() if k in keep})
     a = {f.key for f in figures(ser.from_log(flog.read(tmp_path / "log.flog")))}
-    assert a == {"locomotion", "learning", "gate", "behavior", "signals"}
+    assert a == {"locomotion", "learning", "gate", "behavior", "signals"}  # no physics frames: no course

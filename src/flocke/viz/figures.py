@@ -142,6 +142,63 @@ def _locomotion(s: RunSeries, smooth_s: float) -> Figure | None:
     return fig if fig.panels else None
 
 
+COURSE_WINDOW_S = 5.0  # s over which progress and speed are averaged in the course figure
+
+
+def course_series(s: RunSeries) -> tuple[np.ndarray, np.ndarray] | None:
+    """(distance made good toward the goal, |bearing of the goal|) per snapshot (docs/course.md).
+
+    The goal is the run's beacon (its settings), or without one a point far along the initial
+    heading (+x). None without physics snapshots.
+    """
+    if not len(s.phys_step):
+        return None
+    goal = ((s.meta.get("settings") or {}).get("env") or {}).get("goal") or {}
+    if goal.get("enabled"):
+        dist, b = float(goal.get("distance", 1000.0)), float(goal.get("bearing", 0.0))
+        gx, gy = dist * np.cos(b), dist * np.sin(b)
+        made = dist - np.hypot(gx - s.x, gy - s.y)
+        bearing = np.arctan2(gy - s.y, gx - s.x) - s.heading
+    else:
+        made, bearing = s.x.copy(), -s.heading
+    return made, np.abs(np.angle(np.exp(1j * bearing)))
+
+
+def _course(s: RunSeries) -> Figure | None:
+    series = course_series(s)
+    if series is None or len(s.phys_step) < 3:
+        return None
+    made, err = series
+    every = int(s.meta.get("physics_every") or max(1, s.phys_step[1] - s.phys_step[0]))
+    dt = float(s.meta.get("dt") or 0.005)
+    window = max(1, round(COURSE_WINDOW_S / (dt * every)))
+    progress = np.gradient(made, s.phys_step * dt)
+    fig = Figure("course", "Course: progress toward the goal (docs/course.md)")
+    fig.panels.append(
+        Panel(
+            "progress",
+            f"Progress toward the goal and forward speed ({COURSE_WINDOW_S:g} s means)",
+            "m/s",
+            [
+                Line("progress (velocity made good)", s.phys_step, moving_average(progress, window)),
+                Line("forward speed", s.phys_step, moving_average(s.speed, window), "faint"),
+            ],
+            marks=True,
+            onsets=perturbation_onsets(s),
+        )
+    )
+    if np.isfinite(err).any():
+        fig.panels.append(
+            Panel(
+                "heading_error",
+                "Heading error |bearing of the goal|",
+                "rad",
+                [Line("heading error", s.phys_step, moving_average(err, window))],
+            )
+        )
+    return fig
+
+
 def _gate(s: RunSeries) -> Figure | None:
     lines = [_training_line(s, k) for k in GATE_KEYS if _present(s, k)]
     if not lines:
@@ -209,6 +266,7 @@ def figures(s: RunSeries, smooth_s: float = 1.0) -> list[Figure]:
     other = [k for k in present if not is_modulator(k)]
     out = [
         _locomotion(s, smooth_s),
+        _course(s),
         _learning(s),
         _gate(s),
         _forward_model(s),

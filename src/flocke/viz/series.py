@@ -70,6 +70,7 @@ class RunSeries:
         phys_behavior: the behavior each snapshot logged (None where it has none).
         scent_xy: (k, 2) position of the current scent source per snapshot (NaN without one).
         scents_found: scents found so far per snapshot (−1 where the snapshot does not say).
+        heading: the trunk's yaw per snapshot (rad; NaN where the snapshot does not say).
     """
 
     meta: dict
@@ -93,6 +94,7 @@ class RunSeries:
     phys_behavior: list[str | None] = field(default_factory=list)
     scent_xy: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
     scents_found: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
+    heading: np.ndarray = field(default_factory=lambda: np.zeros(0))  # trunk yaw per snapshot (rad)
 
     @property
     def last_step(self) -> int:
@@ -156,6 +158,7 @@ def from_log(log: flog.Flog) -> RunSeries:
     x = np.fromiter((p.get("x", 0.0) for p in phys), dtype=float, count=n)
     y = np.fromiter((p.get("y", 0.0) for p in phys), dtype=float, count=n)
     speed = np.fromiter((p.get("speed", math.nan) for p in phys), dtype=float, count=n)
+    yaw = np.fromiter((p.get("heading", math.nan) for p in phys), dtype=float, count=n)
     quats = [p["pos"][3:7] if len(p.get("pos", ())) >= 7 else (1.0, 0.0, 0.0, 0.0) for p in phys]
     up = uprightness(np.asarray(quats, dtype=float)) if n else np.zeros(0)
     dist = np.hypot(x, y)
@@ -199,6 +202,7 @@ def from_log(log: flog.Flog) -> RunSeries:
         phys_behavior=[b if isinstance(b := p.get("behavior"), str) else None for p in phys],
         scent_xy=scent,
         scents_found=found,
+        heading=yaw,
     )
 
 
