@@ -19,8 +19,8 @@ import time
 
 from flocke.attribution import Attribution
 from flocke.configure import resolve
-from flocke.learning_curve import LearningCurve, credit_evaluation
-from flocke.train import Run
+from flocke.learning_curve import LearningCurve
+from flocke.train import Run, credit_evaluation
 
 
 class _NoLog:

@@ -277,7 +277,7 @@ def test_actor_credit_competence_of_a_noise_actor_is_about_zero(tmp_path, monkey
 
 def test_credit_evaluation_restores_the_run_exactly():
     from flocke import checkpoint
-    from flocke.learning_curve import credit_evaluation
+    from flocke.train import credit_evaluation
 
     cfg = _cfg("B", 10**6, **CORE, **{"brain.babbling.enabled": False})
     run, twin = Run(cfg, None), Run(cfg, None)

@@ -63,3 +63,17 @@ def test_flocke_run_config_ppo_and_no_resume(tmp_path, capsys):
     with pytest.raises(SystemExit) as e:
         main(["resume", str(out), "--steps", "600"])
     assert e.value.code == 2 and "cannot be resumed" in capsys.readouterr().err
+
+
+def test_ppo_and_the_brain_drive_one_run_loop(tmp_path):
+    """Both learners' steps go through `flocke.life.Life`: the learning curve, the events and the frames agree."""
+    _, out, s = _ppo(tmp_path, "loop", 2000, **{"ppo.n_steps": 256, "perturb.slope.onset": 700})
+    d = tmp_path / "brain"
+    d.mkdir()
+    b = train(resolve("A", None, steps=2000, seed=3, **{"perturb.slope.onset": 700}), d)
+    for summary, run_dir in ((s, out), (b, d)):
+        frames = flog.read(run_dir / "log.flog").of_type(flog.TRAINING)
+        curve = summary["learning_curve"]["v_forward"]
+        assert curve == pytest.approx([f["vel_mps"] for f in frames], abs=2e-5)
+        assert [e["name"] for e in summary["events"]] == ["slope"] and summary["perturbation_onset"] == 700
+        assert summary["speed_block_sd"] is not None

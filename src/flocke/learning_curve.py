@@ -12,20 +12,12 @@
   Δv = v_full − v_relay, credits the actor only for what it adds beyond relaying the CPG;
   actor-credit competence = actor competence × clip(Δv / v_full, 0, 1) sits beside the
   paper's literal competence (which credits v_forward × the actor's share of the command,
-  relay included). The run itself is restored exactly afterwards.
+  relay included). The run itself is restored exactly afterwards (`flocke.train.credit_evaluation`).
 """
 
 from __future__ import annotations
 
-import copy
-from typing import TYPE_CHECKING
-
 import numpy as np
-
-from flocke.neural.network import IN_PLACE_STATE
-
-if TYPE_CHECKING:
-    from flocke.train import Run
 
 BLOCK = 100  # steps per block of the stored speed curve
 
@@ -101,59 +93,3 @@ class LearningCurve:
         """Restores `state_dict` output."""
         self.blocks = [float(x) for x in s["blocks"]]
         self._sum, self._n = float(s["sum"]), int(s["n"])
-
-
-class _NoLog:
-    """A log writer that writes nothing (evaluations are not part of the run's record)."""
-
-    def write(self, ftype: int, timestamp: float, payload: dict) -> None:
-        """Discards a frame."""
-
-    def flush(self) -> None:
-        """Nothing to flush."""
-
-
-def _evaluate(run: Run, steps: int, relay: bool) -> float:
-    """Mean forward speed over ``steps`` steps from the run's current state, all learning frozen."""
-    brain = run.brain
-    brain.freeze_all()
-    brain.relay_only = relay or brain.relay_only
-    start = run.curve.state_dict()
-    run.curve = LearningCurve(run.cfg.log.stats_every)
-    run.advance(run.step + steps, _NoLog())  # type: ignore[arg-type]
-    v = run.curve.mean_of_all()
-    run.curve.load_state_dict(start)
-    return v
-
-
-def _snapshot(state: dict) -> dict:
-    """A deep copy of a run's state that shares the network's weight arrays (restored in place,
-    never held: `flocke.neural.network.IN_PLACE_STATE`), which are most of its memory."""
-    net = state.get("brain", {}).get("neural", {}).get("net", {})
-    memo = {id(net[k]): net[k] for k in IN_PLACE_STATE if k in net}
-    return copy.deepcopy(state, memo)
-
-
-def credit_evaluation(run: Run, steps: int) -> dict:
-    """The actor's credit from the run's final state (see the module docstring); the run is restored after."""
-    brain = run.brain
-    if steps <= 0 or not brain.has_actor:
-        return {}
-    saved = _snapshot(run.state_dict())
-    relay_before, frozen_before = brain.relay_only, set(brain.frozen)
-    out = {}
-    for name, relay in (("full", False), ("relay", True)):
-        out[name] = _evaluate(run, steps, relay)
-        brain.thaw()
-        brain.relay_only = relay_before
-        run.load_state_dict(_snapshot(saved))
-    for element in frozen_before:
-        brain.freeze(element)
-    dv = out["full"] - out["relay"]
-    share = min(1.0, max(0.0, dv / out["full"])) if out["full"] > 1e-9 else 0.0
-    return {
-        "credit_speed_full": round(out["full"], 5),
-        "credit_speed_relay": round(out["relay"], 5),
-        "actor_credit": round(dv, 5),
-        "actor_credit_share": round(share, 5),
-    }

@@ -17,6 +17,7 @@ import os
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Protocol
 
 from flocke import __version__, flog, rundir
 from flocke.body.env import LeggedEnv
@@ -31,6 +32,26 @@ CHECKPOINT_FILE = rundir.CHECKPOINT_FILE
 PROGRESS_EVERY = 250  # steps between progress callbacks
 
 ProgressFn = Callable[[int, dict], None]
+
+
+class LogWriter(Protocol):
+    """Where a run's frames go: a `flocke.flog.FlogWriter`, or a writer that keeps nothing (an evaluation)."""
+
+    def write(self, ftype: int, timestamp: float, payload: dict) -> None:
+        """Writes one frame."""
+
+    def flush(self) -> None:
+        """Hands the written frames to the operating system."""
+
+
+class NoLog:
+    """A log writer that writes nothing (evaluations are not part of the run's record)."""
+
+    def write(self, ftype: int, timestamp: float, payload: dict) -> None:
+        """Discards a frame."""
+
+    def flush(self) -> None:
+        """Nothing to flush."""
 
 
 def make_env(cfg: RunConfig) -> LeggedEnv:
@@ -122,7 +143,7 @@ def physics_frame(env: LeggedEnv, step: int, info: dict, behavior: str | None = 
     return frame
 
 
-def write_event(log: flog.FlogWriter, event: dict, dt: float) -> None:
+def write_event(log: LogWriter, event: dict, dt: float) -> None:
     """Writes a FLOG event frame for ``event`` ({"step", "kind", "name", detail…}: a perturbation or a freeze)."""
     log.write(flog.EVENT, event["step"] * dt, {"event": f"{event['kind']}:{event['name']}", **event})
 

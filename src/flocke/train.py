@@ -1,4 +1,5 @@
-"""The brain's run: environment + brain + metrics + FLOG log, resumable from a checkpoint, and branches.
+"""The brain's run: environment + brain driving the run loop (`flocke.life`), resumable from a checkpoint,
+and branches; the actor's credit evaluation at the end (`flocke.learning_curve` describes it).
 
 The same loop serves configurations A, B and C; what differs is the brain the preset
 composes. What a run directory holds and how its files are written is `flocke.run_contract`;
@@ -8,6 +9,7 @@ the PPO baseline is a second learner beside this one (`flocke.experiments.ppo`),
 
 from __future__ import annotations
 
+import copy
 import shutil
 import time
 from collections import Counter, deque
@@ -19,172 +21,171 @@ from flocke import __version__, checkpoint, flog, rundir
 from flocke.body.perturb import EVENT_KIND
 from flocke.brain import Brain
 from flocke.config import BASELINES, PLASTIC_ELEMENTS, RunConfig
-from flocke.learning_curve import LearningCurve, credit_evaluation
+from flocke.learning_curve import LearningCurve
+from flocke.life import Life
 from flocke.metrics import RunMetrics
+from flocke.neural.network import IN_PLACE_STATE
 from flocke.run_contract import (
     CHECKPOINT_FILE,
     CONFIG_FILE,
     LOG_FILE,
-    PROGRESS_EVERY,
+    LogWriter,
+    NoLog,
     ProgressFn,
-    StatsWindow,
     config_hash,
     load_run_config,
     log_meta,
     make_env,
-    metrics_frame,
-    physics_frame,
     summary_head,
-    write_event,
     write_run_config,
     write_summary,
 )
 
 
 class Run:
-    """A run in progress: owns the env, the brain, the metrics and the log writer."""
+    """A run in progress: the env, the brain and the life that watches them (metrics, curve, log, events)."""
 
-    def __init__(self, cfg: RunConfig, out: Path):
+    def __init__(self, cfg: RunConfig, out: Path | None):
         """Args:
         cfg: resolved, validated configuration.
-        out: run directory (must exist).
+        out: run directory (must exist; None for a run that writes nothing).
         """
         self.cfg, self.out = cfg, out
         self.env = make_env(cfg)
         self.brain = Brain(
             cfg.brain, self.env.morphology, self.env.dt, cfg.seed, senses_world=self.env.sensory is not None
         )
-        self.metrics = RunMetrics()
+        self.life = Life(self.env, cfg, NoLog(), self)
+        self.life.observers.append(self)
         self.behavior_steps: Counter[str] = Counter()
-        self.window = StatsWindow()
-        self.step = 0
         self.obs, self.info = self.env.reset(seed=cfg.seed)
         self.reward = 0.0
+        snn = cfg.brain.snn
+        self._spikes_len = snn.spike_window_steps
+        self._spikes_every = max(0, self._spikes_len) if snn.record_all_spikes else snn.spike_window_every
         self._window_start = 0
         self._competence_tail: deque[float] = deque(maxlen=cfg.log.stats_every)
-        self.perturbations = self.env.perturbations  # the world switches them on (`flocke.body.perturb`)
-        self.curve = LearningCurve(cfg.log.stats_every)
         steps = {e.name: cfg.freeze.step_of(e.name) for e in PLASTIC_ELEMENTS}
         self._freeze_at = {e: k for e, k in steps.items() if k is not None}  # switch → step, in the table's order
-        self.events: list[dict] = []  # perturbations and freezes, as written to the log
         self._due = set(self._freeze_at.values())
         self._pending: list[dict] = []  # due before a restored step under this configuration, not yet logged
+
+    @property
+    def step(self) -> int:
+        """Steps done."""
+        return self.life.steps
+
+    @property
+    def metrics(self) -> RunMetrics:
+        """The run's metrics so far."""
+        return self.life.metrics
+
+    @property
+    def events(self) -> list[dict]:
+        """Perturbations and freezes, as written to the log."""
+        return self.life.events
 
     # ---------------------------------------------------------------- state
     def state_dict(self) -> dict:
         """Everything needed to continue exactly where the run stands."""
+        life = self.life
         return {
-            "step": self.step,
+            "step": life.steps,
             "env": self.env.get_state(),
             "brain": self.brain.state_dict(),
-            "metrics": self.metrics.state_dict(),
+            "metrics": life.metrics.state_dict(),
             "behavior_steps": dict(self.behavior_steps),
-            "window": dict(self.window.__dict__),
+            "window": dict(life.window.__dict__),
             "obs": np.asarray(self.obs),
             "info": {k: (np.asarray(v) if isinstance(v, np.ndarray) else v) for k, v in self.info.items()},
             "reward": self.reward,
             "competence_tail": list(self._competence_tail),
             "window_start": self._window_start,
-            "curve": self.curve.state_dict(),
-            "events": list(self.events),
+            "curve": life.curve.state_dict(),
+            "events": list(life.events),
         }
 
     def load_state_dict(self, s: dict) -> None:
         """Restores `state_dict` output."""
-        self.step = int(s["step"])
+        life = self.life
+        life.steps = int(s["step"])
         restored = self.env.set_state(s["env"])  # with the perturbations due before the step
         self.brain.load_state_dict(s["brain"])
-        self.metrics.load_state_dict(s["metrics"])
+        life.metrics.load_state_dict(s["metrics"])
         self.behavior_steps = Counter(s["behavior_steps"])
-        self.window.__dict__.update(s["window"])
+        life.window.__dict__.update(s["window"])
         self.obs, self.info, self.reward = s["obs"], dict(s["info"]), float(s["reward"])
         self._competence_tail.clear()
         self._competence_tail.extend(s["competence_tail"])
         self._window_start = int(s["window_start"])
-        self.curve.load_state_dict(s["curve"])
-        self.events = list(s["events"])
+        life.curve.load_state_dict(s["curve"])
+        life.events = list(s["events"])
         self._pending = []
-        past = {(e["kind"], e["name"]) for e in self.events}
+        past = {(e["kind"], e["name"]) for e in life.events}
         for name, detail in restored.items():  # a branch's perturbations that its source never had
             if (EVENT_KIND, name) not in past:
                 self._pending.append({"kind": EVENT_KIND, "name": name, **detail})
         for element, k in self._freeze_at.items():
-            if k < self.step and self.brain.freeze(element) and ("freeze", element) not in past:
+            if k < life.steps and self.brain.freeze(element) and ("freeze", element) not in past:
                 self._pending.append({"kind": "freeze", "name": element})
 
-    # -------------------------------------------------------------- events
-    def _log_events(self, log: flog.FlogWriter, events: list[dict]) -> None:
-        for e in events:
-            self.events.append(e)
-            write_event(log, e, self.env.dt)
+    # ------------------------------------------------- the learner, for the life
+    @property
+    def behavior(self) -> str:
+        """The brain's behavior of this tick."""
+        return self.brain.behavior
 
-    def _freeze_due(self) -> list[dict]:
-        """Freezes the elements due at this step; returns their events (logged after the world's of the step)."""
+    def observe(self, life: Life, reward: float, info: dict) -> None:
+        """Behavior time and the actor's competence of every tick."""
+        behavior = self.brain.behavior
+        life.metrics.observe_behavior(behavior)
+        self.behavior_steps[behavior] += 1
+        self._competence_tail.append(self.brain.actor_competence)
+
+    def frames(self, step: int) -> tuple:
+        """The spike window, when one is complete."""
+        neural = self.brain.neural
+        if self._spikes_every and neural.spike_window_ready():
+            return ((flog.SPIKES, neural.take_spike_window(self._window_start, self.env.dt)),)
+        return ()
+
+    def window_stats(self, step: int) -> dict:
+        """The brain's fields of the training frame."""
+        return self.brain.window_stats()
+
+    def _freeze_due(self, step: int) -> list[dict]:
+        """Freezes the elements due at ``step``; returns their events (logged after the world's of the step)."""
         return [
-            {"step": self.step, "kind": "freeze", "name": element}
+            {"step": step, "kind": "freeze", "name": element}
             for element, k in self._freeze_at.items()
-            if k == self.step and self.brain.freeze(element)
+            if k == step and self.brain.freeze(element)
         ]
 
     # ----------------------------------------------------------------- loop
-    def advance(self, until: int, log: flog.FlogWriter, progress: ProgressFn | None = None) -> None:
+    def advance(self, until: int, log: LogWriter, progress: ProgressFn | None = None) -> None:
         """Steps the run up to step ``until``, logging on the way."""
-        env, brain, metrics, cfg = self.env, self.brain, self.metrics, self.cfg
-        phys_every, stats_every = cfg.log.physics_every, cfg.log.stats_every
-        dt = env.dt
-        snn = cfg.brain.snn
-        spikes_len = snn.spike_window_steps
-        spikes_every = max(0, spikes_len) if snn.record_all_spikes else snn.spike_window_every  # all: back to back
+        life, brain = self.life, self.brain
+        life.attach(log, until, progress)
+        spikes_len, spikes_every = self._spikes_len, self._spikes_every
         neural = brain.neural
         obs, info, reward = self.obs, self.info, self.reward
-        while self.step < until:
+        while life.steps < until:
+            step = life.steps
             if self._pending:
-                self._log_events(log, [{"step": self.step, **e} for e in self._pending])
+                life.record([{"step": step, **e} for e in self._pending])
                 self._pending = []
-            frozen = self._freeze_due() if self.step in self._due else None
-            if spikes_every and self.step % spikes_every == 0:
+            frozen = self._freeze_due(step) if step in self._due else ()
+            if spikes_every and step % spikes_every == 0:
                 neural.start_spike_window(spikes_len)
-                self._window_start = self.step
+                self._window_start = step
             action = brain.step(obs, info, reward)
-            obs, reward, _, _, info = env.step(action)
-            if "events" in info:  # the perturbations the world switched on at the start of this step
-                self._log_events(log, info.pop("events"))
-            if frozen:
-                self._log_events(log, frozen)
-            self.step += 1
-            metrics.update(info)
-            self.window.add(reward, info["v_forward"])
-            self.curve.add(info["v_forward"])
-            behavior = brain.behavior
-            metrics.observe_behavior(behavior)
-            self.behavior_steps[behavior] += 1
-            self._competence_tail.append(brain.actor_competence)
-            if self.step % phys_every == 0:
-                log.write(flog.PHYSICS, self.step * dt, physics_frame(env, self.step, info, brain.behavior))
-            if spikes_every and neural.spike_window_ready():
-                log.write(flog.SPIKES, self.step * dt, neural.take_spike_window(self._window_start, dt))
-            if self.step % stats_every == 0:
-                log.write(flog.TRAINING, self.step * dt, self._training_frame(info, brain.window_stats()))
-                log.flush()
-            if progress is not None and (self.step % PROGRESS_EVERY == 0 or self.step == until):
-                progress(self.step, {"distance": metrics.max_distance, "falls": metrics.falls})
+            obs, reward, _, _, info = life.step(action, frozen)
         self.obs, self.info, self.reward = obs, info, reward
-
-    def _training_frame(self, info: dict, tele: dict) -> dict:
-        frame = metrics_frame(self.metrics, self.window, self.step, info)
-        frame.update(tele)
-        return frame
 
     def learning_summary(self) -> dict:
         """Learning curve, recovery after the first perturbation, the actor's relay share, events."""
         a = self.cfg.attribution
-        out = {
-            "learning_curve": {"window": self.cfg.log.stats_every, "v_forward": self.curve.curve()},
-            "perturbation_onset": self.perturbations.first_onset,
-            **self.curve.recovery(self.step, self.perturbations.first_onset, a.recovery_before, a.recovery_after),
-            **self.curve.noise(self.step, a.recovery_after),
-            "events": list(self.events),
-        }
+        out = self.life.learning_summary(a.recovery_before, a.recovery_after)
         if self.brain.has_actor:
             out.update(self.brain.attribution.summary())
         return out
@@ -214,6 +215,53 @@ class Run:
             out["cf_pulses"] = cb.fm.pulses
         out["version"] = __version__
         return out
+
+
+def _evaluate(run: Run, steps: int, relay: bool) -> float:
+    """Mean forward speed over ``steps`` steps from the run's current state, all learning frozen."""
+    brain = run.brain
+    brain.freeze_all()
+    brain.relay_only = relay or brain.relay_only
+    life = run.life
+    start = life.curve.state_dict()
+    life.curve = LearningCurve(run.cfg.log.stats_every)
+    run.advance(run.step + steps, NoLog())
+    v = life.curve.mean_of_all()
+    life.curve.load_state_dict(start)
+    return v
+
+
+def _snapshot(state: dict) -> dict:
+    """A deep copy of a run's state that shares the network's weight arrays (restored in place,
+    never held: `flocke.neural.network.IN_PLACE_STATE`), which are most of its memory."""
+    net = state.get("brain", {}).get("neural", {}).get("net", {})
+    memo = {id(net[k]): net[k] for k in IN_PLACE_STATE if k in net}
+    return copy.deepcopy(state, memo)
+
+
+def credit_evaluation(run: Run, steps: int) -> dict:
+    """The actor's credit from the run's final state (`flocke.learning_curve`); the run is restored after."""
+    brain = run.brain
+    if steps <= 0 or not brain.has_actor:
+        return {}
+    saved = _snapshot(run.state_dict())
+    relay_before, frozen_before = brain.relay_only, set(brain.frozen)
+    out = {}
+    for name, relay in (("full", False), ("relay", True)):
+        out[name] = _evaluate(run, steps, relay)
+        brain.thaw()
+        brain.relay_only = relay_before
+        run.load_state_dict(_snapshot(saved))
+    for element in frozen_before:
+        brain.freeze(element)
+    dv = out["full"] - out["relay"]
+    share = min(1.0, max(0.0, dv / out["full"])) if out["full"] > 1e-9 else 0.0
+    return {
+        "credit_speed_full": round(out["full"], 5),
+        "credit_speed_relay": round(out["relay"], 5),
+        "actor_credit": round(dv, 5),
+        "actor_credit_share": round(share, 5),
+    }
 
 
 def train_brain(

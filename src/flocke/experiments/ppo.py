@@ -6,11 +6,11 @@ Read top to bottom:
    (35 numbers), action (12 normalised joint targets) and reward R_ext the brain gets.
    There is no curriculum, no domain randomisation, no observation normalisation and no
    reward shaping.
-2. `LoggedLife` wraps it: every step goes through `flocke.metrics.RunMetrics` (the one
-   definition of distance, falls, upright steps and streak) and into the FLOG log (physics
-   frames every ``log.physics_every`` steps, training frames every ``log.stats_every``),
-   exactly as `flocke.train.Run` does for the brain; the perturbations the environment switches
-   on at their onsets are logged as events.
+2. `LoggedLife` wraps it: every step goes through the run loop the brain's run drives too
+   (`flocke.life.Life`): `flocke.metrics.RunMetrics` (the one definition of distance, falls,
+   upright steps and streak), the learning curve, the FLOG log (physics frames every
+   ``log.physics_every`` steps, training frames every ``log.stats_every``), the perturbations
+   the environment switches on at their onsets as events, and progress.
 3. The life never terminates or truncates (one continuous life, auto-reset after 500
    fallen steps inside the env), so SB3 never resets it and bootstraps every rollout from
    the value of its last observation.
@@ -23,8 +23,9 @@ Read top to bottom:
    environment with it (the same starting pose and terrain as the brain at that seed);
    torch runs on the CPU with one thread, so a seed gives the same run on any backend.
 6. The run directory holds ``config.json``, ``log.flog``, ``summary.json`` (the brain's
-   fields; actor competence, PCI, scents and neuron counts are null, behaviour time is
-   empty) and ``checkpoint.msgpack`` with the final policy's weights.
+   fields, the learning curve, recovery and events among them; actor competence, PCI, scents
+   and neuron counts are null, behaviour time is empty) and ``checkpoint.msgpack`` with the
+   final policy's weights.
 """
 
 from __future__ import annotations
@@ -40,19 +41,15 @@ from flocke import __version__, checkpoint, flog
 from flocke.body.env import LeggedEnv
 from flocke.config import ConfigError, RunConfig
 from flocke.extras import require
+from flocke.life import Life
 from flocke.metrics import RunMetrics
 from flocke.run_contract import (
     CHECKPOINT_FILE,
     LOG_FILE,
-    PROGRESS_EVERY,
     ProgressFn,
-    StatsWindow,
     log_meta,
     make_env,
-    metrics_frame,
-    physics_frame,
     summary_head,
-    write_event,
     write_run_config,
     write_summary,
 )
@@ -67,7 +64,9 @@ def check_available() -> None:
 
 
 class LoggedLife(gym.Wrapper):
-    """One measured, logged life: every step updates the run's metrics and its FLOG log."""
+    """One measured, logged life: every step goes through the run loop (`flocke.life.Life`) like the brain's."""
+
+    behavior = None  # PPO has no behavior layer
 
     def __init__(self, env: LeggedEnv, cfg: RunConfig, log: flog.FlogWriter):
         """Args:
@@ -76,14 +75,28 @@ class LoggedLife(gym.Wrapper):
         log: the open FLOG writer of the run directory.
         """
         super().__init__(env)
-        self.quadruped, self.log = env, log
-        self.physics_every, self.stats_every = cfg.log.physics_every, cfg.log.stats_every
-        self.metrics = RunMetrics()
-        self.window = StatsWindow()
-        self.steps = 0
-        self.events: list[dict] = []  # the perturbations, as written to the log
+        self.quadruped = env
+        self.life = Life(env, cfg, log, self)
         self.reset_seed: int | None = None
         self.frame_extras: Callable[[int], dict] = lambda step: {}
+
+    @property
+    def steps(self) -> int:
+        """Environment steps lived."""
+        return self.life.steps
+
+    @property
+    def metrics(self) -> RunMetrics:
+        """The life's metrics so far."""
+        return self.life.metrics
+
+    def frames(self, step: int) -> tuple:
+        """PPO writes no frames of its own."""
+        return ()
+
+    def window_stats(self, step: int) -> dict:
+        """PPO's fields of the training frame (its updates, the policy's spread)."""
+        return self.frame_extras(step)
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         """Starts the life; a second reset would start another life, which the protocol forbids."""
@@ -94,22 +107,7 @@ class LoggedLife(gym.Wrapper):
 
     def step(self, action):
         """One environment step, measured and logged."""
-        obs, reward, terminated, truncated, info = self.env.step(action)
-        for event in info.pop("events", ()):  # the perturbations the world switched on at this step's start
-            self.events.append(event)
-            write_event(self.log, event, self.quadruped.dt)
-        self.steps += 1
-        self.metrics.update(info)
-        self.window.add(reward, info["v_forward"])
-        t = self.steps * self.quadruped.dt
-        if self.steps % self.physics_every == 0:
-            self.log.write(flog.PHYSICS, t, physics_frame(self.quadruped, self.steps, info))
-        if self.steps % self.stats_every == 0:
-            frame = metrics_frame(self.metrics, self.window, self.steps, info)
-            frame.update(self.frame_extras(self.steps))
-            self.log.write(flog.TRAINING, t, frame)
-            self.log.flush()
-        return obs, reward, terminated, truncated, info
+        return self.life.step(action)
 
 
 def make_model(cfg: RunConfig, env: gym.Env):
@@ -161,32 +159,31 @@ def train_ppo(cfg: RunConfig, out: str | Path, progress: ProgressFn | None = Non
     write_run_config(out, cfg)
     n_steps, budget = cfg.ppo.n_steps, cfg.steps
     with flog.FlogWriter(out / LOG_FILE, log_meta(cfg, env)) as log:
-        life = LoggedLife(env, cfg, log)
-        model = make_model(cfg, life)
-        life.frame_extras = lambda step: {
+        logged = LoggedLife(env, cfg, log)
+        model = make_model(cfg, logged)
+        logged.frame_extras = lambda step: {
             "ppo_updates": (step - 1) // n_steps,  # updates finished before this step was taken
             "policy_std": float(model.policy.log_std.detach().exp().mean()),
         }
 
+        logged.life.attach(log, budget, progress)
+
         def on_step(_locals: dict, _globals: dict) -> bool:
-            step = life.steps
-            if progress is not None and (step % PROGRESS_EVERY == 0 or step == budget):
-                progress(step, {"distance": life.metrics.max_distance, "falls": life.metrics.falls})
             # Stop exactly at the budget; a rollout that ends on it still gets its update.
-            return step < budget or budget % n_steps == 0
+            return logged.steps < budget or budget % n_steps == 0
 
         t0 = time.perf_counter()
         model.learn(total_timesteps=budget, callback=on_step)
         wall = time.perf_counter() - t0
-    if life.steps != budget:
-        raise RuntimeError(f"PPO lived {life.steps} steps instead of {budget}")
-    if life.reset_seed != cfg.seed:
-        raise RuntimeError(f"PPO's life started from seed {life.reset_seed}, not the run's seed {cfg.seed}")
+    if logged.steps != budget:
+        raise RuntimeError(f"PPO lived {logged.steps} steps instead of {budget}")
+    if logged.reset_seed != cfg.seed:
+        raise RuntimeError(f"PPO's life started from seed {logged.reset_seed}, not the run's seed {cfg.seed}")
     weights = {k: v.detach().cpu().numpy() for k, v in model.policy.state_dict().items()}
     if cfg.log.checkpoint:
-        checkpoint.save(out / CHECKPOINT_FILE, {"kind": CHECKPOINT_KIND, "step": life.steps, "policy": weights})
-    summary = summary_head(cfg, env, life.steps, wall, life.steps)
-    summary.update(life.metrics.summary())
+        checkpoint.save(out / CHECKPOINT_FILE, {"kind": CHECKPOINT_KIND, "step": logged.steps, "policy": weights})
+    summary = summary_head(cfg, env, logged.steps, wall, logged.steps)
+    summary.update(logged.metrics.summary())
     summary.update(
         {
             "actor_competence": None,
@@ -198,8 +195,10 @@ def train_ppo(cfg: RunConfig, out: str | Path, progress: ProgressFn | None = Non
             "synapses": None,
             "policy_parameters": int(sum(np.asarray(w).size for w in weights.values())),
             "ppo_updates": budget // n_steps,
-            "version": __version__,
         }
     )
+    a = cfg.attribution
+    summary.update(logged.life.learning_summary(a.recovery_before, a.recovery_after))
+    summary["version"] = __version__
     write_summary(out, summary)
     return summary
