@@ -83,6 +83,7 @@ RUNS: dict[str, tuple[str, str]] = {
         " --set perturb.injury.joints=R3",
     ),
     "B-blind": ("run", f"--config B --steps 2000 --seed 9 {CREDIT} --set brain.blind=true"),
+    "B-nodrives": ("run", f"--config B --steps 1500 --seed 5 {CREDIT} --set brain.cognition.drives.enabled=false"),
     "Bcons": (
         "run",
         f"--config Bcons --steps 2500 --seed 21 {CREDIT} --set freeze.phase_feedforward=1200"

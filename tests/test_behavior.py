@@ -411,11 +411,11 @@ def test_both_steering_modes_change_hip_abduction_asymmetrically_toward_the_scen
     assert d[0] < 0 and d[3] < 0 and d[6] > 0 and d[9] > 0  # front −, hind +: a left turn
     np.testing.assert_allclose(np.delete(d, HIPS), 0.0, atol=1e-12)  # only the hips
     dm = left.behavior_layer.steering_dm
-    np.testing.assert_allclose(left.m_out - none_.m_out, dm, atol=1e-12)
+    np.testing.assert_allclose(left.motor.m_out - none_.motor.m_out, dm, atol=1e-12)
     if mode == "snn_input":  # the forward model's command carries the steering …
-        np.testing.assert_allclose(left.m_pre - none_.m_pre, dm, atol=1e-12)
+        np.testing.assert_allclose(left.motor.m_pre - none_.motor.m_pre, dm, atol=1e-12)
     else:  # … or it is added after the cerebellar pathway
-        np.testing.assert_allclose(left.m_pre, none_.m_pre, atol=1e-12)
+        np.testing.assert_allclose(left.motor.m_pre, none_.motor.m_pre, atol=1e-12)
 
 
 def _heading_after(mode: str, side: float, steps: int = 1600) -> float:

@@ -69,7 +69,7 @@ def test_babbling_that_yields_to_balance_goes_quiet_and_counts_its_ticks(b_run):
     brain = run.brain
     tipping = brain.vestibular.upright < 1.0  # below 1.0 babbling always yields: every tick once the body moves
     assert brain.babbling.yields > 150 and brain.babbling.active()
-    assert (brain._noise is None) == tipping
+    assert (brain.motor.noise is None) == tipping
     assert run.summary(1.0, 200)["babbling_yield_ticks"] == brain.babbling.yields
     default, _ = b_run
     assert "babbling_yield_ticks" not in default.summary(1.0, default.step) and default.brain.babbling.yields == 0

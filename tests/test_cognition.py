@@ -83,7 +83,10 @@ def test_every_row_of_the_step_table_declares_its_step_whole():
 def test_pipeline_runs_steps_in_paper_order_with_the_substrate_between_7_and_8():
     log = []
     p = Pipeline([_Recorder(n, log) for n in (15, 3, 8, 1, 7, 11)])
-    p.run(CognitiveState(), lambda st: log.append("substrate"))
+    st = CognitiveState()
+    p.run(p.pre, st)
+    log.append("substrate")
+    p.run(p.post, st)
     assert log == [1, 3, 7, "substrate", 8, 11, 15]
     with pytest.raises(ValueError):
         Pipeline([_Recorder(2, log), _Recorder(2, log)])

@@ -10,8 +10,9 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 import flocke.envs
-from flocke.body.env import LeggedEnv, uprightness
+from flocke.body.env import LeggedEnv
 from flocke.body.observation import ObservationLayout
+from flocke.body.orientation import uprightness
 
 ENV_IDS = sorted(i for i in gym.registry if i.startswith("flocke/"))
 

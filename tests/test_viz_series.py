@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from flocke import flog
-from flocke.body.env import uprightness as env_uprightness
+from flocke.body.orientation import uprightness as env_uprightness
 from flocke.viz import series as ser
 from flocke.viz.figures import figures, is_modulator
 from vizdata import FALL_STEP, RESET_STEP, synthetic_meta, training_frame
@@ -15,7 +15,8 @@ from vizdata import FALL_STEP, RESET_STEP, synthetic_meta, training_frame
 def test_uprightness_is_the_environments():
     q = np.random.default_rng(3).normal(size=(50, 4))
     q /= np.linalg.norm(q, axis=1, keepdims=True)
-    assert ser.uprightness(q) == pytest.approx([env_uprightness(x) for x in q])
+    assert ser.uprightness is env_uprightness  # one function, vectorised over (k, 4) and scalar on (4,)
+    assert ser.uprightness(q).tolist() == [env_uprightness(x) for x in q]
 
 
 def test_synthetic_run_signals(synthetic_run):

@@ -1,14 +1,18 @@
 """The brain: composes the layers a configuration switches on.
 
-One tick (5 ms) flows one way::
+One tick (5 ms) flows one way, every part run by `Brain.step` and none calling back up::
 
     observation → vestibular reading → cerebellum learns (first, paper §3.4) → competence gate
-      → cognitive steps 1–7 (B: 1–6, C: 1–7; docs/cognition.md), step 6 stepping the
-        behavior layer: drives → planner → executor (CPG modulation), olfactory steering
+      → cognitive steps 1–5 → the behavior layer: drives → planner → executor (CPG modulation),
+        olfactory steering (at step 6's place when the drives step runs, first otherwise)
+      → cognitive steps 6–7 (B: 1–6, C: 1–7; docs/cognition.md)
       → substrate: CPG (70 % amplitude while babbling), babbling noise (× the exploration
         scale of step 15), spiking network (sensory code + smell, sound, steering + the
         workspace broadcast) → actor [critic, R-STDP on R_ext unless step 11 runs]
       → cognitive steps 8–15 (B: 15; C: 8–15: … step 11 critic and R-STDP on R_ext + R_int …)
+
+Values pass on as return values and in one explicit per-tick record: the loop's
+`CognitiveState` and the motor path's `Motor` (``Brain.motor``).
 
 and the motor path (paper Eq. 4, Eq. 3, §3.6, §6.2)::
 
@@ -28,6 +32,9 @@ it returns a normalised action.
 
 from __future__ import annotations
 
+import time
+from dataclasses import dataclass
+
 import numpy as np
 
 from flocke.attribution import Attribution
@@ -37,6 +44,7 @@ from flocke.body.legs import GAIT_ROLES
 from flocke.body.morphology import JOINT_ROLES, Morphology
 from flocke.body.observation import ObservationLayout
 from flocke.body.sensory import SensoryObservation
+from flocke.cognition.learning import learn
 from flocke.cognition.loop import CognitiveLoop, wanted
 from flocke.cognition.state import CognitiveState
 from flocke.config import BrainConfig
@@ -60,6 +68,18 @@ BLIND_PERCEPTS = {  # what the blind control's brain receives instead of the sen
     "sound_intensity": 0.0,
     "sound_direction": 0.0,
 }
+
+
+@dataclass
+class Motor:
+    """One tick's motor path (paper Eq. 4, Eq. 3, §3.6, §6.2), normalised joint commands."""
+
+    m_cpg: np.ndarray  # the CPG's command
+    m_actor: np.ndarray  # the actor's (with the learnt residual), what the gate blends
+    noise: np.ndarray | None  # motor babbling's (× the exploration scale), None while it is silent
+    m_pre: np.ndarray  # before the cerebellar pathway
+    m_desc: np.ndarray  # after Δm_CB: the cerebellum's efference copy
+    m_out: np.ndarray  # the descending command (before the spinal reflexes)
 
 
 class Brain:
@@ -121,11 +141,9 @@ class Brain:
         )
         self.behavior = "walk"
         nj = morphology.n_joints
-        self.m_cpg = np.zeros(nj)
-        self._noise: np.ndarray | None = None  # babbling noise of this tick
-        self.m_pre = np.zeros(nj)  # pre-cerebellar command
-        self.m_desc = np.zeros(nj)  # descending command after Δm_CB (the cerebellum's efference copy)
-        self.m_out = np.zeros(nj)  # final descending command (before the spinal reflexes)
+        zero = np.zeros(nj)
+        self.motor = Motor(zero, zero, None, zero, zero, zero)  # the last tick's motor path
+        self.m_desc = np.zeros(nj)  # descending command after Δm_CB, fed back to the network next tick
         self.action = np.zeros(nj)
         self._sum_w = 0.0
         self._n = 0
@@ -139,13 +157,12 @@ class Brain:
                 morphology=morphology,
                 behavior_layer=self.behavior_layer,
                 cerebellum=self.cerebellum,
-                commands=self._commands,
-                substrate=self.substrate,
             )
             if wanted(cfg.cognition, self.neural.driven)
             else None
         )
-        self._defers_learning = self.cognition is not None and self.cognition.defers_learning
+        # the critic and R-STDP learn right after the network's step, on R_ext, unless cognitive step 11 does
+        self._learns_at_network = self.neural.driven and not (self.cognition is not None and self.cognition.learns)
         n_roles = len(JOINT_ROLES)
         gait = [j for j in range(morphology.n_joints) if JOINT_ROLES[j % n_roles] in GAIT_ROLES]
         self.attribution = Attribution(gait, morphology.n_joints)
@@ -209,44 +226,23 @@ class Brain:
             cb.learn(obs, vest.upright, vest.roll, vest.pitch)
         q_n = (obs[self.layout.joint_pos] - self._stand) * self._inv_scale
         self.gate.update(info["v_forward"])
-        bl = self.behavior_layer
         babbling = self.babbling.active()
         loop = self.cognition
-        if bl is not None and (loop is None or not loop.drives_in_loop):  # else cognitive step 6 steps it
-            bl.step(info, self.vestibular.upright, babbling_active=babbling)
-        if loop is not None:  # steps 1–7, the substrate, steps 8–15
-            loop.tick(obs, info, reward, q_n, babbling, self.action)
+        if loop is None:
+            self._behave(info, babbling, None)
+            m_cpg, noise, m_actor = self._substrate(obs, reward, None)
         else:
-            self.substrate(None, obs, reward)
-        m_actor = self.neural.m_actor
-        res = self.residual
-        if res is not None:  # the learnt residual: learns from this tick's R(t), then acts
-            res.learn(self.neural.reward_signal)
-            m_actor = m_actor + res.act(self.cpg.phase, self.m_cpg)
-        if self.relay_only and self.has_actor:  # the residual cut: the actor's output is its relay of the CPG
-            m_actor = self.attribution.relay(self.m_cpg)
-        noise = self._noise
-        m = self.gate.blend(self.m_cpg, m_actor if self.has_actor else None)  # Eq. 4, a fresh array
-        if noise is not None:
-            m += noise
-        steer = bl is not None and bl.steering_active
-        if bl is not None and bl.posture_active:
-            m += bl.posture_dm
-        if steer and self.steer_before_cerebellum:  # snn_input (§6.2/§7): the forward model sees it
-            m += bl.steering_dm
-        self.m_pre = m
-        if cb is not None:
-            m = m + cb.correct(m, self.vestibular.gate(), self.cpg.phase)  # Δm_CB
-            cb.efference_copy(m)
-        self.m_desc = m
-        if steer and not self.steer_before_cerebellum:  # post_cerebellar (v0.4.0, §6.2)
-            m = m + bl.steering_dm
-        self.m_out = m
+            st = loop.begin(obs, info, reward, q_n, babbling, self.action)
+            loop.run(loop.before_behavior, st)  # steps 1–5 when the drives step runs
+            self._behave(info, babbling, st)
+            loop.run(loop.after_behavior, st)  # the rest of steps 1–7
+            m_cpg, noise, m_actor = self._substrate(obs, reward, st)
+            loop.run(loop.post, st)  # steps 8–15
+            loop.end(st)
+        self.motor = m = self._motor(m_cpg, noise, m_actor, q_n, info, obs)
         if self.has_actor:
-            self.attribution.add(self.m_cpg, m_actor, m, self.gate.w)
-        reflex = self.reflexes.step(m, q_n, info["joint_torque"], self.cpg.swing)
-        righting = self.vestibular.righting(obs[self.layout.angular_velocity])
-        np.clip(m + reflex + righting, -1.0, 1.0, out=self.action)
+            self.attribution.add(m_cpg, m.m_actor, m.m_out, self.gate.w)
+        bl = self.behavior_layer
         if bl is not None:
             self.behavior = bl.planner.behavior
         else:
@@ -255,56 +251,94 @@ class Brain:
         self._n += 1
         return self.action
 
+    def _behave(self, info: dict, babbling: bool, st: CognitiveState | None) -> None:
+        """The behavior layer's tick (the one place it steps), with memory's bias where the drives step runs."""
+        bl = self.behavior_layer
+        if bl is None:
+            return
+        bias = st.memory_bias if st is not None and self.cognition.memory_biases_behavior else None
+        bl.step(info, self.vestibular.upright, babbling, bias)
+
+    def _substrate(
+        self, obs: np.ndarray, reward: float, st: CognitiveState | None
+    ) -> tuple[np.ndarray, np.ndarray | None, np.ndarray]:
+        """CPG, babbling noise and the network's 5 ms step (between cognitive steps 7 and 8), and the
+        critic and R-STDP on R_ext unless step 11 learns; returns (m_CPG, the babbling noise or None, m_actor)."""
+        loop = self.cognition
+        prof = loop.pipeline.profiler if loop is not None else None
+        t0 = time.perf_counter_ns() if prof is not None else 0
+        if st is not None:
+            loop.before_network(st)
+        upright = self.vestibular.upright
+        if self.behavior_layer is not None:  # the behavior set the CPG's modulation for this tick
+            self.cpg.amplitude_scale *= self.babbling.amplitude_scale(upright)
+        else:
+            self.cpg.amplitude_scale = self.babbling.amplitude_scale(upright)
+        m_cpg = self.cpg.step(self.dt)
+        noise = self.babbling.step(upright)
+        broadcast = None
+        if st is not None:
+            if noise is not None and st.exploration_scale != 1.0:
+                noise = noise * st.exploration_scale
+            if st.broadcasting:
+                broadcast = st.broadcast
+        cb = self.cerebellum
+        pred, command = (cb.predicted_joints, self.m_desc) if cb is not None else (None, None)
+        neural = self.neural
+        m_actor = neural.step(obs, self.cpg.phase, self._extra_senses(obs), m_cpg, pred, command, broadcast=broadcast)
+        if self._learns_at_network:
+            learn(neural, st, reward)
+        if st is not None:
+            st.network_input = (neural.encoder.x, m_cpg, pred, command)
+            if prof is not None:
+                prof.add("network", time.perf_counter_ns() - t0)
+            loop.after_network(st)
+        return m_cpg, noise, m_actor
+
+    def _motor(
+        self,
+        m_cpg: np.ndarray,
+        noise: np.ndarray | None,
+        m_actor: np.ndarray,
+        q_n: np.ndarray,
+        info: dict,
+        obs: np.ndarray,
+    ) -> Motor:
+        """The motor path: Eq. 4's blend, the behavior's posture and steering, Δm_CB, reflexes, righting."""
+        res = self.residual
+        if res is not None:  # the learnt residual: learns from this tick's R(t), then acts
+            res.learn(self.neural.reward_signal)
+            m_actor = m_actor + res.act(self.cpg.phase, m_cpg)
+        if self.relay_only and self.has_actor:  # the residual cut: the actor's output is its relay of the CPG
+            m_actor = self.attribution.relay(m_cpg)
+        m = self.gate.blend(m_cpg, m_actor if self.has_actor else None)  # Eq. 4, a fresh array
+        if noise is not None:
+            m += noise
+        bl = self.behavior_layer
+        steer = bl is not None and bl.steering_active
+        if bl is not None and bl.posture_active:
+            m += bl.posture_dm
+        if steer and self.steer_before_cerebellum:  # snn_input (§6.2/§7): the forward model sees it
+            m += bl.steering_dm
+        m_pre = m
+        cb = self.cerebellum
+        if cb is not None:
+            m = m + cb.correct(m, self.vestibular.gate(), self.cpg.phase)  # Δm_CB
+            cb.efference_copy(m)
+        self.m_desc = m_desc = m
+        if steer and not self.steer_before_cerebellum:  # post_cerebellar (v0.4.0, §6.2)
+            m = m + bl.steering_dm
+        reflex = self.reflexes.step(m, q_n, info["joint_torque"], self.cpg.swing)
+        righting = self.vestibular.righting(obs[self.layout.angular_velocity])
+        np.clip(m + reflex + righting, -1.0, 1.0, out=self.action)
+        return Motor(m_cpg, m_actor, noise, m_pre, m_desc, m)
+
     def _deafferent(self, obs: np.ndarray, info: dict) -> tuple[np.ndarray, dict]:
         """Copies of ``obs`` and ``info`` with the sensory world's block and percepts silenced."""
         obs = obs.copy()
         obs[self.layout.sensory] = 0.0
         info = {**info, **BLIND_PERCEPTS}
         return obs, info
-
-    def _commands(self) -> tuple:
-        """This tick's (sensory code, m_CPG, ŝ_q, m_desc): what the dream records of a tick."""
-        cb = self.cerebellum
-        return self.neural.encoder.x, self.m_cpg, cb.predicted_joints if cb else None, self.m_desc if cb else None
-
-    def substrate(self, state: CognitiveState | None, obs: np.ndarray, reward: float) -> None:
-        """CPG, babbling noise and the network's 5 ms step (between cognitive steps 7 and 8).
-
-        Args:
-            state: the loop's state (its exploration scale, broadcast) or None.
-            obs: this tick's observation.
-            reward: R_ext of the transition that led here.
-        """
-        upright = self.vestibular.upright
-        if self.behavior_layer is not None:  # the behavior set the CPG's modulation for this tick
-            self.cpg.amplitude_scale *= self.babbling.amplitude_scale(upright)
-        else:
-            self.cpg.amplitude_scale = self.babbling.amplitude_scale(upright)
-        self.m_cpg = self.cpg.step(self.dt)
-        noise = self.babbling.step(upright)
-        broadcast, learn = None, True
-        if state is not None:
-            if noise is not None and state.exploration_scale != 1.0:
-                noise = noise * state.exploration_scale
-            if state.broadcasting:
-                broadcast = state.broadcast
-            learn = not self._defers_learning
-        self._noise = noise
-        cb = self.cerebellum
-        self.neural.step(
-            obs,
-            self.cpg.phase,
-            self._extra_senses(obs),
-            self.m_cpg,
-            reward,
-            cb.predicted_joints if cb is not None else None,
-            self.m_desc if cb is not None else None,
-            broadcast=broadcast,
-            learn=learn,
-        )
-        if state is not None and learn:
-            state.reward_signal = self.neural.reward_signal
-            state.td_error = self.neural.critic.delta
 
     @property
     def actor_competence(self) -> float:
@@ -339,6 +373,24 @@ class Brain:
             out.update(self.residual.telemetry())
         if self.has_actor:
             out.update(self.attribution.take_window())
+        return out
+
+    @property
+    def cpg_weight(self) -> float:
+        """w_CPG of this tick (Eq. 4)."""
+        return self.gate.w
+
+    def summary(self) -> dict:
+        """The brain's summary fields: babbling's yield, the cognitive loop, the network, the forward model."""
+        out = {}
+        if self.cfg.babbling.yield_upright > 0.0:
+            out["babbling_yield_ticks"] = self.babbling.yields
+        out.update(self.cognition_summary())
+        out.update(self.network_summary())
+        cb = self.cerebellum
+        if cb is not None:
+            out["pred_error_mean"] = round(cb.error_total / max(1, cb.error_count), 6)
+            out["cf_pulses"] = cb.fm.pulses
         return out
 
     def cognition_summary(self) -> dict:

@@ -200,19 +200,12 @@ class Run:
         out.update(
             {
                 "actor_competence": round(float(np.mean(tail)) if tail else brain.actor_competence, 4),
-                "cpg_weight_final": round(brain.gate.w, 4),
+                "cpg_weight_final": round(brain.cpg_weight, 4),
                 "behavior_time": {k: round(v / total, 4) for k, v in sorted(self.behavior_steps.items())},
             }
         )
         out.update(self.learning_summary())
-        if cfg.brain.babbling.yield_upright > 0.0:
-            out["babbling_yield_ticks"] = brain.babbling.yields
-        out.update(brain.cognition_summary())
-        out.update(brain.network_summary())
-        if brain.cerebellum is not None:
-            cb = brain.cerebellum
-            out["pred_error_mean"] = round(cb.error_total / max(1, cb.error_count), 6)
-            out["cf_pulses"] = cb.fm.pulses
+        out.update(brain.summary())
         out["version"] = __version__
         return out
 

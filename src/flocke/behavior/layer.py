@@ -53,6 +53,7 @@ class BehaviorLayer:
         self.posture_active = False  # Δm_behavior is non-zero (the brain skips adding zeros)
         self.steering_dm = self.steering.dm  # Δm_steer: the hip-abduction command (one per joint, normalised units)
         self.steering_active = False  # Δm_steer is non-zero
+        self.switched = False  # the planner chose another behavior this tick
         self.effort = 0.0
         self.smell = 0.0
         self.scents_found = 0
@@ -86,10 +87,11 @@ class BehaviorLayer:
             smell, sound, found, smell_direction, sound_direction = 0.0, False, False, 0.0, 0.0
         self.smell = smell
         self.effort = effort = _effort(info["joint_torque"], self._inv_limit)
-        b = planner.behavior
+        before = b = planner.behavior
         activity = LOCOMOTION if b in LOCOMOTION_BEHAVIORS else (RESTING if b == REST else STANDING)
         drives.step(upright, info["is_fallen"], effort, planner.smell_memory, found, sound, planner.marked, activity)
         b = planner.step(drives, smell, sound, sound_direction, babbling_active, memory_bias)
+        self.switched = b != before
         ex, st = self.executor, self.steering
         self.posture_dm = ex.step(b, drives.survival, planner.look_direction, planner.mark_side)
         self.posture_active = ex.active

@@ -15,6 +15,7 @@ import numba
 import numpy as np
 
 from flocke.body.observation import ObservationLayout
+from flocke.body.orientation import heading, uprightness
 from flocke.body.perturb import Perturbations, SensorFault
 from flocke.body.registry import make_morphology
 from flocke.body.sensory import SensoryObservation, SensoryWorld
@@ -26,18 +27,6 @@ SENSORY_SPAWN_KEY = 7  # spawn key of the sensory world's seed sequence (kept ap
 UPRIGHT_FALLEN = 0.3  # uprightness below which the body is fallen (paper §3.5, §4.4)
 UPRIGHT_STANDING = 0.7  # uprightness above which the body counts as standing
 COLLAPSED_HEIGHT = 0.4  # trunk height below this fraction of the standing height = fallen
-
-
-def uprightness(quat: np.ndarray) -> float:
-    """Quaternion-derived uprightness in [0, 1]: the world-z component of the trunk's z axis."""
-    _, x, y, _ = quat
-    return min(1.0, max(0.0, 1.0 - 2.0 * (x * x + y * y)))
-
-
-def heading(quat: np.ndarray) -> float:
-    """Yaw of the trunk (rad) from its quaternion (w, x, y, z)."""
-    w, x, y, z = quat.tolist() if isinstance(quat, np.ndarray) else quat
-    return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
 
 
 # positional arrays, not a record: passed as one NamedTuple they cost configuration A ~10 % of its steps/s

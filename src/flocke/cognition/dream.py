@@ -21,7 +21,6 @@ from exactly where they were, except through the changed weights.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 
 import numpy as np
 
@@ -32,8 +31,6 @@ from flocke.cognition.state import CognitiveState
 from flocke.cognition.substrate import offline, plastic_rows
 from flocke.config import DreamConfig
 from flocke.neural import NeuralCore
-
-Inputs = Callable[[], tuple[np.ndarray, np.ndarray, np.ndarray | None, np.ndarray | None]]
 
 
 def row_size(n_channels: int, n_joints: int) -> int:
@@ -57,16 +54,13 @@ class DreamMode(Step):
     @classmethod
     def build(cls, ctx: StepContext) -> DreamMode:
         """Step 14, dream mode, for this brain (`Step.build`)."""
-        return cls(
-            ctx.cfg.dream, ctx.neural, ctx.built["memory"], ctx.commands, ctx.cerebellum is not None, ctx.rngs["dream"]
-        )
+        return cls(ctx.cfg.dream, ctx.neural, ctx.built["memory"], ctx.cerebellum is not None, ctx.rngs["dream"])
 
     def __init__(
         self,
         cfg: DreamConfig,
         neural: NeuralCore,
         memory: EpisodicMemory,
-        inputs: Inputs,
         has_cerebellum: bool,
         rng: np.random.Generator,
     ):
@@ -74,11 +68,10 @@ class DreamMode(Step):
         cfg: dream settings.
         neural: the neural core (its network, drive assembly and R-STDP constants).
         memory: episodic memory (holds the sequences).
-        inputs: returns this tick's (channels, m_CPG, predicted joints or None, command or None).
         has_cerebellum: whether the cerebellar drives exist (else they replay as absent).
         rng: the dream's generator (sampling and off-line noise; a child of the cognition stream).
         """
-        self.cfg, self.neural, self.memory, self.inputs, self.rng = cfg, neural, memory, inputs, rng
+        self.cfg, self.neural, self.memory, self.rng = cfg, neural, memory, rng
         self.net = neural.net
         self.rows = plastic_rows(self.net)
         self.has_cb = has_cerebellum
@@ -99,7 +92,7 @@ class DreamMode(Step):
 
     def run(self, state: CognitiveState) -> None:
         """Records this tick; dreams on the last tick of every ``interval``."""
-        ch, m_cpg, pred, cmd = self.inputs()
+        ch, m_cpg, pred, cmd = state.network_input  # the substrate's of this tick
         r, n_ch, n_j = self._row, self.n_ch, self.n_j
         r[:n_ch] = ch
         r[n_ch : n_ch + n_j] = m_cpg

@@ -5,9 +5,9 @@ Wraps the neural core's critic and `SpikingNetwork.apply_reward` (`NeuralCore.re
     δ(t) = R(t) + γ·V(t) − V(t−1),   R = R_ext + R_int (step 10)
     Δw_ij = η_eff·clip(δ)·e_ij,      η_eff = η·clip(DA/DA₀, 0, dopamine_max) with the dopamine coupling
 
-Cerebellar populations stay excluded (they hold no plastic synapses). Switched off, the
-network learns as in configuration B: the neural core runs its critic on R_ext inside its own
-step, with η unscaled.
+Cerebellar populations stay excluded (they hold no plastic synapses). `learn` is the one place
+the critic and R-STDP learn and R(t) and δ are written: this step calls it on R; switched off,
+the brain calls it right after the network's step on R_ext, with η unscaled (configuration B).
 """
 
 from __future__ import annotations
@@ -35,7 +35,22 @@ class RSTDPLearning(Step):
 
     def run(self, state: CognitiveState) -> None:
         """Learns from this tick's R; writes R(t) and δ."""
-        scale = state.eta_scale if self.dopamine_coupling else 1.0
-        state.reward_signal = self.neural.reinforce(state.reward_total, scale)
-        state.reward_scale = scale
-        state.td_error = self.neural.critic.delta
+        learn(self.neural, state, state.reward_total, state.eta_scale if self.dopamine_coupling else 1.0)
+
+
+def learn(neural: NeuralCore, state: CognitiveState | None, reward: float, eta_scale: float = 1.0) -> float:
+    """The critic and R-STDP of this tick (Eq. 2) on ``reward``; R(t), the η factor and δ into ``state``.
+
+    Args:
+        neural: the neural core (its critic and network).
+        state: the tick's cognitive state, or None (a brain without the loop).
+        reward: R of the transition that led here (R_ext, or R_ext + R_int with step 10).
+        eta_scale: factor on η (the dopamine coupling).
+    Returns R(t).
+    """
+    r = neural.reinforce(reward, eta_scale)
+    if state is not None:
+        state.reward_signal = r
+        state.reward_scale = eta_scale
+        state.td_error = neural.critic.delta
+    return r

@@ -1,4 +1,9 @@
-"""The cognitive loop of a brain: builds the enabled steps, runs them every tick, reports them.
+"""The cognitive loop of a brain: builds the enabled steps, holds their per-tick state, reports them.
+
+The brain runs the loop's steps itself (`flocke.brain.Brain.step`): `begin` opens a tick's
+state, then the steps before the behavior layer, the behavior layer, the rest of steps 1–7,
+the substrate (with `before_network` and `after_network` around the network's step), steps
+8–15 and `end`. The loop never calls back into the brain.
 
 Configuration B switches on steps 1–6 and 15, configuration C all 15 (`flocke.config.PRESETS`);
 the PCI probe measures every configuration whose network is driven. Every random draw of the
@@ -11,7 +16,6 @@ from __future__ import annotations
 
 import importlib
 import time
-from collections.abc import Callable
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -66,8 +70,6 @@ class CognitiveLoop:
         morphology: Morphology,
         behavior_layer: BehaviorLayer | None,
         cerebellum: Cerebellum | None,
-        commands: Callable[[], tuple],
-        substrate: Callable[[CognitiveState, np.ndarray, float], None],
     ):
         """Builds the enabled steps from their rows in `COGNITIVE_STEPS`, in paper order.
 
@@ -80,9 +82,6 @@ class CognitiveLoop:
             morphology: the body (standing height, v_max, joints).
             behavior_layer: the behavior layer, or None.
             cerebellum: the cerebellum, or None.
-            commands: this tick's (sensory code, m_CPG, ŝ_q, m_desc), for the dream's record.
-            substrate: the brain's network step, run between step 7 and step 8 with the state,
-                the observation and R_ext.
         """
         self.cfg = cfg
         on = frozenset(enabled_steps(cfg))
@@ -93,14 +92,15 @@ class CognitiveLoop:
         st = CognitiveState(n_broadcast, morphology.n_joints, morphology.n_legs)
         st.da, st.serotonin, st.ne, st.ach = nm.da_base, nm.serotonin_base, nm.ne_base, nm.ach_base
         self.state = st
-        self.drives_in_loop = "drives" in on and behavior_layer is not None
-        self.defers_learning = "rstdp" in on
+        drives_in_loop = "drives" in on and behavior_layer is not None
+        self.memory_biases_behavior = drives_in_loop and "memory" in on  # its bias reaches the planner
+        self.learns = "rstdp" in on  # step 11 learns (on R_ext + R_int); else the brain learns at the network
         self.probe = PCIProbe(cfg.pci, net, rngs["pci"]) if cfg.pci.enabled and neural.driven else None
         shares_window = {"synaptogenesis", "hebbian"} & on
         self.window = SpikeWindow(net.n, cfg.synaptogenesis.window_ticks) if shares_window else None
         dream_row = row_size(neural.encoder.n_channels, neural.m_actor.shape[0]) if "dream" in on else 0
-        ctx = StepContext(cfg, on, dt, rngs, neural, vestibular, morphology, behavior_layer, cerebellum, commands,
-                          dream_row, self.probe, self.window)  # fmt: skip
+        ctx = StepContext(cfg, on, dt, rngs, neural, vestibular, morphology, behavior_layer, cerebellum, dream_row,
+                          self.probe, self.window)  # fmt: skip
         steps: list[Step] = []
         for spec in COGNITIVE_STEPS:
             if spec.name not in on:
@@ -111,17 +111,19 @@ class CognitiveLoop:
             step.number, step.name = spec.number, spec.name
             ctx.built[spec.name] = step
             steps.append(step)
-        self.pipeline = Pipeline(steps)
+        self.pipeline = p = Pipeline(steps)
+        # the behavior layer steps at step 6 when the drives step runs (after memory's recall), else first
+        k = next((i for i, s in enumerate(p.pre) if s.name == "drives"), 0) if drives_in_loop else 0
+        self.before_behavior, self.after_behavior, self.post = p.pre[:k], p.pre[k:], p.post
         self.noise = NoiseScale(net) if "neuromodulation" in on and neural.driven else None
         self.telemetry = Telemetry(self.pipeline.names)
-        self._substrate = substrate
         self.neural = neural
 
     # ---------------------------------------------------------------- per tick
-    def tick(
+    def begin(
         self, obs: np.ndarray, info: dict, reward: float, joints: np.ndarray, babbling: bool, action: np.ndarray
-    ) -> None:
-        """Runs the enabled steps and the substrate for one tick.
+    ) -> CognitiveState:
+        """Opens a tick: this tick's senses into the state; returns it.
 
         Args:
             obs: observation vector.
@@ -137,21 +139,21 @@ class CognitiveLoop:
         st.reward_int = 0.0
         st.action_prev[:] = st.action
         st.action[:] = action
-        self.pipeline.run(st, self._network)
-        self.telemetry.add(st)
-        st.tick += 1
+        return st
 
-    def _network(self, st: CognitiveState) -> None:
-        """The substrate between step 7 and step 8, then the spike window and, when due, PCI."""
-        prof = self.pipeline.profiler
-        t0 = time.perf_counter_ns() if prof is not None else 0
+    def run(self, steps: list[Step], st: CognitiveState) -> None:
+        """Runs some of the enabled steps (`before_behavior`, `after_behavior`, `post`) on the tick's state."""
+        self.pipeline.run(steps, st)
+
+    def before_network(self, st: CognitiveState) -> None:
+        """The exploration scale of step 15 onto the network's background noise, before the network steps."""
         if self.noise is not None:
             self.noise.apply(st.exploration_scale)
-        self._substrate(st, st.obs, st.reward_ext)
-        if prof is not None:
-            t1 = time.perf_counter_ns()
-            prof.add("network", t1 - t0)
-            t0 = t1
+
+    def after_network(self, st: CognitiveState) -> None:
+        """After the network's step: the spike window of steps 12–13 and, when due, the PCI probe."""
+        prof = self.pipeline.profiler
+        t0 = time.perf_counter_ns() if prof is not None else 0
         if self.window is not None:
             self.window.add(self.neural.net.counts)
         if prof is not None:
@@ -162,6 +164,13 @@ class CognitiveLoop:
             self.probe.measure(self.neural.drive)
             if prof is not None:
                 prof.add("pci", time.perf_counter_ns() - t0)
+
+    def end(self, st: CognitiveState) -> None:
+        """Closes the tick: telemetry, the tick count."""
+        self.telemetry.add(st)
+        st.tick += 1
+        if self.pipeline.profiler is not None:
+            self.pipeline.profiler.ticks += 1
 
     def plastic_elements(self) -> list[Plastic]:
         """The steps that learn (world model, synaptogenesis, Hebbian learning, where they run)."""

@@ -1,9 +1,9 @@
 """The 15-step loop as an ordered list of named units over one per-tick state (paper §3.7).
 
-Every tick the pipeline runs its steps in their paper order. The spiking network's 5 ms step
-(the *substrate*: CPG, babbling, network, actor) sits between step 7 and step 8: steps 1–7
-prepare its inputs (senses, drives and behavior, the workspace broadcast) and steps 8–15
-read its output (spikes, the critic) and learn::
+Every tick the brain (`flocke.brain.Brain.step`) runs the steps in their paper order. The
+spiking network's 5 ms step (the *substrate*: CPG, babbling, network, actor) sits between
+step 7 and step 8: steps 1–7 prepare its inputs (senses, drives and behavior, the workspace
+broadcast) and steps 8–15 read its output (spikes, the critic) and learn::
 
     1 SENSE → 2 BODY SCHEMA → 3 WORLD MODEL → 4 EMOTIONS → 5 MEMORY → 6 DRIVES → 7 GLOBAL WORKSPACE
       → substrate (5 ms of the SNN; the PCI probe, when due, on a copy of its state)
@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import time
 from abc import ABC, abstractmethod
-from collections.abc import Callable
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
@@ -54,7 +54,6 @@ class StepContext:
         morphology: the body.
         behavior_layer: drives, planner, executor and steering, or None.
         cerebellum: the cerebellum, or None.
-        commands: this tick's (sensory code, m_CPG, ŝ_q, m_desc) for the dream's record.
         dream_row: numbers per tick the dream replays (0 without the dream).
         probe: the PCI probe, or None.
         window: the spike window steps 12 and 13 share, or None.
@@ -70,7 +69,6 @@ class StepContext:
     morphology: Morphology
     behavior_layer: BehaviorLayer | None
     cerebellum: Cerebellum | None
-    commands: Callable[[], tuple]
     dream_row: int = 0
     probe: Any = None
     window: Any = None
@@ -169,33 +167,15 @@ class Pipeline:
                 return s
         return None
 
-    def run(self, state: CognitiveState, substrate: Callable[[CognitiveState], None]) -> None:
-        """One tick: steps 1–7, the substrate, steps 8–15.
-
-        Args:
-            state: the tick's state.
-            substrate: the network step between step 7 and step 8.
-        """
-        if self.profiler is not None:
-            self._run_profiled(state, substrate)
+    def run(self, steps: Sequence[Step], state: CognitiveState) -> None:
+        """Runs ``steps`` (some of this pipeline's, in order) on this tick's state, timed when profiled."""
+        prof = self.profiler
+        if prof is None:
+            for s in steps:
+                s.run(state)
             return
-        for s in self.pre:
-            s.run(state)
-        substrate(state)
-        for s in self.post:
-            s.run(state)
-
-    def _run_profiled(self, state: CognitiveState, substrate: Callable[[CognitiveState], None]) -> None:
-        prof, clock = self.profiler, time.perf_counter_ns
-        for s in self.pre:
+        clock = time.perf_counter_ns
+        for s in steps:
             t0 = clock()
             s.run(state)
             prof.add(s.name, clock() - t0)
-        t0 = clock()
-        substrate(state)
-        prof.add("substrate", clock() - t0)
-        for s in self.post:
-            t0 = clock()
-            s.run(state)
-            prof.add(s.name, clock() - t0)
-        prof.ticks += 1

@@ -95,7 +95,7 @@ _ARRAYS = (
 class CognitiveState:
     """This tick's values of the loop, shared by its steps (the names follow paper §3.7)."""
 
-    __slots__ = (*_SCALARS, *_ARRAYS, "obs", "info", "joints", "babbling", "broadcast")
+    __slots__ = (*_SCALARS, *_ARRAYS, "obs", "info", "joints", "babbling", "broadcast", "network_input")
 
     def __init__(self, n_broadcast: int = 0, n_joints: int = N_JOINTS, n_legs: int = N_LEGS):
         """Args:
@@ -166,6 +166,8 @@ class CognitiveState:
         self.reward_signal = 0.0  # R(t) given to R-STDP
         self.reward_scale = 1.0  # the factor on η it was applied with (dopamine coupling)
         self.td_error = 0.0
+        # the substrate: the network's input of this tick (sensor channels, m_CPG, ŝ_q, m_desc), for the dream
+        self.network_input: tuple = (None, None, None, None)
         # 12 SYNAPTOGENESIS, 13 HEBBIAN, 14 DREAM
         self.concept_novelty = 0.0
         self.concept_id = -1

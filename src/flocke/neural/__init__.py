@@ -85,26 +85,21 @@ class NeuralCore:
         phase: np.ndarray,
         extra: np.ndarray | None,
         m_cpg: np.ndarray,
-        reward: float,
         predicted_joints: np.ndarray | None,
         command: np.ndarray | None,
         broadcast: np.ndarray | None = None,
-        learn: bool = True,
     ) -> np.ndarray:
-        """Drives the network for one tick and returns m_actor.
+        """Drives the network for one tick and returns m_actor (the critic and R-STDP learn in `reinforce`).
 
         Args:
             obs: observation vector.
             phase: CPG oscillator phases (4,), the spinal efference copy.
             extra: extra sensor channels or None.
             m_cpg: the CPG command (efference copy into the motor pools).
-            reward: R_ext of the transition that led here.
             predicted_joints: the forward model's prediction for now (Purkinje drive) or None.
             command: the descending command of the previous tick (mossy drive of the nuclei) or None.
             broadcast: extra currents for the first ``len(broadcast)`` hidden excitatory neurons
                 (the global workspace's broadcast, cognitive step 7) or None.
-            learn: run the critic and R-STDP on ``reward`` now; False leaves it to `reinforce`
-                (cognitive step 11 learns from the combined reward).
         """
         if not self.driven:
             return self.m_actor
@@ -114,8 +109,6 @@ class NeuralCore:
         counts = self.net.step(drive)
         if self.cfg.actor.enabled:
             self.m_actor = self.actor.decode(counts[self._act])
-        if learn:
-            self.reinforce(reward)
         self._n += 1
         if self._n % 10 == 0:  # population rates, sampled every 10th tick
             for name, p in self.net.populations.items():

@@ -8,6 +8,7 @@ import numba
 import numpy as np
 
 from flocke.body.legs import QUADRUPED, LegLayout
+from flocke.body.orientation import uprightness
 from flocke.config import VestibularConfig
 
 
@@ -18,12 +19,11 @@ def tilt(quat: np.ndarray) -> tuple[float, float, float]:
     roll > 0 means the right side is low, pitch > 0 means the nose is low.
     """
     w, x, y, z = (float(v) for v in quat)
-    gx = 2.0 * (x * z - w * y)  # world z axis seen in the trunk frame
+    gx = 2.0 * (x * z - w * y)  # world z axis seen in the trunk frame (its z component: the uprightness)
     gy = 2.0 * (y * z + w * x)
-    gz = 1.0 - 2.0 * (x * x + y * y)
     roll = math.asin(max(-1.0, min(1.0, gy)))
     pitch = math.asin(max(-1.0, min(1.0, -gx)))
-    return min(1.0, max(0.0, gz)), roll, pitch
+    return uprightness(quat), roll, pitch
 
 
 @numba.njit(cache=True)

@@ -17,20 +17,11 @@ from numbers import Real
 import numpy as np
 
 from flocke import flog
+from flocke.body.orientation import uprightness
 from flocke.metrics import RunMetrics
 
 # training-frame keys that are counters or bookkeeping, not signals to chart
 COUNTER_KEYS = frozenset({"step", "falls", "resets", "is_fallen"})
-
-
-def uprightness(quat: np.ndarray) -> np.ndarray:
-    """Uprightness of (k, 4) trunk quaternions (w, x, y, z): 1 − 2(x² + y²), clipped to [0, 1].
-
-    The vectorised form of `flocke.body.env.uprightness`.
-    """
-    q = np.asarray(quat, dtype=float).reshape(-1, 4)
-    with np.errstate(over="ignore", invalid="ignore"):  # a damaged snapshot's huge values clip to 0
-        return np.clip(1.0 - 2.0 * (q[:, 1] ** 2 + q[:, 2] ** 2), 0.0, 1.0)
 
 
 def _flatten(frame: dict) -> tuple[dict[str, float], dict[str, str]]:
@@ -157,7 +148,7 @@ def from_log(log: flog.Flog) -> RunSeries:
     y = np.fromiter((p.get("y", 0.0) for p in phys), dtype=float, count=n)
     speed = np.fromiter((p.get("speed", math.nan) for p in phys), dtype=float, count=n)
     quats = [p["pos"][3:7] if len(p.get("pos", ())) >= 7 else (1.0, 0.0, 0.0, 0.0) for p in phys]
-    up = uprightness(np.asarray(quats, dtype=float)) if n else np.zeros(0)
+    up = uprightness(np.asarray(quats, dtype=float).reshape(-1, 4)) if n else np.zeros(0)
     dist = np.hypot(x, y)
     scent = np.full((n, 2), math.nan)
     for k, p in enumerate(phys):
