@@ -2,27 +2,15 @@
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from typing import ClassVar
 
-import mujoco
 import numpy as np
 
 from flocke.body import bommel_constants as C
-from flocke.body.morphology import LEG_NAMES, Morphology, add_motor, leg_signs
-from flocke.body.procedural import (
-    RangedGenome,
-    capsule_down,
-    ground_only,
-    hinge,
-    level_hip_height,
-    point_inertial,
-    standing_joint_angles,
-)
-
-_CAPSULE = mujoco.mjtGeom.mjGEOM_CAPSULE
-_BOX = mujoco.mjtGeom.mjGEOM_BOX
-_SPHERE = mujoco.mjtGeom.mjGEOM_SPHERE
+from flocke.body.legs import QUADRUPED
+from flocke.body.morphology import LEG_NAMES, Morphology, leg_signs
+from flocke.body.procedural import BodyPlan, RangedGenome, level_hip_height, morphology
 
 
 @dataclass(frozen=True)
@@ -61,72 +49,15 @@ def standing_hip_height(g: Genome) -> float:
     return level_hip_height((g.leg(leg) for leg in LEG_NAMES), g.standing_thigh_angle, C.FOOT_RADIUS_FRACTION)
 
 
-def _hinge(body, name, axis, limits):
-    hinge(body, name, axis, limits, C.JOINT_DAMPING, C.JOINT_ARMATURE, C.JOINT_FRICTIONLOSS)
-
-
-def _build(g: Genome, torque: tuple[float, float, float]):
-    def add_to(spec: mujoco.MjSpec, spawn_height: float) -> None:
-        trunk = spec.worldbody.add_body()
-        trunk.name = "base"
-        trunk.pos = [0, 0, spawn_height]
-        L, W, H = g.body_length, g.body_width, g.body_height
-        trunk.explicitinertial = True
-        trunk.mass = g.trunk_mass
-        trunk.inertia = [
-            g.trunk_mass / 12 * (W * W + H * H),
-            g.trunk_mass / 12 * (L * L + H * H),
-            g.trunk_mass / 12 * (L * L + W * W),
-        ]
-        fj = trunk.add_freejoint()
-        fj.name = "root"
-        box = trunk.add_geom()
-        box.type, box.size, box.rgba = _BOX, [L / 2, W / 2, H / 2], [0.55, 0.38, 0.22, 1]
-        box.friction, box.condim = [0.7, 0.005, 0.0001], 1
-        ground_only(box)
-        head = trunk.add_geom()
-        head.type, head.size = _SPHERE, [0.7 * H, 0, 0]
-        head.pos, head.rgba = [L / 2 + 0.5 * H, 0, 0.4 * H], [0.55, 0.38, 0.22, 1]
-        head.friction, head.condim = [0.7, 0.005, 0.0001], 1
-        ground_only(head)
-        site = trunk.add_site()
-        site.name = "imu"
-        for leg in LEG_NAMES:
-            sx, sy = leg_signs(leg)
-            hl, tl, sl = g.leg(leg)
-            mh, mt, ms = (f * g.leg_mass for f in C.LEG_MASS_FRACTIONS)
-            hip = trunk.add_body()
-            hip.name = f"{leg}_hip"
-            hip.pos = [sx * (L / 2 - 0.05 * L), sy * W / 2, 0]
-            point_inertial(hip, mh, (0, sy * hl / 2, 0), hl)
-            _hinge(hip, f"{leg}_hip_joint", (1, 0, 0), (-g.abduction_range, g.abduction_range))
-            link = hip.add_geom()
-            link.type, link.fromto = _CAPSULE, [0, 0, 0, 0, sy * hl, 0]
-            link.size, link.rgba = [max(0.008, C.SEGMENT_RADIUS_FRACTION * tl), 0, 0], [0.3, 0.3, 0.3, 1]
-            link.contype, link.conaffinity = 0, 0
-            thigh = hip.add_body()
-            thigh.name = f"{leg}_thigh"
-            thigh.pos = [0, sy * hl, 0]
-            point_inertial(thigh, mt, (0, 0, -tl / 2), tl / 2)
-            _hinge(thigh, f"{leg}_thigh_joint", (0, 1, 0), (-g.hip_range, g.hip_range))
-            capsule_down(thigh, tl, max(0.008, C.SEGMENT_RADIUS_FRACTION * tl), (0.75, 0.6, 0.45, 1))
-            shin = thigh.add_body()
-            shin.name = f"{leg}_calf"
-            shin.pos = [0, 0, -tl]
-            point_inertial(shin, ms, (0, 0, -sl / 2), sl / 2)
-            _hinge(shin, f"{leg}_calf_joint", (0, 1, 0), (-g.knee_range, -0.1))
-            capsule_down(shin, sl * 0.9, max(0.006, 0.7 * C.SEGMENT_RADIUS_FRACTION * sl), (0.75, 0.6, 0.45, 1))
-            foot = shin.add_geom()
-            foot.name = leg
-            foot.type, foot.size = _SPHERE, [C.FOOT_RADIUS_FRACTION * sl, 0, 0]
-            foot.pos, foot.rgba = [0, 0, -sl], [0.1, 0.1, 0.1, 1]
-            foot.friction, foot.condim, foot.priority = list(C.FOOT_FRICTION), 3, 1
-            ground_only(foot)
-        for leg in LEG_NAMES:
-            for role, limit in zip(("hip", "thigh", "calf"), torque, strict=True):
-                add_motor(spec, f"{leg}_{role}_joint", limit)
-
-    return add_to
+PLAN = BodyPlan(
+    name="bommel",
+    legs=QUADRUPED,
+    constants=C,
+    trunk_rgba=(0.55, 0.38, 0.22, 1),
+    leg_rgba=(0.75, 0.6, 0.45, 1),
+    head=(0.7, 0.5, 0.4),
+    min_radius=(0.008, 0.006),
+)
 
 
 def bommel_morphology(genome_seed: int | None = None, genome: Genome | None = None) -> Morphology:
@@ -138,31 +69,10 @@ def bommel_morphology(genome_seed: int | None = None, genome: Genome | None = No
     """
     if genome is None:
         genome = Genome.default() if genome_seed is None else Genome.sample(np.random.default_rng(genome_seed))
-    mass = genome.trunk_mass + 4 * genome.leg_mass
-    pose, low, high = [], [], []
-    hip_height = standing_hip_height(genome)
-    for leg in LEG_NAMES:
-        _, tl, sl = genome.leg(leg)
-        pose += [0.0, *standing_joint_angles(tl, sl, hip_height - C.FOOT_RADIUS_FRACTION * sl)]
-        low += [-genome.abduction_range, -genome.hip_range, -genome.knee_range]
-        high += [genome.abduction_range, genome.hip_range, -0.1]
-    leg_length = genome.front_leg_length * 0.5 * (1.0 + genome.hind_leg_ratio)
-    mgl = mass * C.GRAVITY * leg_length
-    kp = C.KP_PER_MGL * mgl
-    torque = (C.HIP_TORQUE_PER_MGL * mgl, C.HIP_TORQUE_PER_MGL * mgl, C.KNEE_TORQUE_PER_MGL * mgl)
-    return Morphology(
-        name="bommel",
-        add_to=_build(genome, torque),
-        standing_pose=np.asarray(pose),
-        standing_height=hip_height,
-        kp=np.full(12, kp),
-        kd=np.full(12, kp * C.KD_PER_KP),
-        torque_limit=np.tile(np.asarray(torque), 4),
-        action_scale=np.tile(np.asarray(C.ACTION_SCALE), 4),
-        joint_low=np.asarray(low),
-        joint_high=np.asarray(high),
-        v_max=C.V_MAX_PER_LEG_LENGTH * leg_length,
-        auto_reset_steps=500,  # like the Go2: this Bommel cannot right itself either
-        mass=mass,
-        description={"genome": asdict(genome), "genome_seed": genome_seed, "mass_kg": round(mass, 4)},
-    )
+    g = genome
+
+    def hip_x(leg: str) -> float:
+        return leg_signs(leg)[0] * (g.body_length / 2 - 0.05 * g.body_length)
+
+    leg_length = g.front_leg_length * 0.5 * (1.0 + g.hind_leg_ratio)
+    return morphology(PLAN, g, genome_seed, hip_x, leg_length, g.standing_thigh_angle)
