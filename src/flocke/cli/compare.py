@@ -36,7 +36,8 @@ def add_parser(sub, name: str) -> None:
         "--metric",
         action="append",
         default=[],
-        help="summary field, speed@START-STOP or roll@ / pitch@START-STOP (repeatable)",
+        help="summary field (e.g. progress_mps), speed@START-STOP, progress@ / displacement@ / turn@ / "
+        "heading_error@START-STOP (the course, docs/course.md) or roll@ / pitch@START-STOP (repeatable)",
     )
     p.add_argument(
         "--where-a",
