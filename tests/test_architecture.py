@@ -1,7 +1,9 @@
-"""The package's shape: no import circle, the configuration a leaf, the run's file names declared once.
+"""The package's shape: layers that import only downward, no import circle, a tick that never calls back
+up, the configuration a leaf, the run's file names declared once.
 
-The import graph is read from the source (every ``import`` and ``from … import`` of a flocke
-module, also inside functions; imports only for type checkers are left out, they never run).
+The import graph is read from the source: every ``import`` and ``from … import`` of a flocke
+module, also inside functions and under ``if TYPE_CHECKING:`` (a circle a type checker sees is
+a circle in the design).
 """
 
 from __future__ import annotations
@@ -25,16 +27,8 @@ def _modules() -> dict[str, Path]:
     return out
 
 
-def _type_checking_nodes(tree: ast.AST) -> set[int]:
-    skip = set()
-    for node in ast.walk(tree):
-        if isinstance(node, ast.If) and "TYPE_CHECKING" in ast.unparse(node.test):
-            skip.update(id(n) for stmt in node.body for n in ast.walk(stmt))
-    return skip
-
-
 def import_graph() -> dict[str, set[str]]:
-    """Module → the flocke modules it imports at run time (a package's import counts as its ``__init__``)."""
+    """Module → the flocke modules it imports (a package's import counts as its ``__init__``)."""
     mods = _modules()
 
     def known(name: str) -> str | None:
@@ -45,11 +39,8 @@ def import_graph() -> dict[str, set[str]]:
     graph: dict[str, set[str]] = {m: set() for m in mods}
     for mod, path in mods.items():
         tree = ast.parse(path.read_text())
-        skip = _type_checking_nodes(tree)
         package = mod if path.name == "__init__.py" else mod.rpartition(".")[0]
         for node in ast.walk(tree):
-            if id(node) in skip:
-                continue
             targets: list[str] = []
             if isinstance(node, ast.Import):
                 targets = [a.name for a in node.names]
@@ -122,7 +113,105 @@ def test_the_cycle_finder_finds_a_cycle():
 def test_the_package_has_no_import_circle():
     graph = import_graph()
     assert len(graph) > 50 and graph["flocke.train"], "the graph was not read"
+    assert "flocke.body.perturb" in graph["flocke.body.env"]  # imports under TYPE_CHECKING count too:
+    assert "flocke.behavior" in graph["flocke.cognition.pipeline"]  # (this one is only for the type checker)
     assert cycles(graph) == []
+
+
+# The layers, lowest first: a module imports only from its own layer or below.
+LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
+    ("foundation", ("flocke", "flocke.config", "flocke.flog", "flocke.checkpoint", "flocke.rundir", "flocke.extras")),
+    ("body", ("flocke.body", "flocke.envs")),
+    ("spinal", ("flocke.spinal",)),
+    ("neural", ("flocke.neural",)),
+    ("behavior", ("flocke.behavior",)),
+    ("cognition", ("flocke.cognition",)),
+    ("brain", ("flocke.brain", "flocke.attribution")),
+    (
+        "run",
+        (
+            "flocke.configure",
+            "flocke.metrics",
+            "flocke.learning_curve",
+            "flocke.run_contract",
+            "flocke.life",
+            "flocke.train",
+            "flocke.learners",
+            "flocke.experiments.ppo",
+        ),
+    ),
+    ("tools", ("flocke.experiments", "flocke.analysis", "flocke.viz")),
+    ("cli", ("flocke.cli", "flocke.__main__")),
+)
+# the one import that goes up, and why
+UPWARD = {("flocke", "flocke.envs"): "import flocke registers the Gymnasium ids when Gymnasium is in use"}
+
+
+def layer_of(module: str) -> int:
+    """The layer of a module: its longest prefix in `LAYERS` (the PPO learner sits with the run, not the tools)."""
+    best, level = -1, -1
+    for k, (_, prefixes) in enumerate(LAYERS):
+        for p in prefixes:
+            if (module == p or module.startswith(p + ".")) and len(p) > best:
+                best, level = len(p), k
+    assert level >= 0, f"{module} is in no layer"
+    return level
+
+
+def test_no_module_imports_a_higher_layer():
+    up = [
+        f"{m} ({LAYERS[layer_of(m)][0]}) imports {d} ({LAYERS[layer_of(d)][0]})"
+        for m, deps in sorted(import_graph().items())
+        for d in sorted(deps)
+        if layer_of(d) > layer_of(m) and (m, d) not in UPWARD
+    ]
+    assert up == []
+    assert layer_of("flocke.cognition.loop") > layer_of("flocke.neural.cerebellum") > layer_of("flocke.body.env")
+
+
+def _calls_during(fn) -> set[tuple[str, str]]:
+    """(caller module, callee module) of every call between flocke modules while ``fn`` runs."""
+    import sys
+
+    seen: set[tuple[str, str]] = set()
+
+    def profile(frame, event, arg):
+        if event == "call" and frame.f_back is not None:
+            callee, caller = frame.f_globals.get("__name__", ""), frame.f_back.f_globals.get("__name__", "")
+            if callee.startswith("flocke") and caller.startswith("flocke") and callee != caller:
+                seen.add((caller, callee))
+
+    sys.setprofile(profile)
+    try:
+        fn()
+    finally:
+        sys.setprofile(None)
+    return seen
+
+
+@pytest.mark.parametrize("letter", ["B", "C"])
+def test_a_tick_never_calls_back_up(letter):
+    """Every call made inside `Brain.step` goes to the caller's layer or below (no callback into the brain)."""
+    from flocke.configure import resolve
+    from flocke.train import Run
+
+    changes = {"brain.cognition.dream.interval": 20, "brain.cognition.synaptogenesis.window_ticks": 10}
+    run = Run(resolve(letter, None, steps=10**6, seed=1, **(changes if letter == "C" else {})), None)
+    obs, info = run.obs, run.info
+    brain, env = run.brain, run.env
+
+    def ticks(n: int) -> None:
+        o, i, r = obs, info, 0.0
+        for _ in range(n):
+            o, r, _, _, i = env.step(brain.step(o, i, r))
+
+    ticks(30)  # warm: imports and compilation happen before the calls are watched
+    calls = _calls_during(lambda: ticks(30))
+    assert ("flocke.brain", "flocke.cognition.loop") in calls and ("flocke.brain", "flocke.neural") in calls
+    if letter == "C":
+        assert ("flocke.cognition.pipeline", "flocke.cognition.dream") in calls  # the dream ran and was watched
+    up = sorted(f"{a} → {b}" for a, b in calls if layer_of(b) > layer_of(a))
+    assert up == []
 
 
 def test_the_configuration_is_a_leaf():

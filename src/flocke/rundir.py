@@ -43,6 +43,16 @@ class RunDirLocked(RuntimeError):
     """Another live process writes the run directory (the message names it)."""
 
 
+def default_run_dir(cfg) -> Path:
+    """Where a run goes without ``--out``: runs/<body>-<config><1 flat|2 hilly>-s<seed>-<YYYYmmdd-HHMMSS>.
+
+    Args:
+        cfg: the run's resolved configuration (`flocke.config.RunConfig`).
+    """
+    idx = 1 if cfg.terrain.name == "flat" else 2
+    return Path("runs") / f"{cfg.body.name}-{cfg.config}{idx}-s{cfg.seed}-{time.strftime('%Y%m%d-%H%M%S')}"
+
+
 def holder_info(path: Path) -> dict:
     """What the lock file of run directory ``path`` says about its holder ({} if nothing readable)."""
     try:

@@ -66,9 +66,9 @@ def run(
 
         check_available()
     if out is None:
-        from flocke.cli.run import default_out
+        from flocke.rundir import default_run_dir
 
-        out = default_out(cfg)
+        out = default_run_dir(cfg)
     path = _out_dir(Path(out), force)
     try:
         train(cfg, path, progress=progress)

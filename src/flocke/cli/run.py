@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import time
 from contextlib import contextmanager
 from pathlib import Path
 
@@ -21,7 +20,7 @@ from flocke.cli._common import (
 )
 from flocke.config import LEARNING_PRESETS, ConfigError
 from flocke.configure import resolve
-from flocke.rundir import CHECKPOINT_FILE
+from flocke.rundir import CHECKPOINT_FILE, default_run_dir
 
 
 def add_parser(sub, name: str) -> None:
@@ -80,12 +79,6 @@ def resolve_flags(args: argparse.Namespace):
         raise UsageError(str(e)) from None
 
 
-def default_out(cfg) -> Path:
-    """runs/<body>-<config><1 flat|2 hilly>-s<seed>-<YYYYmmdd-HHMMSS>."""
-    idx = 1 if cfg.terrain.name == "flat" else 2
-    return Path("runs") / f"{cfg.body.name}-{cfg.config}{idx}-s{cfg.seed}-{time.strftime('%Y%m%d-%H%M%S')}"
-
-
 def main(args: argparse.Namespace) -> int:
     """Validates the input, prepares the directory, trains, prints the summary."""
     from flocke.cli import UsageError
@@ -100,7 +93,7 @@ def main(args: argparse.Namespace) -> int:
             check_available()
         except MissingExtra as e:
             raise UsageError(str(e)) from None
-    out = prepare_out_dir(args.out or default_out(cfg), args.force)
+    out = prepare_out_dir(args.out or default_run_dir(cfg), args.force)
     label = f"{cfg.body.name} {cfg.config} {cfg.terrain.name}"
     try:
         # the old run stays locked until the new one replaced it; a fresh directory is checked again under its lock
