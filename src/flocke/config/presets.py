@@ -65,14 +65,15 @@ PRESETS["Btilt"] = {
 
 # The fourth (flocke's; docs/learning.md): Btilt whose phase feedforward consolidates at step 5,000 of
 # the creature's development (its table is read, no longer learnt); W_PF, the tilt drive, R-STDP and
-# the critic learn on. The variant whose plastic arm beats its frozen twin after the injury and
-# under the payload.
+# the critic learn on. Its plastic arm beat its frozen twin by forward speed after the injury and under
+# the payload — while both ran in circles — and with the Go2's babbling noise it misses its own rule
+# for the unperturbed run (docs/learning.md): the base of the course presets, not a result.
 PRESETS["Bcons"] = {**PRESETS["Btilt"], "freeze.phase_feedforward": 5000}
 
 # The course preset (flocke's; docs/course.md): Bcons walking toward the goal beacon, its course keeping
 # given the turning authority a weakened leg's veer needs (gain 0.3: the paper's 0.05 turns the Go2 at
-# ≤ 0.1 rad/s, an injured hind leg veers it at 0.3–0.4 rad/s), and the nuclei's yaw drive learnt from
-# the course error, which takes over a constant veer from the proportional course keeping.
+# most 0.19 rad/s, the rear-right leg at torque × 0.4 veers it at 0.45–0.65 rad/s), and the nuclei's
+# yaw drive learnt from the course error, which takes over a constant veer from the course keeping.
 PRESETS["Bcourse"] = {
     **PRESETS["Bcons"],
     "env.goal.enabled": True,
