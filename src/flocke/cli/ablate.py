@@ -10,6 +10,7 @@ from pathlib import Path
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TaskID, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
+from flocke.cli import slurm_options
 from flocke.cli._common import add_set_flag, console, parse_sets
 from flocke.config import LEARNING_PRESETS
 
@@ -18,7 +19,7 @@ def add_parser(sub, name: str) -> None:
     """Registers ``flocke ablate``."""
     p = sub.add_parser(
         name,
-        help="run an ablation sweep (configs × terrains × seeds) on a process pool or Ray",
+        help="run an ablation sweep (configs × terrains × seeds) on a process pool, Ray or SLURM",
         description="Run every run of a sweep that the sweep directory does not hold finished yet "
         "(the default is the paper's Go2 ablation: A, B, C, ppo × flat, hilly × 10 seeds × 50,000 steps, "
         "restricted to the configurations this version has). Rerunning continues an interrupted sweep.",
@@ -32,8 +33,12 @@ def add_parser(sub, name: str) -> None:
     p.add_argument("--steps", type=int, help="steps per run (default 50000)")
     p.add_argument("--sweep-file", type=Path, help="TOML sweep file (grid, overrides, [[ablation]] sets)")
     p.add_argument("--out", type=Path, help="sweep directory (default runs/<body>-ablation)")
-    p.add_argument("--workers", type=int, help="runs at a time (default: CPU cores; Ray: the cluster's CPUs)")
-    p.add_argument("--backend", choices=("local", "ray"), default="local", help="local process pool or Ray")
+    p.add_argument(
+        "--workers", type=int, help="runs at a time (default: CPU cores; Ray: the cluster's CPUs; SLURM: no limit)"
+    )
+    p.add_argument(
+        "--backend", choices=("local", "ray", "slurm"), default="local", help="local process pool, Ray or SLURM"
+    )
     p.add_argument("--address", help="Ray cluster address (auto, host:port, ray://…); needs --backend ray")
     p.add_argument("--report", type=Path, help="also write the report (report.md, tables, plots) into this directory")
     add_set_flag(p, "brain.babbling.noise=0.25 (every run; after a sweep file's [overrides])")
@@ -44,6 +49,7 @@ def add_parser(sub, name: str) -> None:
         "at the brain's input) and frozen (every plastic element frozen from step 0); the report pairs each "
         "with its condition",
     )
+    slurm_options.add_slurm_options(p)
     p.set_defaults(handler=main)
 
 
@@ -121,6 +127,12 @@ def _backend(args: argparse.Namespace):
 
     if args.workers is not None and args.workers < 1:
         raise UsageError(f"--workers must be at least 1, got {args.workers}")
+    if args.backend != "slurm" and slurm_options.given(args):
+        raise UsageError(f"{slurm_options.given(args)[0]} needs --backend slurm")
+    if args.backend == "slurm":
+        if args.address is not None:
+            raise UsageError("--address needs --backend ray")
+        return slurm_options.backend(args)
     if args.backend == "ray":
         require("ray", "cluster", "--backend ray")
         backend = RayBackend(args.address, args.workers)
@@ -161,6 +173,7 @@ def command_line(args: argparse.Namespace, sweep, out: Path) -> str:
         parts += ["--workers", str(args.workers)]
     if args.address:
         parts += ["--address", args.address]
+    parts += slurm_options.command_args(args)
     return shlex.join(parts)
 
 
