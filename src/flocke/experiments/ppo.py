@@ -40,6 +40,7 @@ import numpy as np
 from flocke import __version__, checkpoint, flog
 from flocke.body.env import LeggedEnv
 from flocke.config import ConfigError, RunConfig
+from flocke.experiments import ppo_determinism as determinism
 from flocke.extras import require
 from flocke.life import Life
 from flocke.metrics import RunMetrics
@@ -150,10 +151,11 @@ def train_ppo(cfg: RunConfig, out: str | Path, progress: ProgressFn | None = Non
     """
     if resume:
         raise ConfigError("a PPO run cannot be resumed; start a new run with the total number of steps")
+    determinism.prepare(cfg.ppo.deterministic)  # before torch starts
     check_available()
     import torch
 
-    torch.set_num_threads(1)
+    determinism.configure(torch, cfg.ppo.deterministic)
     out = Path(out)
     env = make_env(cfg)
     write_run_config(out, cfg)

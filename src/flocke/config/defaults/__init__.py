@@ -85,6 +85,9 @@ class PPOConfig:
     net_width: int = setting(64, ge=1, le=4096, doc="units per hidden layer of the policy and the value network (tanh)")
     net_depth: int = setting(2, ge=1, le=64, doc="hidden layers of each")
     log_std_init: float = setting(0.0, ge=-20.0, le=20.0, doc="initial log standard deviation of the Gaussian policy")
+    deterministic: bool = setting(
+        False, doc="torch's portable CPU kernels (no AVX2/AVX-512 paths, MKL CBWR): the same run on any x86-64 CPU"
+    )
 
 
 @dataclass(frozen=True)
