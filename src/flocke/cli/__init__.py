@@ -25,6 +25,7 @@ COMMANDS = {
     "report": "report",
     "config": "config",
     "export": "export",
+    "verify": "verify",
 }
 
 

@@ -14,7 +14,7 @@ from pathlib import Path
 
 from flocke import flog
 from flocke.config import LEARNING_PRESETS
-from flocke.experiments import claims, tables
+from flocke.experiments import claims, committed, tables
 from flocke.experiments.report_figures import behavior_plot, final_distance_plot, line_plot
 from flocke.experiments.store import RunRow, Store
 from flocke.experiments.tables import Condition, Result
@@ -144,7 +144,8 @@ def _speed(data: SweepData) -> list[str]:
 
 
 def write_report(directory: str | Path, out: str | Path | None = None) -> Path:
-    """Writes ``report.md``, ``tables/`` (Markdown + CSV) and ``plots/`` (PNG) for a sweep directory.
+    """Writes ``report.md``, ``tables/`` (Markdown + CSV), ``plots/`` (PNG) and the run records
+    (``runs.jsonl``, ``sweep.json``: `flocke.experiments.committed`) for a sweep directory.
 
     Args:
         directory: the sweep directory (holds ``results.sqlite``).
@@ -169,6 +170,7 @@ def write_report(directory: str | Path, out: str | Path | None = None) -> Path:
     (out / TABLES_DIR / "table3.csv").write_text(tables.table3_csv(conds))
     (out / TABLES_DIR / "table4.md").write_text(tables.table4_caption(conds) + "\n\n" + t4md if t4md else "")
     (out / TABLES_DIR / "table4.csv").write_text(tables.table4_csv(conds))
+    committed.write_records(out, data.rows, data.sessions)  # what `flocke verify` re-runs and compares
     frames = {r.name: training_frames(data.directory / r.name) for r in data.done}
 
     n_seeds = sorted({len(c.runs) for c in conds})
