@@ -90,11 +90,60 @@ def test_nwbinspector_finds_nothing_critical(exported, name):
     found = list(inspect_nwbfile(nwbfile_path=str(path)))
     bad = [m for m in found if m.importance in (Importance.CRITICAL, Importance.ERROR, Importance.PYNWB_VALIDATION)]
     assert not bad, [m.message for m in bad]
-    assert {m.check_function_name for m in found} <= {
-        "check_subject_species_form",  # a simulated body has no Latin binomial
-        "check_experimenter_exists",
-        "check_institution",
-    }
+    assert {m.check_function_name for m in found} <= {"check_experimenter_exists", "check_institution"}
+
+
+def test_dandis_configuration_finds_nothing_critical_and_no_error(exported):
+    from nwbinspector import Importance, inspect_nwbfile, load_config
+
+    _, path = exported["plain"]
+    found = list(inspect_nwbfile(nwbfile_path=str(path), config=load_config("dandi")))
+    bad = [m for m in found if m.importance in (Importance.CRITICAL, Importance.ERROR, Importance.PYNWB_VALIDATION)]
+    assert not bad, [f"{m.check_function_name}: {m.message}" for m in bad]
+    with pynwb.NWBHDF5IO(str(path), "r") as io:
+        subject = io.read().subject
+        assert subject.species == "http://purl.obolibrary.org/obo/NCBITaxon_32630"  # synthetic construct
+        assert (subject.subject_id, subject.sex, subject.age) == ("go2-seed1", "U", "P0D")
+
+
+def test_subject_and_session_metadata_are_settable(b_runs, tmp_path, capsys):
+    from nwbinspector import inspect_nwbfile, load_config
+
+    path = tmp_path / "m.nwb"
+    rc = main(["export", str(b_runs[0]), "--nwb", str(path), "--subject-id", "bommel-7", "--species",
+               "Canis familiaris", "--sex", "O", "--age", "P30D", "--subject-description", "a test animal",
+               "--session-id", "s01", "--session-description", "one test session", "--experimenter", "Doe, Jane",
+               "--experimenter", "Roe, Rita", "--institution", "Example University", "--lab", "Locomotion",
+               ])  # fmt: skip
+    assert rc == 0
+    with pynwb.NWBHDF5IO(str(path), "r") as io:
+        f = io.read()
+        s = f.subject
+        assert (s.subject_id, s.species, s.sex, s.age, s.description) == (
+            "bommel-7",
+            "Canis familiaris",
+            "O",
+            "P30D",
+            "a test animal",
+        )
+        assert (f.session_id, f.session_description, f.institution, f.lab) == (
+            "s01",
+            "one test session",
+            "Example University",
+            "Locomotion",
+        )
+        assert list(f.experimenter) == ["Doe, Jane", "Roe, Rita"]
+    assert list(inspect_nwbfile(nwbfile_path=str(path), config=load_config("dandi"))) == []
+    for flags, msg in (
+        (["--species", "dog"], "--species: species 'dog'"),
+        (["--sex", "male"], "--sex: sex 'male'"),
+        (["--age", "30 days"], "--age: age '30 days'"),
+        (["--subject-id", "a b"], "--subject-id"),
+    ):
+        with pytest.raises(SystemExit) as e:
+            main(["export", str(b_runs[0]), "--nwb", str(tmp_path / "x.nwb"), *flags])
+        assert e.value.code == 2 and msg in capsys.readouterr().err
+        assert not (tmp_path / "x.nwb").exists()
 
 
 def test_export_refuses_bad_input(b_runs, tmp_path, capsys):

@@ -36,7 +36,8 @@ def test_the_report_carries_its_runs_and_sweep(committed):
     assert [(r["config"], r["seed"]) for r in runs] == [("A", 1), ("A", 2)]
     assert all(r["summary"]["steps"] == 300 and len(r["key"]) == 64 for r in runs)
     sweep = json.loads((committed / SWEEP_FILE).read_text())["sessions"][0]
-    assert sweep["sweep"]["overrides"] == {"brain.cpg.frequency_walk": 1.8} and sweep["command"].startswith("flocke ablate")
+    assert sweep["sweep"]["overrides"] == {"brain.cpg.frequency_walk": 1.8}
+    assert sweep["command"].startswith("flocke ablate")
     report = read_report(committed)
     assert [t.spec.key for t in vf.targets(report)] == [r["key"] for r in runs]  # today's keys are the committed ones
 

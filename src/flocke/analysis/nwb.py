@@ -32,6 +32,8 @@ import hashlib
 import json
 import math
 import os
+import re
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -43,6 +45,57 @@ from flocke.extras import require
 from flocke.rundir import CONFIG_FILE
 
 KIND_NAMES = {"E": "excitatory", "I": "inhibitory"}
+# NCBI Taxonomy 32630, "synthetic construct": what a simulated creature is (DANDI wants a taxon or a Latin binomial)
+SYNTHETIC = "http://purl.obolibrary.org/obo/NCBITaxon_32630"
+SEXES = ("M", "F", "U", "O")
+_AGE = re.compile(r"^P(?=\d|T\d)(\d+Y)?(\d+M)?(\d+W)?(\d+D)?(T(?=\d)(\d+H)?(\d+M)?(\d+(\.\d+)?S)?)?$")
+_BINOMIAL = re.compile(r"^[A-Z][a-z]+ [a-z]+( [a-z]+)?$")
+_TAXON = re.compile(r"^https?://purl\.obolibrary\.org/obo/NCBITaxon_\d+$")
+_SUBJECT_ID = re.compile(r"^[A-Za-z0-9][A-Za-z0-9-]*$")
+
+
+@dataclass(frozen=True)
+class SessionMetadata:
+    """The subject and session fields of the file (DANDI's required ones and those it recommends).
+
+    Attributes:
+        subject_id: letters, digits, '-' (DANDI names files by it); None: ``<body>-seed<seed>``.
+        species: a Latin binomial or an NCBI Taxonomy URL (default: 32630, synthetic construct).
+        sex: M, F, U (unknown) or O (other); default U.
+        age: the subject's age at the session's start as an ISO 8601 duration (default P0D: the
+            simulated creature's life starts with the run).
+        subject_description, session_description, session_id: None: flocke's own.
+        experimenter: people, "Last, First".
+        institution, lab: where the data come from.
+    """
+
+    subject_id: str | None = None
+    species: str = SYNTHETIC
+    sex: str = "U"
+    age: str = "P0D"
+    subject_description: str | None = None
+    session_description: str | None = None
+    session_id: str | None = None
+    experimenter: tuple[str, ...] = ()
+    institution: str | None = None
+    lab: str | None = None
+
+    def check(self) -> None:
+        """Raises `ValueError` naming the first field DANDI would not accept."""
+        if self.subject_id is not None and not _SUBJECT_ID.match(self.subject_id):
+            raise ValueError(f"subject id {self.subject_id!r}: letters, digits and '-' only (DANDI names files by it)")
+        if not (_BINOMIAL.match(self.species) or _TAXON.match(self.species)):
+            raise ValueError(
+                f"species {self.species!r}: a Latin binomial (e.g. 'Mus musculus') or an NCBI Taxonomy URL "
+                "(http://purl.obolibrary.org/obo/NCBITaxon_<id>)"
+            )
+        if self.sex not in SEXES:
+            raise ValueError(f"sex {self.sex!r}: one of {', '.join(SEXES)}")
+        if not _AGE.match(self.age):
+            raise ValueError(f"age {self.age!r}: an ISO 8601 duration such as P0D, P90D or P2Y")
+        for name, text in (("session description", self.session_description), ("session id", self.session_id)):
+            if text is not None and not text.strip():
+                raise ValueError(f"{name} must not be empty")
 
 
 def require_pynwb() -> Any:
@@ -81,34 +134,40 @@ def _start_time(run: RunData) -> _dt.datetime:
     return _dt.datetime.fromtimestamp(int(st.st_mtime), tz=_dt.UTC)
 
 
-def build(run: RunData) -> Any:
+def build(run: RunData, meta: SessionMetadata | None = None) -> Any:
     """The run as an in-memory `pynwb.NWBFile` (see the module docstring for its layout)."""
     pynwb = require_pynwb()
     from pynwb.behavior import CompassDirection, Position, SpatialSeries
     from pynwb.epoch import TimeIntervals
     from pynwb.file import Subject
 
+    meta = meta or SessionMetadata()
     m, cfg, dt = run.meta, run.settings, run.dt
     title = f"{m.get('creature')} configuration {m.get('config')} on {m.get('scene')} terrain, seed {m.get('seed')}"
     ident = hashlib.sha256(json.dumps(cfg, sort_keys=True).encode()).hexdigest()[:32]
     notes = json.dumps({"config": cfg, "summary": run.summary, "meta": {k: v for k, v in m.items() if k != "settings"}})
+    optional = {k: v for k, v in (("institution", meta.institution), ("lab", meta.lab)) if v is not None}
+    if meta.experimenter:
+        optional["experimenter"] = list(meta.experimenter)
     nwb = pynwb.NWBFile(
-        session_description=f"flocke simulation run: {title}, {m.get('steps')} steps of {dt * 1000:g} ms",
+        session_description=meta.session_description
+        or f"flocke simulation run: {title}, {m.get('steps')} steps of {dt * 1000:g} ms",
         identifier=f"flocke-{ident}",
         session_start_time=_start_time(run),
-        session_id=run.path.name,
+        session_id=meta.session_id or run.path.name,
         experiment_description="A simulated quadruped learning to walk (MuJoCo physics, spiking network with R-STDP).",
         source_script=f"flocke {__version__} (flocke export --nwb)",
         source_script_file_name="flocke",
         notes=notes,
         keywords=["simulation", "spiking neural network", "locomotion", "quadruped"],
+        **optional,
     )
     nwb.subject = Subject(
-        subject_id=f"{m.get('creature')}-seed{m.get('seed')}",
-        description=f"simulated {m.get('creature')} quadruped (MuJoCo)",
-        species="simulated quadruped",
-        age="P0D",
-        sex="U",
+        subject_id=meta.subject_id or f"{m.get('creature')}-seed{m.get('seed')}",
+        description=meta.subject_description or f"simulated {m.get('creature')} quadruped (MuJoCo)",
+        species=meta.species,
+        age=meta.age,
+        sex=meta.sex,
     )
     _add_body(nwb, run, SpatialSeries, Position, CompassDirection, pynwb)
     _add_units(nwb, run)
@@ -277,11 +336,11 @@ def _add_intervals(nwb, run: RunData, TimeIntervals) -> None:
         nwb.add_time_intervals(tab)
 
 
-def export(run: RunData, path: str | Path) -> Path:
+def export(run: RunData, path: str | Path, meta: SessionMetadata | None = None) -> Path:
     """Writes ``run`` as an NWB file at ``path`` (a temporary file beside it, moved into place)."""
     pynwb = require_pynwb()
     path = Path(path)
-    nwb = build(run)
+    nwb = build(run, meta)
     tmp = path.with_name(f".{path.stem}.partial.nwb")
     try:
         with pynwb.NWBHDF5IO(str(tmp), "w") as io:

@@ -25,7 +25,42 @@ def add_parser(sub, name: str) -> None:
     p.add_argument("run_dir", type=Path, metavar="RUN_DIR", help=f"a run directory ({CONFIG_FILE} + {LOG_FILE})")
     p.add_argument("--nwb", type=Path, required=True, metavar="FILE", help="the .nwb file to write")
     p.add_argument("--force", action="store_true", help="overwrite FILE if it exists")
+    g = p.add_argument_group("subject and session (NWB; DANDI's required fields have defaults that pass its checks)")
+    g.add_argument("--subject-id", help="letters, digits, '-' (default <body>-seed<seed>)")
+    g.add_argument(
+        "--species", help="Latin binomial or NCBI Taxonomy URL (default NCBITaxon_32630, synthetic construct)"
+    )
+    g.add_argument("--sex", help="M, F, U or O (default U)")
+    g.add_argument(
+        "--age", help="age at the session's start, ISO 8601 duration (default P0D: the life starts with the run)"
+    )
+    g.add_argument("--subject-description", help="default: simulated <body> quadruped (MuJoCo)")
+    g.add_argument("--session-description", help="default: body, configuration, terrain, seed and steps")
+    g.add_argument("--session-id", help="default: the run directory's name")
+    g.add_argument("--experimenter", action="append", default=[], help="'Last, First' (repeatable)")
+    g.add_argument("--institution", help="institution of the data")
+    g.add_argument("--lab", help="lab of the data")
     p.set_defaults(handler=main)
+
+
+META_FLAGS = ("subject_id", "species", "sex", "age", "subject_description", "session_description", "session_id",
+              "institution", "lab")  # fmt: skip
+
+
+def session_metadata(args: argparse.Namespace):
+    """`flocke.analysis.nwb.SessionMetadata` from the flags; `UsageError` names a bad value."""
+    from flocke.analysis.nwb import SessionMetadata
+    from flocke.cli import UsageError
+
+    kw = {k: getattr(args, k) for k in META_FLAGS if getattr(args, k, None) is not None}
+    meta = SessionMetadata(**kw, experimenter=tuple(args.experimenter))
+    for k in (*META_FLAGS, "experimenter"):  # one at a time, so the message names the flag
+        if k in kw:
+            try:
+                SessionMetadata(**{k: kw[k]}).check()
+            except ValueError as e:
+                raise UsageError(f"--{k.replace('_', '-')}: {e}") from None
+    return meta
 
 
 def main(args: argparse.Namespace) -> int:
@@ -37,6 +72,7 @@ def main(args: argparse.Namespace) -> int:
     from flocke.extras import MissingExtra
 
     run_dir = require_run_dir(args.run_dir)
+    meta = session_metadata(args)
     out: Path = args.nwb
     if out.suffix != ".nwb":
         raise UsageError(f"--nwb {str(out)!r}: the file name must end in .nwb")
@@ -62,7 +98,7 @@ def main(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
     try:
         with console.status(f"exporting {run_dir}"):
-            nwb.export(run, out)
+            nwb.export(run, out, meta)
     except OSError as e:
         fail(f"cannot write {str(out)!r}: {e.strerror or e}", status=1)
     size = out.stat().st_size
