@@ -1,4 +1,5 @@
-"""`flocke export RUN_DIR --nwb FILE`: a run as a Neurodata Without Borders file."""
+"""`flocke export RUN_DIR --nwb FILE`: a run as a Neurodata Without Borders file; ``--neuroml``/``--pynn``: its
+network (`flocke.cli.export_network`)."""
 
 from __future__ import annotations
 
@@ -8,6 +9,7 @@ from pathlib import Path
 
 from rich.markup import escape
 
+from flocke.cli import export_network
 from flocke.cli._common import console, require_run_dir
 from flocke.rundir import CONFIG_FILE, LOG_FILE
 
@@ -16,15 +18,18 @@ def add_parser(sub, name: str) -> None:
     """Registers ``flocke export``."""
     p = sub.add_parser(
         name,
-        help="export a run as an NWB file",
+        help="export a run as an NWB file, its spiking network as NeuroML or PyNN",
         description="Write a run as an NWB 2 file (pynwb, the 'nwb' extra): spike times per neuron in the "
         "Units table with population and E/I labels, trunk position, velocity and heading, joint angles, "
         "velocities and torques, behaviors, scent sources, falls and other events as time intervals, and "
-        "the resolved configuration as JSON in the file's notes.",
+        "the resolved configuration as JSON in the file's notes. --neuroml / --pynn write the spiking network "
+        "at a checkpoint (neurons, weights, the input currents of the steps after it) as NeuroML 2 (the "
+        "'neuroml' extra) or a PyNN script (the 'pynn' extra); --compare runs it on NEST.",
     )
     p.add_argument("run_dir", type=Path, metavar="RUN_DIR", help=f"a run directory ({CONFIG_FILE} + {LOG_FILE})")
-    p.add_argument("--nwb", type=Path, required=True, metavar="FILE", help="the .nwb file to write")
-    p.add_argument("--force", action="store_true", help="overwrite FILE if it exists")
+    p.add_argument("--nwb", type=Path, metavar="FILE", help="the .nwb file to write")
+    p.add_argument("--force", action="store_true", help="overwrite the files if they exist")
+    export_network.add_arguments(p)
     g = p.add_argument_group("subject and session (NWB; DANDI's required fields have defaults that pass its checks)")
     g.add_argument("--subject-id", help="letters, digits, '-' (default <body>-seed<seed>)")
     g.add_argument(
@@ -72,6 +77,11 @@ def main(args: argparse.Namespace) -> int:
     from flocke.extras import MissingExtra
 
     run_dir = require_run_dir(args.run_dir)
+    if args.nwb is None and not export_network.wanted(args):
+        raise UsageError("flocke export: name at least one of --nwb FILE, --neuroml FILE, --pynn FILE")
+    export_network.check(args)
+    if args.nwb is None:
+        return export_network.run(args, run_dir)
     meta = session_metadata(args)
     out: Path = args.nwb
     if out.suffix != ".nwb":
@@ -110,4 +120,4 @@ def main(args: argparse.Namespace) -> int:
     )
     if run.truncated:
         console.print("[yellow]note:[/] the log ends inside a frame (still being written?); exported its complete ones")
-    return 0
+    return export_network.run(args, run_dir) if export_network.wanted(args) else 0
