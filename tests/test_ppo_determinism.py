@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import hashlib
 import importlib.util
 import json
 import subprocess
@@ -54,18 +55,18 @@ def test_the_mode_pins_the_portable_kernels_and_refuses_a_torch_that_ran_already
     assert late.returncode == 0 and "refused: torch runs its" in late.stdout and "fresh process" in late.stdout
 
 
-def test_a_deterministic_sweep_after_an_ordinary_one_starts_torch_afresh(tmp_path):
-    """The pool's forkserver of an earlier PPO sweep has torch running; the deterministic runs need their own."""
-    over = (("ppo.n_steps", 64), ("ppo.batch_size", 32), ("ppo.n_epochs", 1))
-    plain = Sweep(configs=("ppo",), terrains=("flat",), seeds=(1,), steps=130, overrides=over)
-    assert run_sweep(plain, tmp_path / "plain", LocalBackend(1)).done == 1
-    det = Sweep(
-        configs=("ppo",), terrains=("flat",), seeds=(1,), steps=130, overrides=(*over, ("ppo.deterministic", True))
-    )
+def test_the_pool_gives_a_fresh_processs_deterministic_run(tmp_path):
+    """The pool forks its workers from a server that imported torch already: importing fixes no kernel, so a
+    deterministic run there is the run of a fresh `flocke run` process."""
+    over = (("ppo.n_steps", 64), ("ppo.batch_size", 32), ("ppo.n_epochs", 1), ("ppo.deterministic", True))
+    det = Sweep(configs=("ppo",), terrains=("flat",), seeds=(1,), steps=130, overrides=over)
     res = run_sweep(det, tmp_path / "det", LocalBackend(1))
+    assert (res.done, res.failed) == (1, 0)
     with Store(tmp_path / "det") as store:
-        errors = [r.error for r in store.runs("failed")]
-    assert (res.done, res.failed) == (1, 0), errors
+        (row,) = store.runs("done")
+    fresh = _bench().one_run(tmp_path, "fresh", 130, 1, True, ("ppo.n_steps=64", "ppo.batch_size=32", "ppo.n_epochs=1"))
+    pooled = {k: v for k, v in row.summary.items() if k not in ("wall_s", "steps_per_s")}
+    assert hashlib.sha256(json.dumps(pooled, sort_keys=True).encode()).hexdigest()[:16] == fresh["summary_sha"]
 
 
 def _bench():

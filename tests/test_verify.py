@@ -75,17 +75,16 @@ def test_a_report_without_run_records_is_compared_by_condition(committed, tmp_pa
     (report / SWEEP_FILE).unlink()  # the sweep comes from the command in report.md
     err = _usage(capsys, ["verify", str(report), "--runs", "1"])
     assert "holds no per-run summaries" in err and "--select" in err
-    assert main(["verify", str(report), "--select", "condition=A1", "--json", str(tmp_path / "v.json")]) == 0
-    v = json.loads((tmp_path / "v.json").read_text())
-    assert [(c["what"], c["verdict"]) for c in v["conditions"]] == [("A1", "identical")]
-    csv = report / "tables" / "table3.csv"
-    head, row = csv.read_text().splitlines()[:2]
-    cells = row.split(",")
-    cells[head.split(",").index("distance_m_mean")] = "0.5"
-    csv.write_text(head + "\n" + ",".join(cells) + "\n")
-    assert main(["verify", str(report), "--json", str(tmp_path / "v.json")]) == 1
-    (cond,) = json.loads((tmp_path / "v.json").read_text())["conditions"]
-    assert cond["verdict"] == "differs" and cond["differences"][0].startswith("distance_m_mean: 0.5 → ")
+    read = read_report(report)
+    chosen = vf.choose(read, vf.parse_select(["condition=A1"]), None)
+    outcome = vf.verify(read, chosen, workers=2)
+    assert [(c.what, c.verdict) for c in outcome.conditions] == [("A1", "identical")]
+    assert {v.verdict for v in outcome.runs} == {"not compared"} and outcome.ok
+    done = {t.spec.key: (t, json.loads(ln)["summary"]) for t, ln in
+            zip(chosen, (committed / RUNS_FILE).read_text().splitlines(), strict=True)}  # fmt: skip
+    read.table3[0]["distance_m_mean"] = "0.5"  # as if the committed table said so
+    (cond,) = vf.compare_conditions(read, done, None)
+    assert cond.verdict == "differs" and cond.differences[0].startswith("distance_m_mean: 0.5 → ")
 
 
 def _usage(capsys, argv: list[str]) -> str:

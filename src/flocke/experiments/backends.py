@@ -17,7 +17,6 @@ import os
 import shutil
 from collections import deque
 from dataclasses import dataclass
-from multiprocessing import forkserver
 from pathlib import Path
 from typing import Any, Protocol
 
@@ -104,19 +103,14 @@ class LocalBackend:
     def _context(self, jobs: list[Job]):
         ctx = multiprocessing.get_context("forkserver")
         preload = ["flocke.experiments.worker"]
-        ppo = [j for j in jobs if j.cfg.get("config") == "ppo"]
-        # a deterministic PPO run must start torch itself (flocke.experiments.ppo_determinism)
-        fresh_torch = any(j.cfg.get("ppo", {}).get("deterministic") for j in ppo)
-        if ppo and not fresh_torch and importlib.util.find_spec("stable_baselines3"):
+        if any(j.cfg.get("config") == "ppo" for j in jobs) and importlib.util.find_spec("stable_baselines3"):
             preload += ["torch", "stable_baselines3", "flocke.experiments.ppo"]  # saves ~2 s per PPO run
-        server = getattr(forkserver, "_forkserver", None)
-        stale = fresh_torch and "torch" in getattr(server, "_preload_modules", ()) and hasattr(server, "_stop")
         ctx.set_forkserver_preload(preload)
         saved = {k: os.environ.get(k) for k in worker.THREAD_ENV}
         os.environ.update(worker.THREAD_ENV)  # inherited by the forkserver when it starts now
         try:
-            if stale:
-                server._stop()  # started by an earlier sweep of this process, with torch running already
+            from multiprocessing import forkserver
+
             forkserver.ensure_running()
         finally:
             for k, v in saved.items():

@@ -12,11 +12,12 @@ mode removes those choices before torch starts:
 - oneDNN off (``torch.backends.mkldnn.enabled = False``), one thread for intra- and inter-op
   work, and ``torch.use_deterministic_algorithms(True)``.
 
-The first two are read when torch dispatches its first operation and when MKL first runs (an
-import alone fixes neither), so `prepare` comes before the run's first torch operation; a process
-in which torch has run already is refused (`DeterminismError`) rather than run under the kernels it
-picked — ATen's capability, checked in `configure`, is fixed by the same first operation that would
-start MKL. Its cost on one core is
+The first two are read when torch dispatches its first operation and when MKL first runs — an
+import alone fixes neither, so a worker forked from a process that imported torch (the local
+pool's) runs the same deterministic run as a fresh process — and `prepare` comes before the run's
+first torch operation. A process in which torch has run already is refused (`DeterminismError`)
+rather than run under the kernels it picked: ATen's capability, checked in `configure`, is fixed by
+the same first operation that would start MKL. Its cost on one core is
 measured by ``benchmarks/bench_ppo_determinism.py`` (docs/benchmarks.md).
 """
 
