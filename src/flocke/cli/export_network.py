@@ -81,11 +81,15 @@ def check(args: argparse.Namespace) -> None:
             require_neuroml()
             if args.validate:
                 require("pyneuroml", "neuroml", "--validate")
-        if args.compare:
-            require("pyNN", "pynn", "--compare")
-            require("nest", "pynn", "--compare (NEST)")
     except MissingExtra as e:
         raise UsageError(f"flocke export: {e}") from None
+    if args.compare:
+        import importlib.util
+
+        for module in ("pyNN", "nest"):  # looked up, not imported: NEST prints its banner when imported
+            if importlib.util.find_spec(module) is None:
+                raise UsageError(f"flocke export: --compare needs the optional package {module!r}: "
+                                 "pip install 'flocke[pynn]'")  # fmt: skip
 
 
 def run(args: argparse.Namespace, run_dir: Path) -> int:
