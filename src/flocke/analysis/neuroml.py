@@ -28,7 +28,7 @@ amplitude 1 pA) and per population one input list whose per-input weight is the 
 in pA at that step.
 
 **The file.** NeuroML's HDF5 format, written straight from arrays with PyTables as libNeuroML
-writes it (projections as (pre, post, weight, delay) tables): 3.2 M connections in one file of
+writes (projections as (pre, post, weight, delay) tables): 3.2 M connections in one file of
 tens of MB, written in seconds, where NeuroML's XML would spend ~90 bytes per connection. The
 cells, the synapse and the pulse generators are NeuroML XML inside it (``neuroml_top_level``).
 `read` loads it back (`read_libneuroml` with libNeuroML's reader); `validate` checks it with pyNeuroML.
@@ -136,7 +136,7 @@ def write(snap: NetworkSnapshot, path: str | Path) -> Path:
     doc_id = "flocke_" + "".join(ch if ch.isalnum() else "_" for ch in Path(snap.run).name)
     xml = _xml(top_level(snap, doc_id))
     tmp = path.with_name(f".{path.name}.partial")
-    filters = tables.Filters(complib="zlib", complevel=4)
+    filters = tables.Filters(complib="zlib", complevel=1, shuffle=True)  # zlib: every HDF5 reader has it
     try:
         with warnings.catch_warnings(), tables.open_file(str(tmp), mode="w", title=doc_id, filters=filters) as h5:
             warnings.simplefilter("ignore", tables.NaturalNameWarning)  # NeuroML's "property:<tag>" attributes
@@ -188,7 +188,7 @@ def _input_list(h5, net, list_id: str, component: str, population: str, weights:
     a[:, 0] = a[:, 1] = np.arange(weights.size)
     a[:, 3] = 0.5
     a[:, 4] = weights
-    arr = h5.create_carray(g, list_id, obj=a, title=f"Locations of inputs in {list_id}")
+    arr = h5.create_array(g, list_id, obj=a, title=f"Locations of inputs in {list_id}")  # small: contiguous, fast
     for k, v in enumerate(("id", "target_cell_id", "segment_id", "fraction_along", "weight")):
         arr._f_setattr(f"column_{k}", v)
 
