@@ -163,7 +163,7 @@ def test_export_refuses_bad_input(b_runs, tmp_path, capsys):
     (tmp_path / "x.nwb").write_text("keep me")
     assert "exists" in err(["export", run, "--nwb", str(tmp_path / "x.nwb")])
     assert (tmp_path / "x.nwb").read_text() == "keep me"
-    assert "required" in err(["export", run])
+    assert "name at least one of --nwb" in err(["export", run])
     assert main(["export", run, "--nwb", str(tmp_path / "x.nwb"), "--force"]) == 0
     assert (tmp_path / "x.nwb").read_bytes()[:8] == b"\x89HDF\r\n\x1a\n"
     assert not list(tmp_path.glob(".*partial*"))

@@ -202,3 +202,23 @@ def test_slurm_flags_need_the_slurm_backend(tmp_path, capsys):
         capsys, ["ablate", *small, "--backend", "slurm", "--slurm-option", "array=1", "--out", str(tmp_path)]
     )
     assert "--slurm-option" in err and "set by the backend" in err
+
+
+@pytest.mark.slow
+def test_the_learning_experiment_runs_on_slurm_as_on_the_local_pool(on_cluster, tmp_path, capsys):
+    """A graph of runs with branches: each wave is a job array; a branch reads its source on the shared disk."""
+    from flocke.experiments.learning import Design, jobs, run
+
+    d = Design(seeds=(1,), perturbations=("injury",), steps=500, branch_at=250, eval_window=200, credit_steps=50,
+               overrides={"log.stats_every": 50})  # fmt: skip
+    run(d, tmp_path / "local", workers=2)
+    res = run(d, tmp_path / "slurm", backend=SlurmBackend(SlurmOptions(time="10"), poll_s=1.0))
+    assert (res.done, res.failed) == (4, 0)
+    for j in jobs(d):
+        local, remote = tmp_path / "local" / j.path, tmp_path / "slurm" / j.path
+        assert (local / "log.flog").read_bytes() == (remote / "log.flog").read_bytes(), j.path
+        assert (local / "checkpoint.msgpack").read_bytes() == (remote / "checkpoint.msgpack").read_bytes()
+    assert all(w.startswith("slurm:") for w in _workers(tmp_path / "slurm"))
+    err = _cli_error(capsys, ["learn", "run", "--out", str(tmp_path / "x"), "--seeds", "1", "--backend", "slurm",
+                              "--slurm-partition", "nope"])  # fmt: skip
+    assert "--slurm-partition 'nope' does not exist" in err and not (tmp_path / "x").exists()

@@ -15,15 +15,14 @@ currents is compared with (`flocke.analysis.pynn_export`).
 
 from __future__ import annotations
 
-import tempfile
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from flocke import checkpoint, flog
-from flocke.run_contract import LOG_FILE, load_run_config, log_meta
+from flocke import checkpoint
+from flocke.run_contract import NoLog, load_run_config
 
 
 class SnapshotError(ValueError):
@@ -112,9 +111,7 @@ def rates_hz(counts: np.ndarray, populations: list[dict], dt_ms: float) -> dict[
             for p in populations}  # fmt: skip
 
 
-def _restore(
-    run_dir: Path, cfg, step: int | None, scratch: Path, progress: Callable[[int, dict], None] | None, from_start: bool
-):
+def _restore(run_dir: Path, cfg, step: int | None, progress: Callable[[int, dict], None] | None, from_start: bool):
     """A `flocke.train.Run` at ``step`` (None: the checkpoint's), and the step it stands at."""
     from flocke.train import Run, read_checkpoint
 
@@ -125,17 +122,13 @@ def _restore(
     last = int(state["step"])
     if step is not None and not 0 <= step <= last:
         raise SnapshotError(f"--step {step}: the run's checkpoint stands at step {last}; choose 0 … {last}")
-    run = Run(cfg, scratch)
+    run = Run(cfg, None)
     if (step is None or step == last) and not from_start:
         run.load_state_dict(state)
         return run, last
     step = last if step is None else step
     del state
-    log = flog.FlogWriter(scratch / LOG_FILE, log_meta(cfg, run.env))
-    try:
-        run.advance(step, log, progress)  # the run again from step 0: deterministic, the same run
-    finally:
-        log.close()
+    run.advance(step, NoLog(), progress)  # the run again from step 0: deterministic, the same run
     return run, step
 
 
@@ -166,38 +159,35 @@ def snapshot(
         raise SnapshotError("a PPO run has no spiking network")
     if input_steps < 1:
         raise SnapshotError(f"input steps must be at least 1, got {input_steps}")
-    with tempfile.TemporaryDirectory(prefix="flocke-snapshot-") as tmp:
-        run, at = _restore(run_dir, cfg, step, Path(tmp), progress, from_start)
-        net = run.brain.neural.net
-        s = cfg.brain.snn
-        pops = [{"name": p.name, "start": p.start, "stop": p.stop, "kind": p.kind} for p in net.populations.values()]
-        start_of = {p.name: p.start for p in net.populations.values()}
-        projections = _projections(net, start_of)
-        v, u, i_syn = net.v.copy(), net.u.copy(), net.i_syn.copy()
-        inputs = np.zeros((input_steps, net.n))
-        counts = np.zeros((input_steps, net.n), dtype=np.int16)
-        k = [0]
-        plain_step = net.step
+    run, at = _restore(run_dir, cfg, step, progress, from_start)
+    net = run.brain.neural.net
+    s = cfg.brain.snn
+    pops = [{"name": p.name, "start": p.start, "stop": p.stop, "kind": p.kind} for p in net.populations.values()]
+    start_of = {p.name: p.start for p in net.populations.values()}
+    projections = _projections(net, start_of)
+    v, u, i_syn = net.v.copy(), net.u.copy(), net.i_syn.copy()
+    inputs = np.zeros((input_steps, net.n))
+    counts = np.zeros((input_steps, net.n), dtype=np.int16)
+    k = [0]
+    plain_step = net.step
 
-        def recording_step(drive: np.ndarray) -> np.ndarray:
-            c = plain_step(drive)
-            if k[0] < input_steps:
-                inputs[k[0]] = drive + net.noise_std * net._noise_buf  # as the kernel adds them (float32 product)
-                counts[k[0]] = c
-            k[0] += 1
-            return c
+    def recording_step(drive: np.ndarray) -> np.ndarray:
+        c = plain_step(drive)
+        if k[0] < input_steps:
+            inputs[k[0]] = drive + net.noise_std * net._noise_buf  # as the kernel adds them (float32 product)
+            counts[k[0]] = c
+        k[0] += 1
+        return c
 
-        state0 = net.state_dict()
-        net.step = recording_step
-        log = flog.FlogWriter(Path(tmp) / "continued.flog", log_meta(cfg, run.env))
-        try:
-            run.advance(run.step + input_steps, log, progress)
-        finally:
-            log.close()
-            del net.step
-        if not run.brain.neural.driven:
-            inputs[:] = 0.0  # configuration A: the network exists but is never driven
-        replayed = _replay(net, state0, projections, inputs)
+    state0 = net.state_dict()
+    net.step = recording_step
+    try:
+        run.advance(run.step + input_steps, NoLog(), progress)  # nothing of it is written
+    finally:
+        del net.step
+    if not run.brain.neural.driven:
+        inputs[:] = 0.0  # configuration A: the network exists but is never driven
+    replayed = _replay(net, state0, projections, inputs)
     return NetworkSnapshot(
         run=str(run_dir), body=cfg.body.name, config=cfg.config, seed=cfg.seed, step=at,
         dt_ms=net.dt_ms, h_ms=net.h, tau_syn=s.tau_syn,

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from flocke.cli import slurm_options
 from flocke.cli._common import add_set_flag, console
 
 
@@ -32,8 +33,10 @@ def add_parser(sub, name: str) -> None:
     r.add_argument("--steps", type=int, default=50_000, help="steps of every run (default 50000)")
     r.add_argument("--branch-at", type=int, default=10_000, help="branch step = perturbation onset (default 10000)")
     r.add_argument("--eval-window", type=int, default=10_000, help="last steps whose speed is compared (10000)")
-    r.add_argument("--workers", type=int, help="runs at a time (default 2; Ray: the cluster's CPUs)")
-    r.add_argument("--backend", choices=("local", "ray"), default="local", help="local process pool or Ray")
+    r.add_argument("--workers", type=int, help="runs at a time (default 2; Ray: the cluster's CPUs; SLURM: no limit)")
+    r.add_argument(
+        "--backend", choices=("local", "ray", "slurm"), default="local", help="local process pool, Ray or SLURM"
+    )
     r.add_argument("--address", help="Ray cluster address (auto, host:port, ray://…); needs --backend ray")
     r.add_argument("--no-report", action="store_true", help="do not write report.md at the end")
     r.add_argument(
@@ -50,6 +53,7 @@ def add_parser(sub, name: str) -> None:
         help="e.g. critic,tilt_drive: add a branch per element with only that element frozen (may be added to a "
         "finished experiment)",
     )
+    slurm_options.add_slurm_options(r)
     r.set_defaults(handler=main_run)
     q = verbs.add_parser("report", help="write report.md, results.json and curves of an experiment")
     q.add_argument("dir", type=Path, help="the experiment's directory")
@@ -140,6 +144,7 @@ def _command_line(args: argparse.Namespace) -> str:
         parts += ["--workers", str(args.workers)]
     for item in args.set:
         parts += ["--set", item]
+    parts += slurm_options.command_args(args)
     return shlex.join(parts)
 
 

@@ -5,7 +5,8 @@ the coordinator's jobs and reports to its `Listener`, and never touches the resu
 is one task of a job array (``sbatch --array=0-(n-1)%parallelism``) that runs
 `flocke.experiments.worker.execute` — the job of every backend — single-threaded in a fresh process
 on its node, writing the run straight into the sweep directory's ``.tmp`` (the sweep directory must
-be on a file system the nodes share, as home and project directories on clusters are). The
+be on a file system the nodes share, as home and project directories on clusters are); a branch
+(a job with a ``source``, e.g. the learning experiment's) reads its source run there too. The
 coordinator, on the login node or in a job of its own, watches the tasks with ``squeue`` (which
 needs no accounting database), picks up each result as submitit writes it, and moves the run into
 place; rerunning the command resumes the sweep from the same store. A coordinator that dies leaves
@@ -139,12 +140,13 @@ def _setup_lines() -> list[str]:
     return [f"export {k}={v}" for k, v in sorted(worker.THREAD_ENV.items())]
 
 
-def slurm_task(cfg_dict: dict, out: str, progress_file: str) -> tuple[str, Any]:
+def slurm_task(cfg_dict: dict, out: str, progress_file: str, source: str | None = None) -> tuple[str, Any]:
     """One run inside a SLURM task (or a local submitit process).
 
     Returns ``("done", summary)`` or ``("failed", traceback text)``; the run is written to ``out``
     (removed first if an earlier attempt of a requeued task left it) and its step count, now and
-    then, to ``progress_file``.
+    then, to ``progress_file``. With ``source`` (a finished run directory on the shared file
+    system) the run continues that run's checkpoint: a branch.
     """
     os.environ.update(worker.THREAD_ENV)
     run_dir, prog = Path(out), Path(progress_file)
@@ -161,7 +163,10 @@ def slurm_task(cfg_dict: dict, out: str, progress_file: str) -> tuple[str, Any]:
             os.replace(tmp, prog)
 
     try:
-        summary = worker.execute(cfg_dict, run_dir, progress)
+        if source is None:
+            summary = worker.execute(cfg_dict, run_dir, progress)
+        else:
+            summary = worker.execute(cfg_dict, run_dir, progress, Path(source))
     except Exception:
         return "failed", traceback.format_exc()
     return "done", summary
@@ -310,7 +315,7 @@ class SlurmBackend:
         os.replace(tmp, folder / JOBS_FILE)
 
     def _submit(self, ex, jobs: list[Job], progress_dir: Path) -> list[Any]:
-        args = [(j.cfg, str(j.tmp), str(progress_dir / j.name)) for j in jobs]
+        args = [(j.cfg, str(j.tmp), str(progress_dir / _flat(j.name)), _source(j)) for j in jobs]
         if self.cluster == "local":
             saved = {k: os.environ.get(k) for k in worker.THREAD_ENV}
             os.environ.update(worker.THREAD_ENV)  # the local controller starts with this environment
@@ -353,13 +358,13 @@ class SlurmBackend:
         if not jobs:
             return
         require("submitit", "slurm", "the SLURM backend")
-        sweep_dir = jobs[0].tmp.parent.parent
+        sweep_dir = _sweep_dir(jobs[0])
         folder = sweep_dir / FOLDER
         folder.mkdir(exist_ok=True)
         self._cancel_leftovers(folder)
-        session = folder / f"session-{jobs[0].tmp.suffix.lstrip('.') or '0'}"
+        session = folder / f"session-{jobs[0].tmp.name.rsplit('.', 1)[-1]}"
         progress_dir = session / "progress"
-        progress_dir.mkdir(parents=True)
+        progress_dir.mkdir(parents=True, exist_ok=True)
         ex = self._executor(session, f"flocke-{sweep_dir.name}")
         pending = deque(jobs)
         tasks: dict[str, _Task] = {}
@@ -420,7 +425,7 @@ class SlurmBackend:
             t.started = True
             listener.started(t.job, f"slurm:{jid}@{node or '?'}" if self.cluster == "slurm" else f"local:{jid}")
         if t.started:
-            step = _read_step(progress_dir / t.job.name)
+            step = _read_step(progress_dir / _flat(t.job.name))
             if step > t.step:
                 t.step = step
                 listener.progress(t.job, step)
@@ -461,6 +466,25 @@ class SlurmBackend:
         why = state.lower() if state != "GONE" else "left the queue"
         listener.failed(t.job, f"SLURM task {jid} {why} without a result{_log_tail(t.handle)}")
         return True
+
+
+def _sweep_dir(job: Job) -> Path:
+    """The sweep directory of a job: the parent of the ``.tmp`` its run is written in (names may hold '/')."""
+    for parent in job.tmp.parents:
+        if parent.name == ".tmp":
+            return parent.parent
+    return job.tmp.parent.parent
+
+
+def _flat(name: str) -> str:
+    """A run name as one file name (the learning experiment's names are paths)."""
+    return name.replace("/", "__")
+
+
+def _source(job: Job) -> str | None:
+    """The run a branch continues, as a path the nodes can open (absolute, on the shared file system)."""
+    source = getattr(job, "source", None)
+    return None if source is None else str(Path(source).resolve())
 
 
 def _read_step(path: Path) -> int:
