@@ -9,6 +9,7 @@ from pathlib import Path
 import pytest
 
 from flocke.cli import main
+from flocke.cli.ablate import sweep_of_command
 from flocke.experiments import verify as vf
 from flocke.experiments.committed import RUNS_FILE, SWEEP_FILE, read_report
 
@@ -75,7 +76,7 @@ def test_a_report_without_run_records_is_compared_by_condition(committed, tmp_pa
     (report / SWEEP_FILE).unlink()  # the sweep comes from the command in report.md
     err = _usage(capsys, ["verify", str(report), "--runs", "1"])
     assert "holds no per-run summaries" in err and "--select" in err
-    read = read_report(report)
+    read = read_report(report, sweep_of_command)
     chosen = vf.choose(read, vf.parse_select(["condition=A1"]), None)
     outcome = vf.verify(read, chosen, workers=2)
     assert [(c.what, c.verdict) for c in outcome.conditions] == [("A1", "identical")]

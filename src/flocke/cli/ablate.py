@@ -120,6 +120,25 @@ def build_sweep(args: argparse.Namespace):
     return sweep, missing
 
 
+def sweep_of_command(command: str, repo: Path):
+    """The sweep a ``flocke ablate …`` command line runs (a sweep file is looked up as given, then under ``repo``,
+    then under ``repo/examples``: a report may have been made on another machine). `SystemExit` when today's
+    parser refuses the command."""
+    from flocke.cli import build_parser
+    from flocke.config import ConfigError
+
+    argv = shlex.split(command)[1:]
+    if not argv or argv[0] != "ablate":
+        raise ConfigError(f"not a `flocke ablate` command: {command!r}")
+    args = build_parser().parse_known_args(argv)[0]
+    if args.sweep_file is not None and not args.sweep_file.is_file():
+        for cand in (repo / args.sweep_file, repo / "examples" / args.sweep_file.name):
+            if cand.is_file():
+                args = argparse.Namespace(**{**vars(args), "sweep_file": cand})
+                break
+    return build_sweep(args)[0]
+
+
 def _backend(args: argparse.Namespace):
     from flocke.cli import UsageError
     from flocke.experiments.backends import LocalBackend, RayBackend

@@ -71,8 +71,10 @@ def main(args: argparse.Namespace) -> int:
         raise UsageError(f"--out {str(args.out)!r} exists and is not an empty directory")
     if args.json is not None and (args.json.is_dir() or not args.json.parent.is_dir()):
         raise UsageError(f"--json {str(args.json)!r}: not a file in an existing directory")
+    from flocke.cli.ablate import sweep_of_command
+
     try:
-        report = read_report(args.report)
+        report = read_report(args.report, sweep_of_command)
         chosen = vf.choose(report, vf.parse_select(args.select), args.runs)
         if any(t.spec.cfg.config == "ppo" for t in chosen):
             from flocke.experiments.ppo import check_available

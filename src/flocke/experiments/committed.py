@@ -13,11 +13,10 @@ or, for a report written before it, from the ``flocke ablate`` commands in ``rep
 
 from __future__ import annotations
 
-import argparse
 import csv
 import json
 import re
-import shlex
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -71,24 +70,6 @@ def sweep_from_record(d: dict) -> Sweep:
     )
 
 
-def sweep_from_command(command: str, repo: Path) -> Sweep:
-    """The sweep a ``flocke ablate …`` command line runs (a sweep file is looked up here, then under ``repo``)."""
-    from flocke.cli import build_parser
-    from flocke.cli.ablate import build_sweep
-
-    argv = shlex.split(command)[1:]
-    parser = build_parser()
-    args = parser.parse_known_args(argv)[0] if argv and argv[0] == "ablate" else None
-    if args is None:
-        raise ConfigError(f"not a `flocke ablate` command: {command!r}")
-    if args.sweep_file is not None and not args.sweep_file.is_file():
-        for cand in (repo / args.sweep_file, repo / "examples" / args.sweep_file.name):  # written on another machine
-            if cand.is_file():
-                args = argparse.Namespace(**{**vars(args), "sweep_file": cand})
-                break
-    return build_sweep(args)[0]
-
-
 @dataclass
 class CommittedReport:
     """A report directory, read back.
@@ -124,8 +105,13 @@ def _machine_text(m: dict | None) -> str:
     return f"{m.get('cpu')}, {m.get('cores')} cores, {m.get('platform')}, Python {m.get('python')}"
 
 
-def read_report(path: str | Path) -> CommittedReport:
+def read_report(path: str | Path, sweep_of_command: Callable[[str, Path], Sweep] | None = None) -> CommittedReport:
     """Reads a report directory (see the module docstring).
+
+    Args:
+        path: the report directory.
+        sweep_of_command: the sweep a ``flocke ablate`` command line runs, given the repository a sweep file
+            may be under (`flocke.cli.ablate.sweep_of_command`); needed for reports without ``sweep.json``.
 
     Raises:
         ConfigError: it is not a report directory, or its sweep cannot be rebuilt (the message says why).
@@ -150,9 +136,11 @@ def read_report(path: str | Path) -> CommittedReport:
             )
         if not commands:
             raise ConfigError(f"{d / REPORT} names no `flocke ablate` command to re-run")
+        if sweep_of_command is None:
+            raise ConfigError(f"{str(d)!r} has no {SWEEP_FILE}: its sweep must be rebuilt from its command")
         for c in commands:
             try:
-                sweeps.append(sweep_from_command(c, repo))
+                sweeps.append(sweep_of_command(c, repo))
             except SystemExit:
                 raise ConfigError(f"{d / REPORT}: today's `flocke ablate` does not accept {c!r}") from None
         m = _MACHINE.search(text)
