@@ -138,6 +138,7 @@ LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
             "flocke.train",
             "flocke.learners",
             "flocke.experiments.ppo",
+            "flocke.experiments.ppo_determinism",
         ),
     ),
     ("tools", ("flocke.experiments", "flocke.analysis", "flocke.viz")),
@@ -148,7 +149,7 @@ UPWARD = {("flocke", "flocke.envs"): "import flocke registers the Gymnasium ids 
 
 
 def layer_of(module: str) -> int:
-    """The layer of a module: its longest prefix in `LAYERS` (the PPO learner sits with the run, not the tools)."""
+    """The layer of a module: its longest prefix in `LAYERS` (the PPO learner sits with the run)."""
     best, level = -1, -1
     for k, (_, prefixes) in enumerate(LAYERS):
         for p in prefixes:
