@@ -1,4 +1,5 @@
-"""`flocke export RUN_DIR --nwb FILE`: a run as a Neurodata Without Borders file."""
+"""`flocke export RUN_DIR --nwb FILE`: a run as a Neurodata Without Borders file; ``--neuroml``/``--pynn``: its
+network (`flocke.cli.export_network`)."""
 
 from __future__ import annotations
 
@@ -8,6 +9,7 @@ from pathlib import Path
 
 from rich.markup import escape
 
+from flocke.cli import export_network
 from flocke.cli._common import console, require_run_dir
 from flocke.rundir import CONFIG_FILE, LOG_FILE
 
@@ -16,16 +18,54 @@ def add_parser(sub, name: str) -> None:
     """Registers ``flocke export``."""
     p = sub.add_parser(
         name,
-        help="export a run as an NWB file",
+        help="export a run as an NWB file, its spiking network as NeuroML or PyNN",
         description="Write a run as an NWB 2 file (pynwb, the 'nwb' extra): spike times per neuron in the "
         "Units table with population and E/I labels, trunk position, velocity and heading, joint angles, "
         "velocities and torques, behaviors, scent sources, falls and other events as time intervals, and "
-        "the resolved configuration as JSON in the file's notes.",
+        "the resolved configuration as JSON in the file's notes. --neuroml / --pynn write the spiking network "
+        "at a checkpoint (neurons, weights, the input currents of the steps after it) as NeuroML 2 (the "
+        "'neuroml' extra) or a PyNN script (the 'pynn' extra); --compare runs it on NEST.",
     )
     p.add_argument("run_dir", type=Path, metavar="RUN_DIR", help=f"a run directory ({CONFIG_FILE} + {LOG_FILE})")
-    p.add_argument("--nwb", type=Path, required=True, metavar="FILE", help="the .nwb file to write")
-    p.add_argument("--force", action="store_true", help="overwrite FILE if it exists")
+    p.add_argument("--nwb", type=Path, metavar="FILE", help="the .nwb file to write")
+    p.add_argument("--force", action="store_true", help="overwrite the files if they exist")
+    export_network.add_arguments(p)
+    g = p.add_argument_group("subject and session (NWB; DANDI's required fields have defaults that pass its checks)")
+    g.add_argument("--subject-id", help="letters, digits, '-' (default <body>-seed<seed>)")
+    g.add_argument(
+        "--species", help="Latin binomial or NCBI Taxonomy URL (default NCBITaxon_32630, synthetic construct)"
+    )
+    g.add_argument("--sex", help="M, F, U or O (default U)")
+    g.add_argument(
+        "--age", help="age at the session's start, ISO 8601 duration (default P0D: the life starts with the run)"
+    )
+    g.add_argument("--subject-description", help="default: simulated <body> quadruped (MuJoCo)")
+    g.add_argument("--session-description", help="default: body, configuration, terrain, seed and steps")
+    g.add_argument("--session-id", help="default: the run directory's name")
+    g.add_argument("--experimenter", action="append", default=[], help="'Last, First' (repeatable)")
+    g.add_argument("--institution", help="institution of the data")
+    g.add_argument("--lab", help="lab of the data")
     p.set_defaults(handler=main)
+
+
+META_FLAGS = ("subject_id", "species", "sex", "age", "subject_description", "session_description", "session_id",
+              "institution", "lab")  # fmt: skip
+
+
+def session_metadata(args: argparse.Namespace):
+    """`flocke.analysis.nwb.SessionMetadata` from the flags; `UsageError` names a bad value."""
+    from flocke.analysis.nwb import SessionMetadata
+    from flocke.cli import UsageError
+
+    kw = {k: getattr(args, k) for k in META_FLAGS if getattr(args, k, None) is not None}
+    meta = SessionMetadata(**kw, experimenter=tuple(args.experimenter))
+    for k in (*META_FLAGS, "experimenter"):  # one at a time, so the message names the flag
+        if k in kw:
+            try:
+                SessionMetadata(**{k: kw[k]}).check()
+            except ValueError as e:
+                raise UsageError(f"--{k.replace('_', '-')}: {e}") from None
+    return meta
 
 
 def main(args: argparse.Namespace) -> int:
@@ -37,6 +77,12 @@ def main(args: argparse.Namespace) -> int:
     from flocke.extras import MissingExtra
 
     run_dir = require_run_dir(args.run_dir)
+    if args.nwb is None and not export_network.wanted(args):
+        raise UsageError("flocke export: name at least one of --nwb FILE, --neuroml FILE, --pynn FILE")
+    export_network.check(args)
+    if args.nwb is None:
+        return export_network.run(args, run_dir)
+    meta = session_metadata(args)
     out: Path = args.nwb
     if out.suffix != ".nwb":
         raise UsageError(f"--nwb {str(out)!r}: the file name must end in .nwb")
@@ -62,7 +108,7 @@ def main(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
     try:
         with console.status(f"exporting {run_dir}"):
-            nwb.export(run, out)
+            nwb.export(run, out, meta)
     except OSError as e:
         fail(f"cannot write {str(out)!r}: {e.strerror or e}", status=1)
     size = out.stat().st_size
@@ -74,4 +120,4 @@ def main(args: argparse.Namespace) -> int:
     )
     if run.truncated:
         console.print("[yellow]note:[/] the log ends inside a frame (still being written?); exported its complete ones")
-    return 0
+    return export_network.run(args, run_dir) if export_network.wanted(args) else 0
