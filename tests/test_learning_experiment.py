@@ -113,6 +113,16 @@ def test_a_tiny_experiment_runs_resumes_and_reports(tmp_path):
     assert "plastic_minus_lesion" in row["injury"]["lesions"]["critic"]
     text = write_report(root).read_text()
     assert "plastic − gain-matched frozen" in text and "| injury | `critic` |" in text
+    # progress beside speed for every arm, the lesion's too, each paired with plastic
+    course = row["injury"]["progress"]
+    assert set(course) >= {"plastic", "frozen", "lesion-critic"} and "plastic_minus_arm" in course["frozen"]
+    mine = json.loads((root / "core/injury/frozen/s1/summary.json").read_text())
+    from flocke.experiments.paired import metric_value
+
+    both = [metric_value(json.loads((root / f"core/injury/frozen/s{s}/summary.json").read_text()), "progress@400-600")
+            for s in (1, 2)]  # fmt: skip
+    assert course["frozen"]["progress"] == pytest.approx(sum(both) / 2) and mine["arm"] == "frozen"
+    assert "| injury | lesion-critic | 2 |" in text
 
 
 def test_a_second_process_on_the_same_experiment_is_refused_and_nothing_is_clobbered(tmp_path):

@@ -128,6 +128,7 @@ def evaluate(root: str | Path) -> dict:
                 for b in design.baselines
                 for v in [_side(summaries_, row, pert, b, speed)]
             }
+            res["progress"] = _course_of_arms(summaries_, row, pert, design, a, b)
             rows[pert] = res
         out["rows"][row] = rows
     if design.family_draw is not None:
@@ -140,6 +141,34 @@ def evaluate(root: str | Path) -> dict:
             for row in design.rows
         }
     return out
+
+
+def _course_of_arms(summaries_: list[dict], row: str, pert: str, design: Design, a: int, b: int) -> dict:
+    """Per arm (lesions and baselines too): mean progress, speed and heading error over steps a–b and the
+    paired plastic − arm of progress."""
+    progress, speed, error = f"progress@{a}-{b}", f"speed@{a}-{b}", f"heading_error@{a}-{b}"
+    arms = [*ARMS, *(LESION_PREFIX + e for e in design.lesions), *design.baselines]
+    plastic = _side(summaries_, row, pert, "plastic", progress)
+    out = {}
+    for arm in arms:
+        v = _side(summaries_, row, pert, arm, progress)
+        if not v:
+            continue
+        mean = {m: _mean(_side(summaries_, row, pert, arm, m)) for m in (speed, error)}
+        x = {
+            "n": len(v),
+            "progress": float(np.mean(list(v.values()))),
+            "speed": mean[speed],
+            "heading_error": mean[error],
+        }
+        if arm != "plastic" and len(set(v) & set(plastic)) >= 2:
+            x["plastic_minus_arm"] = paired(v, plastic, progress).as_dict()
+        out[arm] = x
+    return out
+
+
+def _mean(v: dict[int, float]) -> float | None:
+    return float(np.mean(list(v.values()))) if v else None
 
 
 def curves(root: Path, row: str, pert: str) -> dict[str, tuple[list[float], list[float], list[float]]]:
@@ -230,6 +259,20 @@ def write_report(root: str | Path, out: str | Path | None = None) -> Path:
             lines.append("|---|---|---|---|")
             for pert, e, x in lesioned:
                 lines.append(f"| {pert} | `{e}` | {_num(x['mean'])} | {_cell(x.get('plastic_minus_lesion'))} |")
+        lines += [
+            "",
+            f"Progress toward the goal (m/s, velocity made good; along the initial heading without a goal), forward "
+            f"speed and heading error (rad) over steps {d['steps'] - d['eval_window']:,}–{d['steps']:,}, per arm:",
+            "",
+            "| perturbation | arm | n | progress | speed | heading error | plastic − arm (progress) |",
+            "|---|---|---|---|---|---|---|",
+        ]
+        for pert, r in rows.items():
+            for arm, x in r.get("progress", {}).items():
+                lines.append(
+                    f"| {pert} | {arm} | {x['n']} | {_num(x['progress'])} | {_num(x['speed'])} | "
+                    f"{_num(x['heading_error'], 3)} | {_cell(x.get('plastic_minus_arm'))} |"
+                )
         lines.append("")
         if "course" in res:
             lines += _course_section(res, root, dest, row)
