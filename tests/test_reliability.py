@@ -194,6 +194,26 @@ def test_a_checkpoint_of_another_configuration_is_refused(run_a, tmp_path, capsy
     assert {p.name: _digest(p) for p in run.iterdir()} == before
 
 
+def test_a_run_of_an_earlier_flocke_resumes_with_the_settings_added_since(run_a, tmp_path, capsys):
+    from flocke import checkpoint
+    from flocke.run_contract import stored_config_hash
+
+    run = _copy(run_a, tmp_path / "r")
+    cfg = json.loads((run / "config.json").read_text())
+    del cfg["env"]["goal"]  # written before the goal existed: its config.json and checkpoint lack it
+    (run / "config.json").write_text(json.dumps(cfg, indent=2) + "\n")
+    state = checkpoint.load(run / "checkpoint.msgpack")
+    state["config_hash"] = stored_config_hash(run)
+    checkpoint.save(run / "checkpoint.msgpack", state)
+    rc, err = _cli(capsys, "resume", str(run), "--steps", "1500")
+    assert rc == 0, err
+    cfg["terrain"]["name"] = "hilly"  # an edit still is one
+    other = _copy(run_a, tmp_path / "o")
+    (other / "config.json").write_text(json.dumps(cfg, indent=2) + "\n")
+    rc, err = _cli(capsys, "resume", str(other), "--steps", "1500")
+    assert rc == 2 and "another configuration" in err
+
+
 def test_a_log_shorter_than_its_checkpoint_is_refused(run_a, tmp_path, capsys):
     run = _copy(run_a, tmp_path / "r")
     data = (run / "log.flog").read_bytes()

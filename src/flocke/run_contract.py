@@ -204,6 +204,19 @@ def config_hash(cfg: RunConfig) -> str:
     return hashlib.sha256(blob.encode()).hexdigest()
 
 
+def stored_config_hash(run_dir: str | Path) -> str | None:
+    """`config_hash` of the configuration as a run directory's config.json holds it, read as written (None if
+    unreadable): a checkpoint of an earlier flocke, whose config.json lacks the settings added since, matches it."""
+    try:
+        stored = json.loads((Path(run_dir) / CONFIG_FILE).read_text())
+    except (OSError, ValueError):
+        return None
+    if not isinstance(stored, dict):
+        return None
+    blob = json.dumps({**stored, "steps": 0}, sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(blob.encode()).hexdigest()
+
+
 def write_atomic(path: Path, text: str) -> None:
     """Writes ``text`` to ``path`` through a temporary file and a rename: the old file or the new one, never half."""
     tmp = path.with_name(path.name + ".tmp")

@@ -36,6 +36,7 @@ from flocke.run_contract import (
     load_run_config,
     log_meta,
     make_env,
+    stored_config_hash,
     summary_head,
     write_run_config,
     write_summary,
@@ -413,7 +414,7 @@ def read_checkpoint(out: str | Path, cfg: RunConfig, same_config: bool = True) -
     state = checkpoint.load(out / CHECKPOINT_FILE)
     if state.get("kind") == "ppo":
         raise checkpoint.CheckpointError("a PPO checkpoint holds the final policy only; a PPO run cannot be resumed")
-    if same_config and state.get("config_hash") != config_hash(cfg):
+    if same_config and state.get("config_hash") not in (config_hash(cfg), stored_config_hash(out)):
         raise checkpoint.CheckpointError(
             f"{CHECKPOINT_FILE} was written with another configuration than {CONFIG_FILE} holds "
             "(was config.json edited?)"
