@@ -9,6 +9,9 @@ its heading). It counts as *found* when the creature comes within ``found_radius
 it and has also closed ``found_approach`` m of the distance it spawned at (a source that
 appears within the radius is not found by standing still); a new source then spawns
 ahead. A source farther than ``respawn_distance`` m is lost and replaced the same way.
+That is the paper's world (``world = "paper"``); in the navigation world the sources are
+searched for: spawned all around, found close by, lost after a time limit
+(`flocke.body.navigation`).
 
 Turbulent plume intermittency [17]. The odour reaches the creature in filaments: it is
 either inside the plume (it smells 1/(1+d), d = distance to the source) or outside it
@@ -37,6 +40,7 @@ import math
 
 import numpy as np
 
+from flocke.body.navigation import NAVIGATION, draw_search_source, source_rules
 from flocke.config import SensoryConfig
 
 TWO_PI = 2.0 * math.pi
@@ -96,7 +100,8 @@ class SensoryWorld:
     ``in_plume``, ``smell_bearing``, ``scent_found`` (this tick), ``scents_found`` and
     ``scents_lost`` (totals), ``sound`` (an onset this tick), ``sound_intensity``,
     ``sound_bearing``, ``sound_informative``, and the source's world position
-    ``scent_x``, ``scent_y`` (not a sense: for logs and replays).
+    ``scent_x``, ``scent_y`` and its wind's direction ``wind_angle`` (not senses: for logs,
+    maps and replays).
     """
 
     def __init__(self, cfg: SensoryConfig, dt: float):
@@ -106,6 +111,12 @@ class SensoryWorld:
         """
         self.cfg = cfg
         self.dt = dt
+        rules = source_rules(cfg, dt)
+        self._found_r, self._approach = rules.found_radius, rules.found_approach
+        self._lost_d = rules.lost_distance
+        self._limit = rules.time_limit_ticks or -1  # ticks after its spawn a source is lost (−1: never)
+        self._search = cfg.navigation if cfg.world == NAVIGATION else None
+        self._age = 0  # ticks since the current source spawned
         self._a = dt / cfg.plume_switch_tau
         self._sound_decay = math.exp(-dt / cfg.sound_tau)
         self._plume_rng = np.random.default_rng(0)
@@ -114,6 +125,7 @@ class SensoryWorld:
         self._ui = _BLOCK
         self.scent_x = self.scent_y = 0.0
         self._wind_x, self._wind_y = 1.0, 0.0
+        self.wind_angle = 0.0  # direction the wind blows toward (rad, world frame)
         self._spawn_d = 0.0
         self.distance = 0.0
         self.gamma = 0.0
@@ -165,13 +177,21 @@ class SensoryWorld:
         return max(1, round(self._event_rng.uniform(c.sound_interval_min, c.sound_interval_max) / self.dt))
 
     def _spawn(self, x: float, y: float, heading: float) -> None:
-        """A new source ahead of the creature; the wind blows from it toward the creature."""
+        """A new source: ahead of the creature with the wind toward it (paper), or one to search for."""
         c, g = self.cfg, self._event_rng
-        r = g.uniform(c.spawn_min, c.spawn_max)
-        a = heading + g.uniform(-c.spawn_bearing, c.spawn_bearing)
-        self.scent_x, self.scent_y = x + r * math.cos(a), y + r * math.sin(a)
-        self._wind_x, self._wind_y = -math.cos(a), -math.sin(a)
-        self._spawn_d = r
+        if self._search is not None:
+            self.scent_x, self.scent_y, w = draw_search_source(self._search, g, x, y)
+            self.wind_angle = wrap_angle(w)
+            self._wind_x, self._wind_y = math.cos(w), math.sin(w)
+            self._spawn_d = math.hypot(self.scent_x - x, self.scent_y - y)
+        else:
+            r = g.uniform(c.spawn_min, c.spawn_max)
+            a = heading + g.uniform(-c.spawn_bearing, c.spawn_bearing)
+            self.scent_x, self.scent_y = x + r * math.cos(a), y + r * math.sin(a)
+            self._wind_x, self._wind_y = -math.cos(a), -math.sin(a)
+            self.wind_angle = wrap_angle(a + math.pi)
+            self._spawn_d = r
+        self._age = 0
         self._update_plume_geometry(x, y)
         self.in_plume = self._uniform() < self.gamma  # a fresh plume starts in its stationary state
 
@@ -184,7 +204,9 @@ class SensoryWorld:
         self.scent_x, self.scent_y = float(sx), float(sy)
         r = math.hypot(x - sx, y - sy)
         self._wind_x, self._wind_y = ((x - sx) / r, (y - sy) / r) if r > 0.0 else (1.0, 0.0)
+        self.wind_angle = math.atan2(self._wind_y, self._wind_x)
         self._spawn_d = r
+        self._age = 0
         self._update_plume_geometry(x, y)
         self.in_plume = True
         self._sense(x, y, heading)
@@ -204,11 +226,12 @@ class SensoryWorld:
         rx, ry = x - self.scent_x, y - self.scent_y
         d = math.hypot(rx, ry)
         self.scent_found = False
-        if d < c.found_radius and d <= self._spawn_d - c.found_approach:
+        self._age += 1
+        if d < self._found_r and d <= self._spawn_d - self._approach:
             self.scent_found = True
             self.scents_found += 1
             self._spawn(x, y, heading)
-        elif d > c.respawn_distance:
+        elif d > self._lost_d or self._age == self._limit:
             self.scents_lost += 1
             self._spawn(x, y, heading)
         else:
@@ -285,6 +308,7 @@ class SensoryWorld:
             "sound_direction": self.sound_bearing,
             "sound_informative": self.sound_informative,
             "scent_xy": (self.scent_x, self.scent_y),
+            "scent_wind": self.wind_angle,
         }
 
     # ----------------------------------------------------------------- output
@@ -309,7 +333,8 @@ class SensoryWorld:
 
         ``smell_direction`` and ``sound_direction`` are body-frame bearings (rad, + left); the
         first means something only while ``smell`` > 0 (inside the plume). ``scent_xy`` is the
-        source's world position, for logs and replays, not a sense.
+        source's world position and ``scent_wind`` the direction its wind blows toward (rad, world
+        frame), for logs, maps and replays, not senses.
         """
         info.update(self._percepts)
 
@@ -324,6 +349,7 @@ class SensoryWorld:
             "scent": (self.scent_x, self.scent_y),
             "wind": (self._wind_x, self._wind_y),
             "spawn_d": self._spawn_d,
+            "age": self._age,
             "in_plume": self.in_plume,
             "scent_found": self.scent_found,
             "scents_found": self.scents_found,
@@ -344,7 +370,9 @@ class SensoryWorld:
         self._ui = int(s["ui"])
         self.scent_x, self.scent_y = (float(v) for v in s["scent"])
         self._wind_x, self._wind_y = (float(v) for v in s["wind"])
+        self.wind_angle = math.atan2(self._wind_y, self._wind_x)
         self._spawn_d = float(s["spawn_d"])
+        self._age = int(s.get("age", 0))
         self.in_plume = bool(s["in_plume"])
         self.scent_found = bool(s["scent_found"])
         self.scents_found, self.scents_lost = int(s["scents_found"]), int(s["scents_lost"])

@@ -41,7 +41,7 @@ from flocke.config.defaults.controls import (
     PerturbConfig,
     SlopeConfig,
 )
-from flocke.config.defaults.env import BodyConfig, EnvConfig, SensoryConfig, TerrainConfig
+from flocke.config.defaults.env import WORLDS, BodyConfig, EnvConfig, NavigationConfig, SensoryConfig, TerrainConfig
 from flocke.config.defaults.neural import (
     POPULATION_NAMES,
     ActorConfig,
@@ -75,6 +75,7 @@ __all__ = [
     "PRESETS",
     "STEERING_MODES",
     "STEP_NAMES",
+    "WORLDS",
     "ActorConfig",
     "ActorLearningConfig",
     "AttributionConfig",
@@ -108,6 +109,7 @@ __all__ = [
     "LogConfig",
     "MemoryConfig",
     "MetacognitionConfig",
+    "NavigationConfig",
     "NeuromodulationConfig",
     "PCIConfig",
     "PPOConfig",

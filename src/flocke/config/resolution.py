@@ -183,6 +183,12 @@ def _validate_sensory(s: SensoryConfig) -> None:
             f"env.sensory needs 0 < spawn_min <= spawn_max < respawn_distance, got "
             f"{s.spawn_min}, {s.spawn_max}, {s.respawn_distance}"
         )
+    n = s.navigation
+    if not n.found_radius < n.distance_min <= n.distance_max:
+        raise ConfigError(
+            f"env.sensory.navigation needs found_radius < distance_min <= distance_max, got "
+            f"{n.found_radius}, {n.distance_min}, {n.distance_max}"
+        )
     if not s.sound_interval_min <= s.sound_interval_max:
         raise ConfigError(
             f"env.sensory needs sound_interval_min <= sound_interval_max, got "

@@ -30,14 +30,42 @@ class TerrainConfig:
     seed: int | None = setting(None, ge=0, le=SEED_MAX, doc="relief seed (None = the run's seed)")
 
 
+WORLDS = ("paper", "navigation")
+
+
+@dataclass(frozen=True)
+class NavigationConfig:
+    """The navigation world's sources: searched for all around, found close by, lost after a time limit.
+
+    Used when ``env.sensory.world = "navigation"`` (docs/behavior.md); the plume and the sounds are the
+    sensory world's own settings.
+    """
+
+    distance_min: float = setting(4.0, gt=0.0, doc="m, nearest spawn of a source from the creature")
+    distance_max: float = setting(10.0, gt=0.0, doc="m, farthest spawn (bearing uniform over the full circle)")
+    found_radius: float = setting(0.5, gt=0.0, doc="m; a source counts as found within this distance")
+    time_limit: float = setting(60.0, gt=0.0, doc="s after its spawn at which a source not yet found is lost")
+    wind_spread: float = setting(
+        math.pi,
+        ge=0.0,
+        le=math.pi,
+        doc="rad; the wind blows from the source within ±this of the line toward the creature (π: any direction)",
+    )
+
+
 @dataclass(frozen=True)
 class SensoryConfig:
     """The sensory world: scent sources with turbulent plumes and acoustic events (paper §3.6, §5.3).
 
-    See docs/behavior.md for the plume model.
+    See docs/behavior.md for the plume model and the two worlds.
     """
 
     enabled: bool = setting(False, doc="off by default and for PPO; configurations B and C switch it on")
+    world: str = setting(
+        "paper",
+        choices=WORLDS,
+        doc="paper: sources 2–4 m ahead (§3.6); navigation: sources to search for (env.sensory.navigation)",
+    )
     spawn_min: float = setting(2.0, gt=0.0, doc="m, nearest spawn of a scent source ahead of the creature (§3.6)")
     spawn_max: float = setting(4.0, gt=0.0, doc="m, farthest spawn (§3.6)")
     spawn_bearing: float = setting(
@@ -58,6 +86,7 @@ class SensoryConfig:
         0.5, ge=0.0, le=1.0, doc="share of sounds from the scent's direction (§3.6); the rest are random"
     )
     sound_tau: float = setting(0.25, gt=0.0, doc="s, decay of a sound's received intensity after its onset")
+    navigation: NavigationConfig = field(default_factory=NavigationConfig)
 
 
 @dataclass(frozen=True)
