@@ -116,9 +116,10 @@ def physics_frame(env: LeggedEnv, step: int, info: dict, behavior: str | None = 
     }
     if behavior is not None:
         frame["behavior"] = behavior
-    if "scent_xy" in info:  # the sensory world: where the current scent source is, for replays
+    if "scent_xy" in info:  # the sensory world: where the current scent source is and its wind, for maps
         frame["scent"] = list(info["scent_xy"])
         frame["found"] = info["scents_found"]
+        frame["wind"] = info["scent_wind"]
     return frame
 
 

@@ -61,13 +61,17 @@ class Event:
 
 @dataclass(frozen=True)
 class ScentSource:
-    """One scent source over its life: spawned at ``spawn_step``, ended at ``end_step`` (None = current)."""
+    """One scent source over its life: spawned at ``spawn_step``, ended at ``end_step`` (None = current).
+
+    ``wind`` is the direction its wind blows toward (rad, world frame; NaN for logs without it).
+    """
 
     x: float
     y: float
     spawn_step: int
     end_step: int | None
     outcome: str  # "found", "lost" or "current"
+    wind: float = math.nan
 
 
 def _position(s: RunSeries, step: int) -> tuple[float, float]:
@@ -95,7 +99,9 @@ def scent_sources(s: RunSeries) -> list[ScentSource]:
     prev: tuple[float, float] | None = None
     start = 0
     prev_found = -1
+    prev_wind = math.nan
     counter = s.numeric.get("scents_found")
+    winds = s.scent_wind if len(s.scent_wind) == len(s.phys_step) else np.full(len(s.phys_step), math.nan)
     for k in range(len(s.phys_step)):
         sx, sy = s.scent_xy[k]
         if not (math.isfinite(sx) and math.isfinite(sy)):
@@ -106,11 +112,11 @@ def scent_sources(s: RunSeries) -> list[ScentSource]:
                 outcome = "found" if found > prev_found else "lost"
             else:
                 outcome = _outcome_from_counter(s, counter, out, step)
-            out.append(ScentSource(prev[0], prev[1], start, step, outcome))
+            out.append(ScentSource(prev[0], prev[1], start, step, outcome, prev_wind))
             start = step
-        prev, prev_found = cur, found
+        prev, prev_found, prev_wind = cur, found, float(winds[k])
     if prev is not None:
-        out.append(ScentSource(prev[0], prev[1], start, None, "current"))
+        out.append(ScentSource(prev[0], prev[1], start, None, "current", prev_wind))
     return out
 
 

@@ -22,6 +22,7 @@ FALL_COLOR, RESET_COLOR = "#d62728", "#ff7f0e"
 # star fill per source outcome; found sources are white with a dark green edge, apart from the behavior colours
 SOURCE_COLORS = {"found": "#ffffff", "lost": "#9aa4ae", "current": "#ff7f0e", "unknown": "#e0e0e0"}
 FOUND_COLOR = "#1b5e20"
+PLUME_COLOR = "#8c6bb1"
 E_COLOR, I_COLOR = "#1f77b4", "#d62728"
 
 
@@ -162,24 +163,23 @@ def render_spikes(w: spk.SpikeWindow, cfg: PlotConfig, path: Path, title: str = 
     return _save(fig, Canvas, path, cfg.dpi)
 
 
-def render_trajectory(tm: TrajectoryMap, cfg: PlotConfig, path: Path, title: str = "") -> Path:
-    """Writes the trajectory map (top-down path coloured by behavior, sources, finds, falls) as a PNG.
+def draw_trajectory(ax, tm: TrajectoryMap, legend: bool = True, path_width: float = 2.4) -> None:
+    """Draws a trajectory map onto matplotlib axes: the plumes, the path coloured by behavior, the
+    sources (star per outcome), the finds, falls and resets.
 
     Args:
+        ax: the axes.
         tm: the map (`flocke.viz.trajectory.trajectory`).
-        cfg: sizes and resolution.
-        path: the PNG to write.
-        title: figure title.
+        legend: add a legend beside the axes.
+        path_width: line width of the path (points).
     """
-    MplFigure, Canvas = require_matplotlib()
-    from matplotlib.collections import LineCollection
+    from matplotlib.collections import LineCollection, PolyCollection
 
     x0, x1, y0, y1 = tm.extent()
-    width = cfg.width_in
-    aspect = (y1 - y0) / max(1e-9, x1 - x0)
-    height = min(max(3.0, width * 0.8 * aspect + 0.8), 2.0 * width)
-    fig = MplFigure(figsize=(width, height), layout="constrained")
-    ax = fig.subplots()
+    plumes = [p for p in (tm.plume_outline(src) for src in tm.sources) if p is not None]
+    if plumes:
+        ax.add_collection(PolyCollection(plumes, facecolors=PLUME_COLOR, edgecolors="none", alpha=0.18,
+                                         label="plume (±1 σ, one e-folding length)", zorder=1))  # fmt: skip
     labels = tm.labels()
     colors = {lab: f"C{k % 10}" for k, lab in enumerate(labels)}
     pts = np.column_stack([tm.x, tm.y])
@@ -188,7 +188,7 @@ def render_trajectory(tm: TrajectoryMap, cfg: PlotConfig, path: Path, title: str
         if not segs:
             continue
         color = colors.get(lab, "0.6")
-        ax.add_collection(LineCollection(segs, colors=color, linewidths=2.4, label=lab or "unknown"))
+        ax.add_collection(LineCollection(segs, colors=color, linewidths=path_width, label=lab or "unknown", zorder=2))
     ax.plot(tm.x[:1], tm.y[:1], "o", color="black", ms=6, label="start", zorder=5)
     for outcome, color in SOURCE_COLORS.items():
         src = [s for s in tm.sources if s.outcome == outcome]
@@ -215,7 +215,28 @@ def render_trajectory(tm: TrajectoryMap, cfg: PlotConfig, path: Path, title: str
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.0, 1.0), frameon=False)
+    if legend:
+        ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.0, 1.0), frameon=False)
+
+
+def render_trajectory(tm: TrajectoryMap, cfg: PlotConfig, path: Path, title: str = "") -> Path:
+    """Writes the trajectory map (top-down path coloured by behavior, sources and their plumes, finds,
+    falls) as a PNG.
+
+    Args:
+        tm: the map (`flocke.viz.trajectory.trajectory`).
+        cfg: sizes and resolution.
+        path: the PNG to write.
+        title: figure title.
+    """
+    MplFigure, Canvas = require_matplotlib()
+    x0, x1, y0, y1 = tm.extent()
+    width = cfg.width_in
+    aspect = (y1 - y0) / max(1e-9, x1 - x0)
+    height = min(max(3.0, width * 0.8 * aspect + 0.8), 2.0 * width)
+    fig = MplFigure(figsize=(width, height), layout="constrained")
+    ax = fig.subplots()
+    draw_trajectory(ax, tm)
     ax.set_title(f"{len(tm.step):,} snapshots, steps 0–{int(tm.step[-1]):,}", fontsize=10, loc="left")
     fig.suptitle(title or "Trajectory", fontsize=11)
     return _save(fig, Canvas, path, cfg.dpi)

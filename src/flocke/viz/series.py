@@ -70,6 +70,8 @@ class RunSeries:
         phys_behavior: the behavior each snapshot logged (None where it has none).
         scent_xy: (k, 2) position of the current scent source per snapshot (NaN without one).
         scents_found: scents found so far per snapshot (−1 where the snapshot does not say).
+        scent_wind: direction the current source's wind blows toward per snapshot (rad; NaN where
+            the snapshot does not say).
     """
 
     meta: dict
@@ -93,6 +95,7 @@ class RunSeries:
     phys_behavior: list[str | None] = field(default_factory=list)
     scent_xy: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
     scents_found: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
+    scent_wind: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
     @property
     def last_step(self) -> int:
@@ -112,6 +115,11 @@ class RunSeries:
     def training_at(self, step: int) -> int:
         """Index of the latest training frame at or before ``step`` (−1 if none)."""
         return int(np.searchsorted(self.train_step, step, side="right")) - 1
+
+
+def _number(v) -> float:
+    """A logged number as a float, NaN where the frame has none."""
+    return float(v) if isinstance(v, Real) and not isinstance(v, bool) else math.nan
 
 
 def _physics_falls(steps: np.ndarray, x, y, up, speed) -> list[int]:
@@ -165,6 +173,7 @@ def from_log(log: flog.Flog) -> RunSeries:
         if isinstance(sc, list | tuple) and len(sc) == 2:
             scent[k] = sc
     found = np.fromiter((int(p.get("found", -1)) for p in phys), dtype=np.int64, count=n)
+    wind = np.fromiter((_number(p.get("wind")) for p in phys), dtype=float, count=n)
     maxd = np.maximum.accumulate(dist) if n else np.zeros(0)
 
     m = len(train)
@@ -199,6 +208,7 @@ def from_log(log: flog.Flog) -> RunSeries:
         phys_behavior=[b if isinstance(b := p.get("behavior"), str) else None for p in phys],
         scent_xy=scent,
         scents_found=found,
+        scent_wind=wind,
     )
 
 

@@ -1,5 +1,5 @@
-"""The trajectory map: the path seen from above, coloured by behavior, with the scent sources,
-the places where scents were found and where the creature fell.
+"""The trajectory map: the path seen from above, coloured by behavior, with the scent sources and
+their plumes, the places where scents were found and where the creature fell.
 
 One description (`TrajectoryMap`) serves `flocke plot` (``trajectory.png``), the dashboard
 (``/api/trajectory``) and the replay's source markers. The path is the trunk's (x, y) of
@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from flocke.analysis.events import ScentSource, physics_labels, reset_steps, scent_sources
+from flocke.config import SensoryConfig
 from flocke.viz.series import RunSeries
 
 
@@ -39,6 +40,8 @@ class TrajectoryMap:
         found: the creature's position where each scent was found.
         falls: the creature's position at each fall.
         resets: the creature's position at each auto-reset.
+        plume: (width at the source, spread per metre downwind, length) of the plumes (m), from the
+            log's settings; the defaults' for logs without them.
     """
 
     step: np.ndarray
@@ -49,6 +52,24 @@ class TrajectoryMap:
     found: list[Mark]
     falls: list[Mark]
     resets: list[Mark]
+    plume: tuple[float, float, float] = (
+        SensoryConfig.plume_width,
+        SensoryConfig.plume_spread,
+        SensoryConfig.plume_length,
+    )
+
+    def plume_outline(self, source: ScentSource) -> np.ndarray | None:
+        """The outline (k, 2) of a source's plume — its axis downwind, ±1 σ of crosswind width out to one
+        e-folding length — or None when the log does not say where its wind blows."""
+        if not math.isfinite(source.wind):
+            return None
+        w0, spread, length = self.plume
+        x = np.linspace(0.0, length, 12)
+        sigma = w0 + spread * x
+        ux, uy = math.cos(source.wind), math.sin(source.wind)
+        left = np.column_stack([source.x + x * ux - sigma * uy, source.y + x * uy + sigma * ux])
+        right = np.column_stack([source.x + x * ux + sigma * uy, source.y + x * uy - sigma * ux])
+        return np.vstack([left, right[::-1]])
 
     def segments(self) -> list[tuple[int, int, str | None]]:
         """Runs of one behavior as (first index, last index, label); consecutive runs share their border point."""
@@ -82,6 +103,16 @@ def _mark(s: RunSeries, step: int) -> Mark:
     return Mark(int(step), float(s.x[k]), float(s.y[k]))
 
 
+def _plume(meta: dict) -> tuple[float, float, float]:
+    sensory = ((meta.get("settings") or {}).get("env") or {}).get("sensory") or {}
+    d = SensoryConfig()
+    return (
+        float(sensory.get("plume_width", d.plume_width)),
+        float(sensory.get("plume_spread", d.plume_spread)),
+        float(sensory.get("plume_length", d.plume_length)),
+    )
+
+
 def trajectory(s: RunSeries) -> TrajectoryMap | None:
     """The map of a run's signals (`flocke.viz.series.from_log`); None without physics snapshots."""
     if not len(s.phys_step):
@@ -97,6 +128,7 @@ def trajectory(s: RunSeries) -> TrajectoryMap | None:
         found=found,
         falls=[_mark(s, int(st)) for st in s.fall_steps.tolist()],
         resets=[_mark(s, st) for st in reset_steps(s)],
+        plume=_plume(s.meta),
     )
 
 
