@@ -165,6 +165,7 @@ def summary_head(cfg: RunConfig, env: LeggedEnv, steps: int, wall_s: float, step
         "config": cfg.config,
         "terrain": cfg.terrain.name,
         "difficulty": env.terrain.difficulty,
+        "world": cfg.env.sensory.world if cfg.env.sensory.enabled else None,
         "seed": cfg.seed,
         "steps": steps,
         "wall_s": round(wall_s, 3),

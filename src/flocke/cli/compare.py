@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 from pathlib import Path
 
 from flocke.cli._common import console
@@ -28,7 +29,7 @@ def add_parser(sub, name: str) -> None:
         help="paired Δ, s.e. and bootstrap CI of two conditions over shared seeds",
         description="Compare condition B against condition A seed by seed: each is a directory of runs "
         "(a sweep, an experiment, or any folder of run directories), optionally filtered by summary fields. "
-        "Prints Δ = B − A, its standard error and a bootstrap 95 %% CI for every metric.",
+        "Prints Δ = B − A (or B − K·A with --scale-a K), its standard error and a bootstrap 95 %% CI for every metric.",
     )
     p.add_argument("a", type=Path, help="directory of condition A's runs")
     p.add_argument("b", type=Path, help="directory of condition B's runs (may equal A with other filters)")
@@ -52,6 +53,13 @@ def add_parser(sub, name: str) -> None:
         metavar="KEY=VALUE",
         help="filter on B's summaries, or settings.<key> on its configuration",
     )
+    p.add_argument(
+        "--scale-a",
+        type=float,
+        default=1.0,
+        metavar="K",
+        help="compare B against K × A: Δ = B − K·A per seed (a test of 'B at least K times A'; default 1)",
+    )
     p.add_argument("--boot", type=int, default=10_000, help="bootstrap resamples (default 10000)")
     p.add_argument("--json", action="store_true", help="print JSON instead of a table")
     p.set_defaults(handler=main)
@@ -69,20 +77,25 @@ def main(args: argparse.Namespace) -> int:
             raise UsageError(f"{str(d)!r} is not a directory")
     if args.boot < 100:
         raise UsageError(f"--boot {args.boot} is too small (at least 100)")
+    if not math.isfinite(args.scale_a):
+        raise UsageError(f"--scale-a {args.scale_a}: expected a finite number")
     metrics = args.metric or ["distance_m"]
     sa, sb = load_summaries(args.a), load_summaries(args.b)
     wa, wb = _where(args.where_a), _where(args.where_b)
     rows = []
     for m in metrics:
         try:
-            rows.append(paired(by_seed(sa, m, wa), by_seed(sb, m, wb), m, n_boot=args.boot).as_dict())
+            rows.append(
+                paired(by_seed(sa, m, wa), by_seed(sb, m, wb), m, n_boot=args.boot, scale=args.scale_a).as_dict()
+            )
         except ValueError as e:
             raise UsageError(str(e)) from None
     if args.json:
         print(json.dumps(rows, indent=2))
         return 0
-    t = Table(title=f"B − A  (A = {args.a}, B = {args.b})")
-    for col in ("metric", "n", "A", "B", "Δ", "s.e.", "95 % CI"):
+    k = "" if args.scale_a == 1.0 else f"{args.scale_a:g}·"
+    t = Table(title=f"B − {k}A  (A = {args.a}, B = {args.b})")
+    for col in ("metric", "n", "A", "B", f"Δ = B − {k}A", "s.e.", "95 % CI"):
         t.add_column(col)
     for r in rows:
         t.add_row(

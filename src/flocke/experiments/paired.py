@@ -3,7 +3,8 @@
 Two conditions are compared on the seeds they share: d_s = b_s − a_s for every shared seed
 s, Δ = mean(d), s.e. = sd(d)/√n (sd with n − 1), and the 95 % CI the 2.5th and 97.5th
 percentiles of the mean of d over ``n_boot`` resamples of the seeds with replacement (a
-generator seeded by ``seed``, so a figure is re-derived exactly).
+generator seeded by ``seed``, so a figure is re-derived exactly). A ratio target ("b at least
+k times a") is the same test on d_s = b_s − k · a_s (``scale`` = k).
 
 Metrics are summary fields by dotted path (``distance_m``, ``smell_strength.mean``), a
 forward-speed window of the learning curve, ``speed@40000-50000`` (mean m/s over those steps),
@@ -44,6 +45,7 @@ class Paired:
     se: float
     ci_low: float
     ci_high: float
+    scale: float = 1.0  # Δ = b − scale · a
 
     @property
     def n(self) -> int:
@@ -63,23 +65,31 @@ class Paired:
             "se": r(self.se),
             "ci_low": r(self.ci_low),
             "ci_high": r(self.ci_high),
+            "scale": self.scale,
         }
 
 
-def paired(a: dict[int, float], b: dict[int, float], metric: str = "", n_boot: int = N_BOOT, seed: int = 0) -> Paired:
-    """Paired Δ = b − a over the seeds both have; raises ValueError with fewer than two."""
+def paired(
+    a: dict[int, float],
+    b: dict[int, float],
+    metric: str = "",
+    n_boot: int = N_BOOT,
+    seed: int = 0,
+    scale: float = 1.0,
+) -> Paired:
+    """Paired Δ = b − scale · a over the seeds both have; raises ValueError with fewer than two."""
     seeds = tuple(sorted(set(a) & set(b)))
     if len(seeds) < 2:
         raise ValueError(f"{metric or 'metric'}: fewer than two shared seeds ({len(seeds)})")
     xa = np.array([a[s] for s in seeds], dtype=float)
     xb = np.array([b[s] for s in seeds], dtype=float)
-    d = xb - xa
+    d = xb - scale * xa
     n = d.size
     se = float(d.std(ddof=1) / math.sqrt(n))
     rng = np.random.default_rng(seed)
     means = d[rng.integers(0, n, size=(n_boot, n))].mean(axis=1)
     lo, hi = np.percentile(means, [2.5, 97.5])
-    return Paired(metric, seeds, float(xa.mean()), float(xb.mean()), float(d.mean()), se, float(lo), float(hi))
+    return Paired(metric, seeds, float(xa.mean()), float(xb.mean()), float(d.mean()), se, float(lo), float(hi), scale)
 
 
 def mean_tilt(run_dir: str | Path, which: str, start: int, stop: int) -> float | None:

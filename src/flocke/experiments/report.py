@@ -14,8 +14,8 @@ from pathlib import Path
 
 from flocke import flog
 from flocke.config import LEARNING_PRESETS
-from flocke.experiments import claims, tables
-from flocke.experiments.report_figures import behavior_plot, final_distance_plot, line_plot
+from flocke.experiments import claims, navigation_report, tables
+from flocke.experiments.report_figures import behavior_plot, final_distance_plot, line_plot, map_grid
 from flocke.experiments.store import RunRow, Store
 from flocke.experiments.tables import Condition, Result
 from flocke.extras import require
@@ -190,10 +190,12 @@ def write_report(directory: str | Path, out: str | Path | None = None) -> Path:
     md += [tables.table4_caption(conds), "", t4md] if t4md else ["No condition reports behaviours.", ""]
     md += ["CSV: [`tables/table4.csv`](tables/table4.csv)", ""] if t4md else []
     md += _controls(conds)
+    md += navigation_report.section(conds)
     md += ["## The paper's claims, on our data", "", claims.claims_markdown(conds)]
     md += ["The rules are fixed in `flocke/experiments/claims.py`; they were not tuned to the paper's numbers.", ""]
     md += ["## Figures", ""]
     md += _figures(plt, conds, frames, out)
+    md += _maps(plt, data, conds, out)
     if data.failed:
         md += ["## Failed runs", "", "| Run | Attempts | Error (last line) |", "|---|---:|---|"]
         for r in data.failed:
@@ -289,6 +291,29 @@ def _controls(conds: list[Condition]) -> list[str]:
             *att,
             "",
         ]
+    return md
+
+
+def _maps(plt, data: SweepData, conds: list[Condition], out: Path) -> list[str]:
+    """A trajectory-map figure per condition of the navigation world (a panel per seed)."""
+    nav = navigation_report.conditions(conds)
+    if not nav:
+        return []
+    dirs = {r.name: data.directory / r.name for r in data.done}
+    md = ["### Trajectory maps", ""]
+    for c in nav:
+        name = "map_" + "".join(ch if ch.isalnum() else "_" for ch in c.label).strip("_") + ".png"
+        if map_grid(plt, c, dirs, out / PLOTS_DIR / name):
+            md += [f"![{c.label} maps]({PLOTS_DIR}/{name})", ""]
+        else:
+            md += [f"*{c.label}*: no map — no run's log has physics snapshots.", ""]
+    md += [
+        "*Trajectory maps*: each seed's path seen from above, coloured by behaviour; stars are the sources (white "
+        "with a green edge: found; grey: lost at the time limit; orange: current at the end), the shaded wedges "
+        "their plumes (the wind's direction from the source, ±1 σ of the plume's width out to one e-folding "
+        "length), small circles where a source was found.",
+        "",
+    ]
     return md
 
 

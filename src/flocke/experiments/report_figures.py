@@ -3,8 +3,8 @@
 Each function takes the ``matplotlib.pyplot`` module (imported by the caller, which picks
 the backend), the sweep's conditions and the path of the PNG to write: curves of training
 frames over steps as mean ± one sample std over seeds (`line_plot`), the final distance of
-every seed beside the paper's Table 3 (`final_distance_plot`) and the behaviour time
-breakdown (`behavior_plot`).
+every seed beside the paper's Table 3 (`final_distance_plot`), the behaviour time
+breakdown (`behavior_plot`) and one condition's trajectory maps, a panel per seed (`map_grid`).
 """
 
 from __future__ import annotations
@@ -12,6 +12,7 @@ from __future__ import annotations
 import statistics
 from pathlib import Path
 
+from flocke import flog
 from flocke.experiments import tables
 from flocke.experiments.tables import Condition
 
@@ -135,5 +136,64 @@ def behavior_plot(plt, conds: list[Condition], path: Path) -> bool:
     ax.legend(fontsize=8, bbox_to_anchor=(1.01, 1), loc="upper left")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return True
+
+
+def map_grid(plt, cond: Condition, run_dirs: dict[str, Path], path: Path, columns: int = 5) -> bool:
+    """The trajectory map of every seed of a condition, a panel each (sources, plumes, the path coloured by
+    behavior); False, and nothing drawn, when no run has a readable log with physics snapshots.
+
+    Args:
+        plt: ``matplotlib.pyplot``.
+        cond: the condition.
+        run_dirs: run name → its run directory.
+        path: the PNG to write.
+        columns: panels per row.
+    """
+    from flocke.behavior.planner import BEHAVIORS
+    from flocke.viz.plots import draw_trajectory
+    from flocke.viz.series import from_log
+    from flocke.viz.trajectory import trajectory
+
+    maps = []
+    for r in sorted(cond.runs, key=lambda r: r.summary["seed"]):
+        d = run_dirs.get(r.name)
+        try:
+            tm = trajectory(from_log(flog.read(d / "log.flog", {flog.PHYSICS, flog.TRAINING}))) if d else None
+        except (flog.FlogError, OSError):
+            tm = None
+        if tm is not None:
+            maps.append((r.summary, tm))
+    if not maps:
+        return False
+    colors = {b: f"C{k % 10}" for k, b in enumerate(BEHAVIORS)}
+    rows = -(-len(maps) // columns)
+    cols = min(columns, len(maps))
+    fig, axes = plt.subplots(rows, cols, figsize=(3.3 * cols, 3.3 * rows + 0.6), squeeze=False)
+    for ax in axes.flat[len(maps) :]:
+        ax.set_visible(False)
+    for ax, (s, tm) in zip(axes.flat, maps, strict=False):
+        draw_trajectory(ax, tm, legend=False, path_width=1.2, colors=colors)
+        sr = s.get("success_rate")
+        ax.set_title(
+            f"seed {s['seed']}: {s.get('scents_found', 0)} found, {s.get('scents_lost', 0)} lost"
+            + (f" ({100 * sr:.0f} %)" if sr is not None else ""),
+            fontsize=8,
+        )
+        ax.tick_params(labelsize=7)
+        ax.set_xlabel("x (m)", fontsize=7)
+        ax.set_ylabel("y (m)", fontsize=7)
+    handles, labels = {}, {}
+    for ax in axes.flat[: len(maps)]:
+        for h, lab in zip(*ax.get_legend_handles_labels(), strict=True):
+            key = lab.split(" (")[0]
+            handles.setdefault(key, h)
+            labels.setdefault(key, key)
+    fig.legend(list(handles.values()), list(labels.values()), loc="lower center", ncol=min(8, len(handles)),
+               fontsize=7, frameon=False)  # fmt: skip
+    fig.suptitle(f"{cond.label}: trajectory maps, one per seed (n={len(maps)})", fontsize=10)
+    fig.tight_layout(rect=(0, 0.06, 1, 0.97))
+    fig.savefig(path, dpi=90)
     plt.close(fig)
     return True

@@ -163,7 +163,9 @@ def render_spikes(w: spk.SpikeWindow, cfg: PlotConfig, path: Path, title: str = 
     return _save(fig, Canvas, path, cfg.dpi)
 
 
-def draw_trajectory(ax, tm: TrajectoryMap, legend: bool = True, path_width: float = 2.4) -> None:
+def draw_trajectory(
+    ax, tm: TrajectoryMap, legend: bool = True, path_width: float = 2.4, colors: dict[str, str] | None = None
+) -> None:
     """Draws a trajectory map onto matplotlib axes: the plumes, the path coloured by behavior, the
     sources (star per outcome), the finds, falls and resets.
 
@@ -172,16 +174,17 @@ def draw_trajectory(ax, tm: TrajectoryMap, legend: bool = True, path_width: floa
         tm: the map (`flocke.viz.trajectory.trajectory`).
         legend: add a legend beside the axes.
         path_width: line width of the path (points).
+        colors: behavior → colour (None: tab10 in order of first appearance on this path).
     """
     from matplotlib.collections import LineCollection, PolyCollection
 
     x0, x1, y0, y1 = tm.extent()
     plumes = [p for p in (tm.plume_outline(src) for src in tm.sources) if p is not None]
     if plumes:
-        ax.add_collection(PolyCollection(plumes, facecolors=PLUME_COLOR, edgecolors="none", alpha=0.18,
+        ax.add_collection(PolyCollection(plumes, facecolors=PLUME_COLOR, edgecolors="none", alpha=0.25,
                                          label="plume (±1 σ, one e-folding length)", zorder=1))  # fmt: skip
     labels = tm.labels()
-    colors = {lab: f"C{k % 10}" for k, lab in enumerate(labels)}
+    colors = colors or {lab: f"C{k % 10}" for k, lab in enumerate(labels)}
     pts = np.column_stack([tm.x, tm.y])
     for lab in [*labels, None]:
         segs = [pts[a : b + 1] for a, b, seg_lab in tm.segments() if seg_lab == lab and b > a]

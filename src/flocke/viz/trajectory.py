@@ -90,9 +90,10 @@ class TrajectoryMap:
         return list(dict.fromkeys(b for b in self.behavior if b is not None))
 
     def extent(self, margin: float = 0.5) -> tuple[float, float, float, float]:
-        """(xmin, xmax, ymin, ymax) covering the path and the sources, plus ``margin`` m."""
-        xs = [*self.x.tolist(), *(s.x for s in self.sources)]
-        ys = [*self.y.tolist(), *(s.y for s in self.sources)]
+        """(xmin, xmax, ymin, ymax) covering the path, the sources and their plumes, plus ``margin`` m."""
+        plumes = [p for p in (self.plume_outline(s) for s in self.sources) if p is not None]
+        xs = [*self.x.tolist(), *(s.x for s in self.sources), *(v for p in plumes for v in p[:, 0].tolist())]
+        ys = [*self.y.tolist(), *(s.y for s in self.sources), *(v for p in plumes for v in p[:, 1].tolist())]
         xs = [v for v in xs if math.isfinite(v)] or [0.0]
         ys = [v for v in ys if math.isfinite(v)] or [0.0]
         return min(xs) - margin, max(xs) + margin, min(ys) - margin, max(ys) + margin
