@@ -27,12 +27,17 @@ def _world(cfg: SensoryConfig = NAV, seed: int = 0, x=0.0, y=0.0, h=0.0) -> Sens
     return w
 
 
-def test_sources_spawn_four_to_ten_metres_away_in_every_direction_with_the_wind_from_anywhere():
+def test_sources_spawn_four_to_ten_metres_away_in_every_direction_with_the_wind_within_its_spread():
     rng = np.random.default_rng(2)
-    dists, bearings, winds = [], [], []
+    anywhere = replace(NAV, navigation=NavigationConfig(wind_spread=math.pi))
+    dists, bearings, winds, default_winds = [], [], [], []
     for seed in range(800):
         x, y, h = rng.uniform(-20, 20), rng.uniform(-20, 20), rng.uniform(-math.pi, math.pi)
-        w = _world(seed=seed, x=x, y=y, h=h)
+        d = _world(seed=seed, x=x, y=y, h=h)
+        toward = math.atan2(d.scent_y - y, d.scent_x - x)
+        default_winds.append(wrap_angle(d.wind_angle - (toward + math.pi)))
+        w = _world(anywhere, seed=seed, x=x, y=y, h=h)
+        assert (w.scent_x, w.scent_y) == (d.scent_x, d.scent_y)  # the spread changes the wind only
         dists.append(math.hypot(w.scent_x - x, w.scent_y - y))
         toward = math.atan2(w.scent_y - y, w.scent_x - x)
         bearings.append(wrap_angle(toward - h))  # body frame: independent of the heading
@@ -43,6 +48,10 @@ def test_sources_spawn_four_to_ten_metres_away_in_every_direction_with_the_wind_
     for angles in (bearings, winds):  # uniform over the full circle: 8 bins of 100 expected each
         counts = np.histogram(angles, bins=8, range=(-math.pi, math.pi))[0]
         assert counts.min() > 65 and counts.max() < 135
+    default_winds = np.array(default_winds)  # the default: within ±90° of the line toward the creature, uniformly
+    assert np.abs(default_winds).max() <= math.pi / 2 + 1e-12 and np.abs(default_winds).max() > 1.5
+    counts = np.histogram(default_winds, bins=4, range=(-math.pi / 2, math.pi / 2))[0]
+    assert counts.min() > 160 and counts.max() < 240
     narrow = replace(NAV, navigation=NavigationConfig(wind_spread=0.0))
     w = _world(narrow, seed=5, x=1.0, y=2.0)
     toward = math.atan2(w.scent_y - 2.0, w.scent_x - 1.0)

@@ -5,11 +5,12 @@ from it toward the creature, so walking on finds it. In the navigation world
 (``env.sensory.world = "navigation"``) a source spawns ``distance_min``–``distance_max`` m away
 in any direction (its bearing uniform over the full circle), the wind blows from it in a
 direction drawn once per source — within ±``wind_spread`` of the line from the source toward the
-creature; π, the default, is any direction, so the creature must first find the plume — it is
-found within ``found_radius`` m, and it is lost ``time_limit`` s after its spawn, when a new one
-is drawn. The plume, the smell law and the sounds are the sensory world's own
-(`flocke.body.sensory`): the nose smells only inside the plume, and the informative share of the
-sounds comes from the source's direction.
+creature (the default ±90°: the plume lies on the creature's side of the source, seldom over it,
+so the creature must first find it; π is any direction) — it is found within ``found_radius`` m,
+and it is lost ``time_limit`` s after its spawn, when a new one is drawn. The defaults were
+chosen from blind creatures' paths (docs/results/go2-navigation/). The plume, the smell law and
+the sounds are the sensory world's own (`flocke.body.sensory`): the nose smells only inside the
+plume, and the informative share of the sounds comes from the source's direction.
 """
 
 from __future__ import annotations

@@ -46,7 +46,7 @@ class NavigationConfig:
     found_radius: float = setting(0.5, gt=0.0, doc="m; a source counts as found within this distance")
     time_limit: float = setting(60.0, gt=0.0, doc="s after its spawn at which a source not yet found is lost")
     wind_spread: float = setting(
-        math.pi,
+        math.pi / 2,
         ge=0.0,
         le=math.pi,
         doc="rad; the wind blows from the source within ±this of the line toward the creature (π: any direction)",
