@@ -113,6 +113,7 @@ def test_a_navigation_sweep_reports_its_table_targets_and_maps(tmp_path, capsys)
     md = write_report(out, rep).read_text()
     assert "## Navigation" in md and "| B1 / blind − B1 | scents_per_min |" in md
     assert "T1 (B1): the nose decides" in md and "T2 (B1): C − B | **not measured**" in md
+    assert "Not evaluated: the paper's claims are about its own world" in md
     for name in ("map_B1.png", "map_B1___blind.png"):
         assert (rep / "plots" / name).stat().st_size > 5000, name
 

@@ -191,8 +191,16 @@ def write_report(directory: str | Path, out: str | Path | None = None) -> Path:
     md += ["CSV: [`tables/table4.csv`](tables/table4.csv)", ""] if t4md else []
     md += _controls(conds)
     md += navigation_report.section(conds)
-    md += ["## The paper's claims, on our data", "", claims.claims_markdown(conds)]
-    md += ["The rules are fixed in `flocke/experiments/claims.py`; they were not tuned to the paper's numbers.", ""]
+    md += ["## The paper's claims, on our data", ""]
+    if navigation_report.conditions(conds):
+        md += [
+            "Not evaluated: the paper's claims are about its own world, and this sweep's configurations with a "
+            "behavior layer searched the navigation world (its targets are above).",
+            "",
+        ]
+    else:
+        md += [claims.claims_markdown(conds)]
+        md += ["The rules are fixed in `flocke/experiments/claims.py`; they were not tuned to the paper's numbers.", ""]
     md += ["## Figures", ""]
     md += _figures(plt, conds, frames, out)
     md += _maps(plt, data, conds, out)

@@ -81,7 +81,6 @@ def line_plot(plt, conds, frames, keys: list[tuple], title: str, path: Path) -> 
 
 def final_distance_plot(plt, conds: list[Condition], path: Path) -> None:
     """Every seed's final distance per condition, the mean beside it and the paper's Table 3 where it has one."""
-    from flocke.experiments import paper_figures
 
     fig, ax = plt.subplots(figsize=(max(6.0, 1.1 * len(conds) + 2), 4.5))
     paper_shown = False
@@ -91,7 +90,7 @@ def final_distance_plot(plt, conds: list[Condition], path: Path) -> None:
         first = i == 0
         ax.scatter([i + o for o in offsets], d, s=22, color="tab:blue", zorder=3, label="our seeds" if first else None)
         ax.hlines(statistics.fmean(d), i - 0.3, i + 0.3, color="tab:blue", lw=2, label="our mean" if first else None)
-        p = paper_figures.table3(c.body, c.config, c.terrain) if not c.ablation else None
+        p = tables._paper3(c)
         if p:
             label = None if paper_shown else "paper mean ± std"
             ax.errorbar(

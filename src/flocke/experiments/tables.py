@@ -156,8 +156,13 @@ TABLE3_METRICS = (
 CSV_EXTRA_METRICS = ("scents_found", "resets", "mean_v_forward", "steps_per_s")
 
 
+def _papers(c: Condition) -> bool:
+    """Whether the paper has the condition: un-ablated, and not in a world of flocke's (the navigation world)."""
+    return not c.ablation and not any(r.summary.get("world") == "navigation" for r in c.runs)
+
+
 def _paper3(c: Condition) -> paper_figures.Table3Row | None:
-    return paper_figures.table3(c.body, c.config, c.terrain) if not c.ablation else None
+    return paper_figures.table3(c.body, c.config, c.terrain) if _papers(c) else None
 
 
 def _identity(c: Condition) -> dict:
@@ -262,7 +267,7 @@ def behavior_conditions(conds: list[Condition]) -> list[Condition]:
 
 
 def _paper4(c: Condition) -> dict[str, tuple[float, float]] | None:
-    return paper_figures.table4(c.body, c.config, c.terrain) if not c.ablation else None
+    return paper_figures.table4(c.body, c.config, c.terrain) if _papers(c) else None
 
 
 def table4_records(conds: list[Condition]) -> list[dict]:
