@@ -56,6 +56,9 @@ def test_the_nose_target_holds_fails_and_is_not_measured_by_its_rule():
     assert failed["T2 (B1): C − B"].verdict == "not measured"
     none = navigation_report.targets(_conds(b, {}))
     assert none[0].verdict == "not measured"
+    zero = {1: 0.0, 2: 0.0, 3: 0.0}
+    nothing = navigation_report.targets(_conds(zero, zero))[0]
+    assert nothing.verdict == "does not hold" and "ratio undefined: neither finds one" in nothing.evidence
 
 
 def test_c_minus_b_is_decided_by_its_confidence_interval():

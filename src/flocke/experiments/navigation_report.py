@@ -110,10 +110,13 @@ def targets(conds: list[Condition]) -> list[Claim]:
         if p is None:
             out.append(Claim(name, rule, NOT_MEASURED, "needs B and B / blind on shared seeds", ""))
         else:
-            ratio = p.mean_b / p.mean_a if p.mean_a > 0 else float("inf")
+            if p.mean_a > 0:
+                ratio = f"{p.mean_b / p.mean_a:.2f}×"
+            else:
+                ratio = "∞×" if p.mean_b > 0 else "ratio undefined: neither finds one"
             verdict = HOLDS if p.delta > NOSE_SE * p.se else FAILS
             ev = (
-                f"B {p.mean_b:.3f} vs blind {p.mean_a:.3f} /min ({ratio:.2f}×); B − {NOSE_RATIO:g}·blind "
+                f"B {p.mean_b:.3f} vs blind {p.mean_a:.3f} /min ({ratio}); B − {NOSE_RATIO:g}·blind "
                 f"{p.delta:+.3f} (s.e. {p.se:.3f}, 95 % CI [{p.ci_low:+.3f}, {p.ci_high:+.3f}], n={p.n})"
             )
             out.append(Claim(name, rule, verdict, ev, ""))
