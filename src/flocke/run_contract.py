@@ -17,8 +17,9 @@ import os
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Protocol
 
-from flocke import __version__, rundir
+from flocke import __version__, flog, rundir
 from flocke.body.env import LeggedEnv
 from flocke.config import RunConfig, to_dict
 from flocke.configure import from_dict
@@ -33,9 +34,29 @@ PROGRESS_EVERY = 250  # steps between progress callbacks
 ProgressFn = Callable[[int, dict], None]
 
 
+class LogWriter(Protocol):
+    """Where a run's frames go: a `flocke.flog.FlogWriter`, or a writer that keeps nothing (an evaluation)."""
+
+    def write(self, ftype: int, timestamp: float, payload: dict) -> None:
+        """Writes one frame."""
+
+    def flush(self) -> None:
+        """Hands the written frames to the operating system."""
+
+
+class NoLog:
+    """A log writer that writes nothing (evaluations are not part of the run's record)."""
+
+    def write(self, ftype: int, timestamp: float, payload: dict) -> None:
+        """Discards a frame."""
+
+    def flush(self) -> None:
+        """Nothing to flush."""
+
+
 def make_env(cfg: RunConfig) -> LeggedEnv:
-    """The environment a run configuration describes."""
-    e, p = cfg.env, cfg.perturb.payload
+    """The environment a run configuration describes (with its perturbations, whatever the learner)."""
+    e = cfg.env
     return LeggedEnv(
         body=cfg.body.name,
         terrain=cfg.terrain.name,
@@ -47,7 +68,7 @@ def make_env(cfg: RunConfig) -> LeggedEnv:
         pd_scale_fallen=e.pd_scale_fallen,
         init_noise=e.init_noise,
         sensory=e.sensory,
-        payload_offset=(p.offset_x, p.offset_y, p.offset_z) if p.onset is not None else None,
+        perturb=cfg.perturb,
     )
 
 
@@ -121,6 +142,11 @@ def physics_frame(env: LeggedEnv, step: int, info: dict, behavior: str | None = 
         frame["found"] = info["scents_found"]
         frame["wind"] = info["scent_wind"]
     return frame
+
+
+def write_event(log: LogWriter, event: dict, dt: float) -> None:
+    """Writes a FLOG event frame for ``event`` ({"step", "kind", "name", detail…}: a perturbation or a freeze)."""
+    log.write(flog.EVENT, event["step"] * dt, {"event": f"{event['kind']}:{event['name']}", **event})
 
 
 def metrics_frame(metrics: RunMetrics, window: StatsWindow, step: int, info: dict) -> dict:

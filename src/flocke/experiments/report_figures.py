@@ -15,6 +15,7 @@ from pathlib import Path
 from flocke import flog
 from flocke.experiments import tables
 from flocke.experiments.tables import Condition
+from flocke.rundir import LOG_FILE
 
 
 def _number(v) -> bool:
@@ -159,7 +160,7 @@ def map_grid(plt, cond: Condition, run_dirs: dict[str, Path], path: Path, column
     for r in sorted(cond.runs, key=lambda r: r.summary["seed"]):
         d = run_dirs.get(r.name)
         try:
-            tm = trajectory(from_log(flog.read(d / "log.flog", {flog.PHYSICS, flog.TRAINING}))) if d else None
+            tm = trajectory(from_log(flog.read(d / LOG_FILE, {flog.PHYSICS, flog.TRAINING}))) if d else None
         except (flog.FlogError, OSError):
             tm = None
         if tm is not None:
