@@ -120,6 +120,14 @@ def test_the_time_limit_survives_a_checkpoint():
     assert (a.scent_x, a.scent_y, a.wind_angle) == (b.scent_x, b.scent_y, b.wind_angle)
 
 
+def test_a_restored_world_logs_the_wind_angle_it_drew():
+    for seed in range(40):
+        a = _world(seed=seed)
+        b = _world(seed=seed + 1000)
+        b.load_state_dict(a.state_dict(), 0.0, 0.0, 0.0)
+        assert b.wind_angle == a.wind_angle, seed
+
+
 def test_navigation_settings_are_validated():
     with pytest.raises(ConfigError, match="found_radius < distance_min"):
         resolve("B", **{"env.sensory.world": "navigation", "env.sensory.navigation.found_radius": 5.0})

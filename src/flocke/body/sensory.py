@@ -348,6 +348,7 @@ class SensoryWorld:
             "ui": self._ui,
             "scent": (self.scent_x, self.scent_y),
             "wind": (self._wind_x, self._wind_y),
+            "wind_angle": self.wind_angle,
             "spawn_d": self._spawn_d,
             "age": self._age,
             "in_plume": self.in_plume,
@@ -370,7 +371,8 @@ class SensoryWorld:
         self._ui = int(s["ui"])
         self.scent_x, self.scent_y = (float(v) for v in s["scent"])
         self._wind_x, self._wind_y = (float(v) for v in s["wind"])
-        self.wind_angle = math.atan2(self._wind_y, self._wind_x)
+        # the angle as drawn (atan2 of its cosine and sine can differ in the last bit); older checkpoints lack it
+        self.wind_angle = float(s.get("wind_angle", math.atan2(self._wind_y, self._wind_x)))
         self._spawn_d = float(s["spawn_d"])
         self._age = int(s.get("age", 0))
         self.in_plume = bool(s["in_plume"])
