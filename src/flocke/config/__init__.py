@@ -46,7 +46,7 @@ from flocke.config.defaults.controls import (
     element_names,
     parts_of,
 )
-from flocke.config.defaults.env import BodyConfig, EnvConfig, SensoryConfig, TerrainConfig
+from flocke.config.defaults.env import WORLDS, BodyConfig, EnvConfig, NavigationConfig, SensoryConfig, TerrainConfig
 from flocke.config.defaults.neural import (
     POPULATION_NAMES,
     ActorConfig,
@@ -82,6 +82,7 @@ __all__ = [
     "PRESETS",
     "STEERING_MODES",
     "STEP_NAMES",
+    "WORLDS",
     "ActorConfig",
     "ActorLearningConfig",
     "AttributionConfig",
@@ -115,6 +116,7 @@ __all__ = [
     "LogConfig",
     "MemoryConfig",
     "MetacognitionConfig",
+    "NavigationConfig",
     "NeuromodulationConfig",
     "PCIConfig",
     "PPOConfig",
