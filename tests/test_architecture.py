@@ -209,7 +209,7 @@ def test_a_tick_never_calls_back_up(letter):
     calls = _calls_during(lambda: ticks(30))
     assert ("flocke.brain", "flocke.cognition.loop") in calls and ("flocke.brain", "flocke.neural") in calls
     if letter == "C":
-        assert ("flocke.cognition.pipeline", "flocke.cognition.dream") in calls  # the dream ran and was watched
+        assert ("flocke.cognition.loop", "flocke.cognition.dream") in calls  # the dream ran and was watched
     up = sorted(f"{a} → {b}" for a, b in calls if layer_of(b) > layer_of(a))
     assert up == []
 

@@ -143,7 +143,11 @@ class CognitiveLoop:
 
     def run(self, steps: list[Step], st: CognitiveState) -> None:
         """Runs some of the enabled steps (`before_behavior`, `after_behavior`, `post`) on the tick's state."""
-        self.pipeline.run(steps, st)
+        if self.pipeline.profiler is not None:
+            self.pipeline.run(steps, st)
+            return
+        for s in steps:
+            s.run(st)
 
     def before_network(self, st: CognitiveState) -> None:
         """The exploration scale of step 15 onto the network's background noise, before the network steps."""

@@ -18,7 +18,7 @@ predicted shortfall, Δm_CB = gain·(m − ŝ_q), clipped, and reduced by the ve
 while the body is falling (upright < 0.3). Before it has learnt anything the forward model
 predicts that the joints reach their command and the trunk keeps its tilt, so the first
 corrections are zero rather than a blind amplification of the command. The forward model learns at the very start of
-each tick, before anything else in the brain may skip work (paper §3.4, Issue #71).
+each tick, before anything else in the brain may skip work (paper §3.4).
 """
 
 from __future__ import annotations
