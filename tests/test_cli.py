@@ -83,7 +83,8 @@ def test_unwritable_and_occupied_output_dirs(tmp_path):
 
 def test_run_writes_the_contract_and_walks_forward(tmp_path):
     out = tmp_path / "run"
-    assert main(["run", "--steps", "3000", "--seed", "1", "--out", str(out)]) == 0
+    no_credit = ["--set", "attribution.credit_steps=0"]
+    assert main(["run", "--steps", "3000", "--seed", "1", "--out", str(out), *no_credit]) == 0
     for name in ("config.json", "log.flog", "summary.json", "checkpoint.msgpack"):
         assert (out / name).is_file(), name
     s = json.loads((out / "summary.json").read_text())
@@ -119,7 +120,7 @@ def test_run_writes_the_contract_and_walks_forward(tmp_path):
 
 def test_log_command_reads_complete_and_cut_logs(tmp_path):
     out = tmp_path / "run"
-    main(["run", "--steps", "1000", "--out", str(out)])
+    main(["run", "--steps", "1000", "--out", str(out), "--set", "attribution.credit_steps=0"])
     r = _flocke("log", str(out / "log.flog"))
     assert r.returncode == 0 and "physics" in r.stdout
     blob = (out / "log.flog").read_bytes()
@@ -136,8 +137,9 @@ def test_log_command_reads_complete_and_cut_logs(tmp_path):
 
 def test_resume_equals_an_uninterrupted_run(tmp_path):
     a, b = tmp_path / "a", tmp_path / "b"
-    main(["run", "--steps", "2000", "--seed", "3", "--terrain", "hilly", "--out", str(a)])
-    main(["run", "--steps", "1000", "--seed", "3", "--terrain", "hilly", "--out", str(b)])
+    short = ["--set", "attribution.credit_steps=200"]  # a short end-of-run evaluation, after the resume too
+    main(["run", "--steps", "2000", "--seed", "3", "--terrain", "hilly", *short, "--out", str(a)])
+    main(["run", "--steps", "1000", "--seed", "3", "--terrain", "hilly", *short, "--out", str(b)])
     assert main(["resume", str(b), "--steps", "2000"]) == 0
     sa, sb = (json.loads((d / "summary.json").read_text()) for d in (a, b))
     for k in ("wall_s", "steps_per_s"):
@@ -149,7 +151,7 @@ def test_resume_equals_an_uninterrupted_run(tmp_path):
 def test_resume_equals_an_uninterrupted_run_in_configuration_b(tmp_path):
     """The whole brain (network state, weights, traces, eligibilities, every generator) resumes exactly."""
     a, b = tmp_path / "a", tmp_path / "b"
-    args = ["--config", "B", "--seed", "5"]
+    args = ["--config", "B", "--seed", "5", "--set", "attribution.credit_steps=200"]
     main(["run", "--steps", "1200", *args, "--out", str(a)])
     main(["run", "--steps", "600", *args, "--out", str(b)])
     assert main(["resume", str(b), "--steps", "1200"]) == 0
@@ -169,7 +171,7 @@ def test_resume_equals_an_uninterrupted_run_in_configuration_c(tmp_path):
     f = tmp_path / "c.toml"
     f.write_text("[brain.cognition.pci]\nevery = 400\n[log]\nstats_every = 300\n")
     a, b = tmp_path / "a", tmp_path / "b"
-    args = ["--config", "C", "--seed", "5", "--config-file", str(f)]
+    args = ["--config", "C", "--seed", "5", "--config-file", str(f), "--set", "attribution.credit_steps=200"]
     main(["run", "--steps", "1300", *args, "--out", str(a)])
     main(["run", "--steps", "700", *args, "--out", str(b)])
     assert main(["resume", str(b), "--steps", "1300"]) == 0

@@ -95,6 +95,7 @@ def test_ablate_controls_pairs_blind_and_frozen_with_their_condition(tmp_path, c
 
     out = tmp_path / "sweep"
     argv = ["ablate", "--configs", "A,B", "--seed-list", "7,42", "--terrains", "flat", "--steps", "300"]
+    argv += ["--set", "attribution.credit_steps=0"]  # the controls' pairing needs no end-of-run evaluation
     assert main([*argv, "--controls", "--workers", "2", "--out", str(out)]) == 0
     names = sorted(p.name.rsplit("-s", 1)[0] for p in out.iterdir() if p.is_dir())
     assert names == sorted(

@@ -21,7 +21,7 @@ from flocke.viz.dashboard import DashboardServer
 def _run(tmp_path, name: str, config: str, steps: int, **flags) -> dict:
     out = tmp_path / name
     out.mkdir()
-    cfg = resolve(config, **{"body.name": "hexapod", "steps": steps, "seed": 1, **flags})
+    cfg = resolve(config, **{"body.name": "hexapod", "steps": steps, "seed": 1, "attribution.credit_steps": 0, **flags})
     return train(cfg, out)
 
 

@@ -149,7 +149,9 @@ def write_synthetic_run(path: Path, steps: int = 5000, spikes: int = 2, summary:
 
 
 def real_run(path: Path, steps: int = 2000, *extra: str) -> Path:
-    """A real training run written by ``flocke run`` (in a child process)."""
-    r = flocke_cli("run", "--steps", str(steps), "--seed", "1", "--out", str(path), *extra)
+    """A real training run written by ``flocke run`` (in a child process), without the end-of-run
+    actor-credit evaluation (`tests/test_learning_instruments.py` tests it)."""
+    credit = ("--set", "attribution.credit_steps=0")
+    r = flocke_cli("run", "--steps", str(steps), "--seed", "1", "--out", str(path), *credit, *extra)
     assert r.returncode == 0, r.stderr
     return path
