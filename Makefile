@@ -29,7 +29,8 @@ test: $(STAMP_TEST)
 	$(BIN)/python -m pytest -q; rc=$$?; [ $$rc -eq 5 ] && rc=0; exit $$rc
 
 test-slow: $(STAMP_TEST)
-	$(BIN)/python -m pytest -q -m slow; rc=$$?; [ $$rc -eq 5 ] && rc=0; exit $$rc
+	$(BIN)/python -m pytest -q -m slow; rc=$$?; [ $$rc -eq 5 ] && rc=0; [ $$rc -eq 0 ] || exit $$rc; \
+	FLOCKE_FUZZ_EXAMPLES=1000 $(BIN)/python -m pytest -q tests/test_config_fuzz.py
 
 lint: $(STAMP_TEST)
 	$(BIN)/ruff check src tests benchmarks examples

@@ -2,7 +2,8 @@
 invalid keys, types, values and bytes, through the same load-and-validate path the command line uses.
 Nothing but `ConfigError` may escape, and the command line never prints a traceback.
 
-``FLOCKE_FUZZ_EXAMPLES`` scales the number of inputs (default 1,000 per file target)."""
+``FLOCKE_FUZZ_EXAMPLES`` scales the number of inputs (default 250 per file target; ``make test-slow``
+runs this file again with 1,000)."""
 
 from __future__ import annotations
 
@@ -24,7 +25,7 @@ from flocke.configure import from_dict, resolve
 from flocke.experiments import sweep as sw
 
 REPO = Path(__file__).resolve().parents[1]
-EXAMPLES = int(os.environ.get("FLOCKE_FUZZ_EXAMPLES", "1000"))
+EXAMPLES = int(os.environ.get("FLOCKE_FUZZ_EXAMPLES", "250"))
 SETTINGS = schema.settings(RunConfig())
 KEYS = [s.key for s in SETTINGS]
 SECTIONS = sorted({k.rpartition(".")[0] for k in KEYS if "." in k})
