@@ -69,7 +69,7 @@ def test_configuration_a_without_the_layer_is_all_walk_and_has_no_senses(tmp_pat
     assert "scent" not in phys[0]
 
 
-@pytest.mark.parametrize("mode", ["snn_input", "post_cerebellar"])
+@pytest.mark.parametrize("mode", ["snn_input", pytest.param("post_cerebellar", marks=pytest.mark.slow)])
 def test_same_seed_same_behavior_run_and_resume_equals_an_uninterrupted_run(tmp_path, mode):
     over = {"seed": 7, "terrain.name": "hilly", "brain.behavior.steering.mode": mode, **ON}
     a, b, c = tmp_path / "a", tmp_path / "b", tmp_path / "c"

@@ -35,6 +35,7 @@ def result() -> dict:
     return json.loads(p.stdout[p.stdout.index("{") :])
 
 
+@pytest.mark.slow  # the fixture runs three simulators on one network: half a minute
 def test_every_simulator_ran_both_plasticity_modes(result):
     for mode in ("plasticity_off", "plasticity_on"):
         res = result["results"][mode]
@@ -46,6 +47,7 @@ def test_every_simulator_ran_both_plasticity_modes(result):
     assert result["network"]["plastic_synapses"] > 0
 
 
+@pytest.mark.slow  # the fixture runs three simulators on one network: half a minute
 def test_brian2_with_flockes_equations_reproduces_flocke(result):
     for mode in ("plasticity_off", "plasticity_on"):
         a = result["results"][mode]["brian2-numpy"]["agreement_with_flocke_euler"]
@@ -53,6 +55,7 @@ def test_brian2_with_flockes_equations_reproduces_flocke(result):
         assert a["share_within_tolerance"] >= 0.98
 
 
+@pytest.mark.slow  # the fixture runs three simulators on one network: half a minute
 def test_nest_reproduces_brian2_with_nests_synapse_model(result):
     a = result["results"]["plasticity_off"]["nest-closed-loop"]["agreement_with_brian2_delta"]
     assert a["total_ratio"] == pytest.approx(1.0, abs=0.08)

@@ -26,7 +26,13 @@ def test_every_body_and_terrain_is_registered():
     )
 
 
-@pytest.mark.parametrize("env_id", ENV_IDS)
+# a hilly world costs seconds (its heightfield): the default suite checks the Go2's, `make test-slow` every one
+ENV_CASES = [
+    pytest.param(e, marks=pytest.mark.slow) if "-hilly" in e and e != "flocke/Go2-hilly-v0" else e for e in ENV_IDS
+]
+
+
+@pytest.mark.parametrize("env_id", ENV_CASES)
 def test_env_passes_checker_and_steps_without_nans(env_id):
     env = gym.make(env_id)
     with warnings.catch_warnings():

@@ -69,6 +69,7 @@ def test_tiny_sweep_on_the_local_pool_then_a_rerun_skips_it(tmp_path):
         assert all(r.attempts == 1 for r in store.runs())
 
 
+@pytest.mark.slow  # starts a Ray cluster (tests/test_learning_experiment.py also compares Ray with the pool)
 def test_ray_gives_the_same_summaries_as_the_local_pool(tmp_path):
     ray = pytest.importorskip("ray")
     from flocke.experiments.backends import RayBackend

@@ -141,6 +141,7 @@ def test_a_second_process_on_the_same_experiment_is_refused_and_nothing_is_clobb
         holder.wait()
 
 
+@pytest.mark.slow  # starts a Ray cluster
 def test_the_experiment_runs_on_ray_as_on_the_local_pool(tmp_path):
     ray = pytest.importorskip("ray")
     from flocke.experiments.backends import RayBackend

@@ -94,7 +94,7 @@ def straight(tmp_path_factory):
     return tmp, _killrun.straight_run(tmp, steps=3000)
 
 
-@pytest.mark.parametrize("target, resume_kill", [(650, None), (1900, 300)])
+@pytest.mark.parametrize("target, resume_kill", [(650, None), pytest.param(1900, 300, marks=pytest.mark.slow)])
 def test_kill_9_at_a_step_then_resume_is_byte_identical(straight, target, resume_kill):
     """A run killed by SIGKILL (and, once, its resume killed too) resumes without --steps to the same bytes."""
     tmp, ref = straight
