@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 import queue
+import shutil
 import signal
 import subprocess
 import sys
@@ -14,7 +15,7 @@ import pytest
 
 import browser
 from flocke import flog
-from vizdata import physics_frame, real_run, synthetic_meta, training_frame, write_synthetic_run
+from vizdata import physics_frame, synthetic_meta, training_frame, write_synthetic_run
 
 pytestmark = pytest.mark.skipif(browser.available() is not None, reason=str(browser.available()))
 
@@ -53,9 +54,9 @@ def wait_for(fn, timeout=30.0, what="condition"):
     raise AssertionError(f"timed out waiting for {what}")
 
 
-def test_real_run_and_live_run_in_chromium(tmp_path):
+def test_real_run_and_live_run_in_chromium(b_runs, tmp_path):
     root = tmp_path / "runs"
-    real_run(root / "first", 2000)
+    shutil.copytree(b_runs[0], root / "first")  # a real 2,000-step B run (seed 1), written by `flocke run`
     live = write_synthetic_run(root / "live", steps=3000, spikes=1, summary=False)
     proc, url = start_dashboard(root)
     try:

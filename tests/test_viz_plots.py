@@ -38,10 +38,8 @@ def test_a_real_run_gets_its_figures_and_a_note_for_the_missing_raster(short_run
     assert "no spike windows" in capsys.readouterr().out
 
 
-def test_a_real_configuration_b_run_gets_its_network_figures(tmp_path):
-    from vizdata import real_run
-
-    run = real_run(tmp_path / "b", 1200, "--config", "B")
+def test_a_real_configuration_b_run_gets_its_network_figures(b_runs, tmp_path):
+    run, _ = b_runs
     out = tmp_path / "p"
     assert main(["plot", str(run), "--out", str(out), "--dpi", "40"]) == 0
     assert {"locomotion", "gate", "forward_model", "behavior", "spikes", "trajectory"} <= set(pngs(out))
