@@ -138,9 +138,10 @@ def physics_frame(env: LeggedEnv, step: int, info: dict, behavior: str | None = 
     }
     if behavior is not None:
         frame["behavior"] = behavior
-    if "scent_xy" in info:  # the sensory world: where the current scent source is, for replays
+    if "scent_xy" in info:  # the sensory world: where the current scent source is and its wind, for maps
         frame["scent"] = list(info["scent_xy"])
         frame["found"] = info["scents_found"]
+        frame["wind"] = info["scent_wind"]
     return frame
 
 
@@ -191,6 +192,7 @@ def summary_head(cfg: RunConfig, env: LeggedEnv, steps: int, wall_s: float, step
         "config": cfg.config,
         "terrain": cfg.terrain.name,
         "difficulty": env.terrain.difficulty,
+        "world": cfg.env.sensory.world if cfg.env.sensory.enabled else None,
         "seed": cfg.seed,
         "steps": steps,
         "wall_s": round(wall_s, 3),

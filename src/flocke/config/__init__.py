@@ -54,7 +54,15 @@ from flocke.config.defaults.controls import (
     element_names,
     parts_of,
 )
-from flocke.config.defaults.env import BodyConfig, EnvConfig, GoalConfig, SensoryConfig, TerrainConfig
+from flocke.config.defaults.env import (
+    WORLDS,
+    BodyConfig,
+    EnvConfig,
+    GoalConfig,
+    NavigationConfig,
+    SensoryConfig,
+    TerrainConfig,
+)
 from flocke.config.defaults.neural import (
     POPULATION_NAMES,
     ActorConfig,
@@ -91,6 +99,7 @@ __all__ = [
     "PRESETS",
     "STEERING_MODES",
     "STEP_NAMES",
+    "WORLDS",
     "ActorConfig",
     "ActorLearningConfig",
     "AttributionConfig",
@@ -127,6 +136,7 @@ __all__ = [
     "LogConfig",
     "MemoryConfig",
     "MetacognitionConfig",
+    "NavigationConfig",
     "NeuromodulationConfig",
     "PCIConfig",
     "PPOConfig",
