@@ -55,7 +55,7 @@ _META_TYPES: dict[str, tuple[type, ...]] = {
     "scene": (str,),
     "config": (str,),
     "version": (str,),
-    "morphology": (str,),
+    "morphology": (dict, str),  # flocke writes the body's description as a map; original logs a string
     "difficulty": (Real,),
     "terrain_seed": (int,),
     "steps": (int,),
