@@ -19,13 +19,14 @@ from flocke.body.morphology import joints_named
 from flocke.body.registry import CONFIG_DEFAULTS, body_names, make_morphology
 from flocke.body.sensory import SensoryObservation
 from flocke.body.terrain import make_terrain, terrain_names
-from flocke.config import ConfigError, RunConfig, SNNConfig, config_changes, schema
+from flocke.cognition.state import N_CONTENT
+from flocke.config import BASELINES, ConfigError, RunConfig, SNNConfig, config_changes, config_names, schema
 from flocke.config.resolution import check, dotted, load_config_file, override
 from flocke.neural.encoding import proprio_channels
 from flocke.neural.wiring import PROJECTIONS, layout
 
-__all__ = ["NETWORK_MEMORY_LIMIT", "REGISTERED", "NetworkEstimate", "from_dict", "network_estimate", "registered",
-           "resolve", "validate"]  # fmt: skip
+__all__ = ["MEMORY_LIMIT", "NETWORK_MEMORY_LIMIT", "REGISTERED", "NetworkEstimate", "from_dict", "memory_estimate",
+           "network_estimate", "preset_of", "registered", "resolve", "validate"]  # fmt: skip
 
 # settings that name something a registry of the body layer holds, and that registry's names
 REGISTERED = {"body.name": body_names, "terrain.name": terrain_names}
@@ -51,6 +52,7 @@ def validate(cfg: RunConfig) -> RunConfig:
         raise ConfigError(f"terrain.difficulty: {e}") from None
     _validate_learning(cfg)
     _validate_network(cfg)
+    _validate_memory(cfg)
     return cfg
 
 
@@ -88,9 +90,8 @@ def network_estimate(cfg: RunConfig) -> NetworkEstimate:
     (without building the body), the expected synapses and the peak memory they need."""
 
     brain = cfg.brain
-    steer = brain.behavior.enabled and brain.behavior.steering.mode == "snn_input"
     legs = make_morphology(cfg.body.name, cfg.body.genome_seed).legs
-    n_channels = len(proprio_channels(legs)) + (SensoryObservation.size if cfg.env.sensory.enabled else 0) + int(steer)
+    n_channels = _channels(cfg, legs)
     n_joints = legs.n_joints
     pops = {p.name: p.size for p in layout(brain.snn, n_channels, n_joints)}
     synapses, largest = 0.0, 0
@@ -104,6 +105,12 @@ def network_estimate(cfg: RunConfig) -> NetworkEstimate:
     return NetworkEstimate(pops, neurons, int(synapses), total)
 
 
+def _channels(cfg: RunConfig, legs) -> int:
+    """The network's input channels: the body's proprioception, the sensory world's senses, the steering input."""
+    steer = cfg.brain.behavior.enabled and cfg.brain.behavior.steering.mode == "snn_input"
+    return len(proprio_channels(legs)) + (SensoryObservation.size if cfg.env.sensory.enabled else 0) + int(steer)
+
+
 def _validate_network(cfg: RunConfig) -> None:
     """Every population non-empty and the whole network within `NETWORK_MEMORY_LIMIT`."""
     est = network_estimate(cfg)
@@ -115,6 +122,13 @@ def _validate_network(cfg: RunConfig) -> None:
             f"brain.snn: population {empty[0]} would be empty with these sizes "
             f"({', '.join(f'{k} = {getattr(s, k)}' for k in _SIZE_KEYS if getattr(s, k) != getattr(base, k))})"
         )
+    ws = cfg.brain.cognition.workspace
+    if ws.enabled and 2 * N_CONTENT * ws.broadcast_pool > est.populations.get("hidden_e", 0):
+        raise ConfigError(
+            f"brain.cognition.workspace.broadcast_pool: {ws.broadcast_pool} makes a broadcast to "
+            f"{2 * N_CONTENT * ws.broadcast_pool:,} neurons, more than the hidden layer's "
+            f"{est.populations.get('hidden_e', 0):,} excitatory neurons"
+        )
     if est.bytes > NETWORK_MEMORY_LIMIT:
         raise ConfigError(
             f"brain.snn.{grown}: {schema.show(getattr(s, grown))} makes a network of about "
@@ -122,6 +136,87 @@ def _validate_network(cfg: RunConfig) -> None:
             f"about {_gib(est.bytes)} of memory "
             f"(the limit is {_gib(NETWORK_MEMORY_LIMIT)})"
         )
+
+
+# the memory every sized structure of a run together may take (`memory_estimate`)
+MEMORY_LIMIT = NETWORK_MEMORY_LIMIT
+# the settings that size each structure of `memory_estimate` (the one grown most is named when it is too large)
+_STRUCTURE_KEYS = {
+    "network": tuple(f"brain.snn.{k}" for k in _SIZE_KEYS),
+    "synaptogenesis": tuple(
+        f"brain.cognition.synaptogenesis.{k}" for k in ("signature_dims", "capacity", "candidates", "populations")
+    ),
+    "episodic memory": ("brain.cognition.memory.capacity", "brain.cognition.dream.seq_len"),
+    "PPO": tuple(f"ppo.{k}" for k in ("net_width", "net_depth", "n_steps", "batch_size")),
+}
+_CHECKPOINT_COPY = 2  # a structure is held once and copied once more into each checkpoint's state
+
+
+def memory_estimate(cfg: RunConfig) -> dict[str, int]:
+    """Estimated peak bytes of each sized structure of a run of ``cfg``, computed from its settings before
+    anything is built: the spiking network (`network_estimate`), the concept nodes of synaptogenesis
+    (projection, centroids, edge matrix, candidates), the episodic memory with its replay sequences, and
+    PPO's policy and value networks (weights, gradients and Adam's moments), rollout buffer and minibatch."""
+    from flocke.cognition.dream import row_size
+    from flocke.cognition.memory import N_KEY
+
+    out: dict[str, int] = {}
+    legs = make_morphology(cfg.body.name, cfg.body.genome_seed).legs
+    sensory = SensoryObservation.size if cfg.env.sensory.enabled else 0
+    if cfg.config in BASELINES:
+        p = cfg.ppo
+        n_obs, n_act = 2 * legs.n_joints + 11 + sensory, legs.n_joints
+        hidden = p.net_width * p.net_width + p.net_width
+        params = sum(n_obs * p.net_width + p.net_width + (p.net_depth - 1) * hidden + p.net_width * k + k
+                     for k in (n_act, 1))  # fmt: skip
+        rollout = p.n_steps * (n_obs + n_act + 6) * 4 * 2  # float32, and the flattened copy SB3 trains on
+        batch = p.batch_size * p.net_width * p.net_depth * 2 * 4 * 3  # activations kept for the backward pass
+        out["PPO"] = params * 16 + rollout + batch
+        return out
+    est = network_estimate(cfg)
+    out["network"] = est.bytes
+    c = cfg.brain.cognition
+    if c.synaptogenesis.enabled:
+        g = c.synaptogenesis
+        n = sum(est.populations.get(name, 0) for name in g.populations)
+        built = g.signature_dims * n * 12  # drawn as float64, kept as float32
+        nodes = (g.capacity + g.candidates) * g.signature_dims * 4 + g.capacity * g.capacity * 4 + g.capacity * 32
+        out["synaptogenesis"] = built + nodes * _CHECKPOINT_COPY
+    if c.memory.enabled:
+        seq = c.dream.seq_len if c.dream.enabled else 0
+        row = row_size(_channels(cfg, legs), legs.n_joints)
+        per_episode = N_KEY * 8 + 24 + seq * (row * 4 + 8)
+        out["episodic memory"] = c.memory.capacity * per_episode * _CHECKPOINT_COPY
+    return out
+
+
+def _validate_memory(cfg: RunConfig) -> None:
+    """All structures of `memory_estimate` together within `MEMORY_LIMIT`; the largest is named by the
+    setting that grew it most from its default."""
+    est = memory_estimate(cfg)
+    total = sum(est.values())
+    if total <= MEMORY_LIMIT:
+        return
+    what = max(est, key=est.get)
+    base = RunConfig()
+
+    def growth(key: str) -> float:
+        v, d = _get(cfg, key), _get(base, key)
+        if isinstance(v, tuple):
+            v, d = len(v), len(d)
+        return float(v) / float(d) if d else float(v)
+
+    key = max(_STRUCTURE_KEYS[what], key=growth)
+    raise ConfigError(
+        f"{key}: {schema.show(_get(cfg, key))} makes the {what} need about {_gib(est[what])} of memory "
+        f"(all sized structures together about {_gib(total)}; the limit is {_gib(MEMORY_LIMIT)})"
+    )
+
+
+def _get(cfg: Any, key: str) -> Any:
+    for part in key.split("."):
+        cfg = getattr(cfg, part)
+    return cfg
 
 
 def _count(n: int) -> str:
@@ -152,7 +247,7 @@ def resolve(config: str | None = None, file: str | Path | None = None, **flags: 
         **flags: dotted-key overrides from the command line (None values are ignored).
     """
     file_changes = load_config_file(file) if file is not None else {}
-    letter = config or file_changes.get("config") or RunConfig().config
+    letter = preset_of(config, file_changes)
     preset = config_changes(letter)
 
     body = flags.get("body.name") or dotted(file_changes, "body.name") or RunConfig().body.name
@@ -162,6 +257,21 @@ def resolve(config: str | None = None, file: str | Path | None = None, **flags: 
     cfg = override(cfg, {k: v for k, v in flags.items() if v is not None})
     cfg = dataclasses.replace(cfg, config=letter)
     return validate(cfg)
+
+
+def preset_of(config: Any, file_changes: dict) -> str:
+    """The preset a run resolves with: ``config`` (the flag), the config file's ``config``, or the default.
+
+    Raises `ConfigError` for a name that is not a preset (also ``''``) and when both are given and differ.
+    """
+    named = (("--config", config), ("the config file", file_changes.get("config")))
+    given = [(where, v) for where, v in named if v is not None]
+    for where, v in given:
+        if not isinstance(v, str) or v not in config_names():
+            raise ConfigError(f"unknown config {schema.show(v)} ({where}; known: {', '.join(config_names())})")
+    if len({v for _, v in given}) > 1:
+        raise ConfigError(f"config: --config says {given[0][1]!r} but the config file says {given[1][1]!r}")
+    return given[0][1] if given else RunConfig().config
 
 
 def from_dict(data: dict) -> RunConfig:

@@ -132,6 +132,27 @@ def parse_sets(items: list[str]) -> dict:
     return out
 
 
+def tool_config(section: str, items: list[str], flags: dict | None = None):
+    """The settings of tool ``section`` (``plot``, ``replay``, ``dashboard``, `flocke.config.tools`): defaults,
+    then the command's ``--set section.KEY=VALUE`` items, then its own flags (None = not given), validated
+    by the schema; `UsageError` names a bad value or a key of another section."""
+    from flocke.cli import UsageError
+    from flocke.config import ConfigError, override
+    from flocke.config.tools import TOOL_SECTIONS
+
+    try:
+        changes = {}
+        for key, value in parse_sets(items).items():
+            head, dot, rest = key.partition(".")
+            if head != section or not dot:
+                raise ConfigError(f"--set {key}: `flocke {section}` takes its own settings only ({section}.KEY=VALUE)")
+            changes[rest] = value
+        changes.update({k: v for k, v in (flags or {}).items() if v is not None})
+        return override(TOOL_SECTIONS[section](), changes, section + ".")
+    except ConfigError as e:
+        raise UsageError(str(e)) from None
+
+
 def remove_if_empty(path: Path) -> None:
     """Removes a directory we created if nothing was written into it."""
     try:

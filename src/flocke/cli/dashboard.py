@@ -3,13 +3,12 @@
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import signal
 from pathlib import Path
 
 from rich.markup import escape
 
-from flocke.cli._common import console
+from flocke.cli._common import add_set_flag, console, tool_config
 
 
 def add_parser(sub, name: str) -> None:
@@ -27,13 +26,18 @@ def add_parser(sub, name: str) -> None:
     p.add_argument(
         "--allow-remote", action="store_true", help="allow a non-loopback --host (the page has no authentication)"
     )
+    add_set_flag(p, "dashboard.workers=32")
     p.set_defaults(handler=main)
+
+
+def dashboard_config(args: argparse.Namespace):
+    """The server's settings: `flocke.config.DashboardConfig`, ``--set dashboard.KEY=VALUE``, then the flags."""
+    return tool_config("dashboard", args.set, {"host": args.host, "port": args.port})
 
 
 def main(args: argparse.Namespace) -> int:
     """Validates the input, starts the server, serves until interrupted."""
     from flocke.cli import UsageError
-    from flocke.config import DashboardConfig
     from flocke.viz.catalog import Catalog, scan
     from flocke.viz.dashboard import DashboardServer, HostError, check_host
 
@@ -42,10 +46,9 @@ def main(args: argparse.Namespace) -> int:
         raise UsageError(f"no such directory {str(root)!r}")
     if not root.is_dir():
         raise UsageError(f"{str(root)!r} is not a directory")
-    cfg = DashboardConfig()
-    cfg = dataclasses.replace(cfg, host=args.host or cfg.host, port=cfg.port if args.port is None else args.port)
-    if not 0 <= cfg.port <= 65535:
-        raise UsageError(f"--port must be in 0 … 65535, got {cfg.port}")
+    if args.port is not None and not 0 <= args.port <= 65535:
+        raise UsageError(f"--port must be in 0 … 65535, got {args.port}")
+    cfg = dashboard_config(args)
     try:
         check_host(cfg.host, args.allow_remote)
     except HostError as e:

@@ -7,7 +7,7 @@ from pathlib import Path
 
 from rich.markup import escape
 
-from flocke.cli._common import console, read_run_log, require_run_dir
+from flocke.cli._common import add_set_flag, console, read_run_log, require_run_dir, tool_config
 
 
 def add_parser(sub, name: str) -> None:
@@ -23,25 +23,19 @@ def add_parser(sub, name: str) -> None:
     p.add_argument("--out", type=Path, help="directory for the PNGs (default RUN_DIR/plots)")
     p.add_argument("--spike-window", type=int, default=-1, help="which spike window to draw (0 = first, -1 = last)")
     p.add_argument("--dpi", type=int, help="resolution of the PNGs (default 120)")
+    add_set_flag(p, "plot.smooth_s=2.0")
     p.set_defaults(handler=main)
 
 
 def main(args: argparse.Namespace) -> int:
     """Validates the input, reads the log, writes the figures, lists them."""
-    import dataclasses
-
     from flocke.cli import UsageError
-    from flocke.config import PlotConfig
     from flocke.viz import plots
     from flocke.viz.extras import MissingExtra, require_matplotlib
     from flocke.viz.series import from_log
 
     run_dir = require_run_dir(args.run_dir)
-    cfg = PlotConfig()
-    if args.dpi is not None:
-        if not 20 <= args.dpi <= 1200:
-            raise UsageError(f"--dpi must be between 20 and 1200, got {args.dpi}")
-        cfg = dataclasses.replace(cfg, dpi=args.dpi)
+    cfg = tool_config("plot", args.set, {"dpi": args.dpi})
     try:
         require_matplotlib()
     except MissingExtra as e:

@@ -11,7 +11,7 @@ from pathlib import Path
 from rich.markup import escape
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 
-from flocke.cli._common import console, read_run_log, require_run_dir
+from flocke.cli._common import add_set_flag, console, read_run_log, require_run_dir
 from flocke.rundir import CONFIG_FILE, LOG_FILE
 
 MAX_SIZE = 4096
@@ -37,14 +37,16 @@ def add_parser(sub, name: str) -> None:
     p.add_argument(
         "--fast", action="store_true", help="no shadows, reflections or anti-aliasing (about 5x faster in software GL)"
     )
+    add_set_flag(p, "replay.quality=8")
     p.set_defaults(handler=main)
 
 
-def _settings(args: argparse.Namespace):
+def replay_config(args: argparse.Namespace):
+    """The replay's settings: `flocke.config.ReplayConfig`, ``--set replay.KEY=VALUE``, then the flags."""
     from flocke.cli import UsageError
-    from flocke.config import ReplayConfig
+    from flocke.cli._common import tool_config
 
-    rc = ReplayConfig()
+    rc = tool_config("replay", args.set)
     changes = {k: getattr(args, k) for k in ("width", "height", "every", "fps") if getattr(args, k) is not None}
     if args.fast:
         changes.update(shadows=False, reflections=False, multisample=0)
@@ -85,7 +87,7 @@ def main(args: argparse.Namespace) -> int:
     from flocke.viz.replay import Replay, ReplayError, real_time_fps, write_still, write_video
 
     run_dir = require_run_dir(args.run_dir)
-    rc = _settings(args)
+    rc = replay_config(args)
     if args.at is not None and args.still is None:
         raise UsageError("--at chooses the step of a --still; give --still PNG too")
     video = args.out if args.out is not None else (None if args.still else run_dir / "replay.mp4")

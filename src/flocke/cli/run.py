@@ -64,8 +64,15 @@ def resolve_flags(args: argparse.Namespace):
     from flocke.cli._common import parse_sets
 
     try:
+        sets = parse_sets(args.set)
+        config = args.config
+        if "config" in sets:  # `--set config=A` names the preset, as --config does
+            given = sets.pop("config")
+            if config is not None and given != config:
+                raise ConfigError(f"config: --config says {config!r} but --set says {given!r}")
+            config = given if given is not None else config
         return resolve(
-            args.config,
+            config,
             args.config_file,
             **{
                 "body.name": args.body,
@@ -73,7 +80,7 @@ def resolve_flags(args: argparse.Namespace):
                 "terrain.difficulty": args.difficulty,
                 "steps": args.steps,
                 "seed": args.seed,
-                **parse_sets(args.set),
+                **sets,
             },
         )
     except ConfigError as e:

@@ -14,10 +14,7 @@ from typing import Any
 from flocke.config import schema
 from flocke.config.defaults import RunConfig
 from flocke.config.presets import BASELINES, PRESETS, config_names
-from flocke.config.tools import DashboardConfig, PlotConfig, ReplayConfig
-
-# settings of the tools that watch runs: defaults of their commands, not part of a run's configuration
-TOOL_SECTIONS: dict[str, type] = {"plot": PlotConfig, "replay": ReplayConfig, "dashboard": DashboardConfig}
+from flocke.config.tools import TOOL_SECTIONS
 
 DOC_COMMAND = "flocke config list --markdown > docs/configuration.md"
 
@@ -164,12 +161,16 @@ accepted where a number is expected, nothing else is converted), its allowed val
 number finite; ranges written as intervals, `[0, 1]` inclusive, `(0, 1]` excluding 0) and, for
 `none`-able settings, `none` (JSON `null`; in TOML leave the key out). Then the relations between
 settings (gate weights, hysteresis thresholds, spawn distances, the cognitive steps'
-dependencies) and the spiking network's size: its populations and expected synapses are
-computed from its layout, and a network whose estimated memory exceeds 8 GiB is refused before
-anything is allocated. The same checks serve `flocke run`, `flocke resume`, `flocke ablate`
-(sweep files and their overrides) and the Python API (`flocke.configure.resolve`, `from_dict`,
-`override`, `validate`). A bad value is reported as one line that names the key, the value and
-what is allowed, e.g.
+dependencies) and the size of every structure a run allocates: the spiking network's populations
+and expected synapses from its layout (the workspace's broadcast must fit its hidden layer), the
+concept nodes of synaptogenesis, the episodic memory with its replay sequences and PPO's networks
+and rollout buffer; a configuration whose structures together need more than an estimated 8 GiB
+is refused, naming the setting that grew them most, before anything is allocated. Every key path
+is checked exactly (`brain.cpg.gain.` is refused), and `config` names the preset wherever it is
+given (`--config`, `--set config=…`, a config file's `config`): all must agree. The same checks
+serve `flocke run`, `flocke resume`, `flocke ablate` (sweep files and their overrides) and the
+Python API (`flocke.configure.resolve`, `from_dict`, `override`, `validate`). A bad value is
+reported as one line that names the key, the value and what is allowed, e.g.
 
     error: brain.rstdp.eta: -0.5 is not a finite number in [0, 1]
 
@@ -196,8 +197,9 @@ with `field(default_factory=…)`. Relations between settings belong in
 `flocke.configure.validate`. The test suite fails for a field without a declaration and
 when this page is out of date: regenerate it with `{DOC_COMMAND}`.
 
-The `plot`, `replay` and `dashboard` sections are the defaults of those commands (set by their
-flags), not part of a run's configuration.
+The `plot`, `replay` and `dashboard` sections are the defaults of those commands, not part of a
+run's configuration: give them to their command (`flocke plot RUN --set plot.dpi=90`; a flag
+such as `--dpi` wins over `--set`).
 """
 
 

@@ -23,6 +23,7 @@ from flocke.config.defaults.cognition import COGNITIVE_STEPS
 from flocke.config.defaults.env import SensoryConfig
 from flocke.config.presets import config_names
 from flocke.config.schema import ConfigError
+from flocke.config.tools import TOOL_SECTIONS
 
 __all__ = ["STEERING_MODES", "check", "dotted", "load_config_file", "override", "to_dict"]
 
@@ -53,6 +54,8 @@ def _nest(changes: Any, prefix: str) -> dict[str, Any]:
     for k, v in changes.items():
         if not isinstance(k, str):
             raise ConfigError(f"{prefix}{schema.show(k)}: a configuration key must be a string")
+        if "" in k.split("."):
+            raise ConfigError(f"malformed configuration key {schema.show(prefix + k, 120)}: an empty part between dots")
         head, _, rest = k.partition(".")
         if rest:
             if head not in nested:
@@ -84,6 +87,11 @@ def override(cfg: Any, changes: dict[str, Any], prefix: str = "") -> Any:
     for k, v in nested.items():
         key = f"{prefix}{k}"
         if k not in types_:
+            if not prefix and k in TOOL_SECTIONS:
+                raise ConfigError(
+                    f"{schema.show(key, 120)} is a setting of `flocke {k}`, not of a run "
+                    f"(give it there: flocke {k} … --set {k}.KEY=VALUE)"
+                )
             raise ConfigError(f"unknown configuration key {schema.show(key, 120)}")
         cur = getattr(cfg, k)
         if dataclasses.is_dataclass(cur):
@@ -120,6 +128,8 @@ def load_config_file(path: str | Path) -> dict[str, Any]:
         raise ConfigError(f"config file {name} is malformed: {e}") from None
     except RecursionError:
         raise ConfigError(f"config file {name} is nested too deeply") from None
+    except ValueError as e:  # e.g. an integer of more digits than Python converts
+        raise ConfigError(f"config file {name} holds a value that cannot be read: {e}") from None
     if not isinstance(data, dict):
         raise ConfigError(f"config file {name} must hold a table of settings")
     return data

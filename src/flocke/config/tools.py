@@ -71,3 +71,7 @@ class DashboardConfig:
     workers: int = setting(16, ge=1, le=1024, doc="connections served at a time (more wait in a queue of `queue` …)")
     queue: int = setting(64, ge=0, le=100_000, doc="… and beyond that are answered 503")
     cache_mb: float = setting(64.0, gt=0.0, le=65536.0, doc="MiB of parsed logs and answers the server keeps")
+
+
+# the sections above by the command they belong to (``flocke config list`` shows them after a run's settings)
+TOOL_SECTIONS: dict[str, type] = {"plot": PlotConfig, "replay": ReplayConfig, "dashboard": DashboardConfig}

@@ -1,0 +1,197 @@
+"""Settings as a hostile user types them: every key path exactly, ``config`` as the preset wherever it is
+given, numbers too long to read, sizes whose structures would not fit in memory, the tools' own sections,
+and every setting at its bounds."""
+
+from __future__ import annotations
+
+import math
+import os
+import resource
+import subprocess
+import sys
+import typing
+
+import pytest
+
+from flocke.cli import main
+from flocke.config import ConfigError, RunConfig, schema
+from flocke.configure import resolve
+
+
+def _cli(capsys, *argv) -> tuple[int, str, str]:
+    capsys.readouterr()
+    try:
+        rc = main([str(a) for a in argv])
+    except SystemExit as e:
+        rc = e.code
+    out = capsys.readouterr()
+    return rc, out.out, out.err
+
+
+def _one_line(err: str) -> bool:
+    return len(err.strip().splitlines()) == 1 and "Traceback" not in err and "internal error" not in err
+
+
+def test_config_given_with_set_is_the_preset(capsys):
+    rc, out, _ = _cli(capsys, "config", "show", "--set", "config=A", "--json")
+    assert rc == 0 and '"config": "A"' in out
+    for argv, word in [
+        (["--set", "config=Z"], "Z"),
+        (["--config", "B", "--set", "config=A"], "config"),
+        (["--set", "config=1"], "1"),
+    ]:
+        rc, _, err = _cli(capsys, "config", "show", *argv)
+        assert rc == 2 and _one_line(err) and word in err, (argv, err)
+
+
+def test_an_empty_preset_is_refused(capsys):
+    rc, _, err = _cli(capsys, "config", "show", "--config", "")
+    assert rc == 2 and _one_line(err) and "config" in err
+
+
+@pytest.mark.parametrize("text, ok", [('config = "Z"\n', False), ('config = "B"\n', False), ('config = "A"\n', True)])
+def test_the_preset_in_a_file_beside_the_flag_must_agree(tmp_path, capsys, text, ok):
+    f = tmp_path / "c.toml"
+    f.write_text(text)
+    rc, out, err = _cli(capsys, "config", "show", "--config", "A", "--config-file", f, "--json")
+    if ok:
+        assert rc == 0 and '"config": "A"' in out
+    else:
+        assert rc == 2 and _one_line(err) and "config" in err
+
+
+@pytest.mark.parametrize("key", ["brain.cpg.gain.", "brain..cpg.gain", ".seed", "brain.cpg.gain..", " seed"])
+def test_every_key_path_is_checked_exactly(capsys, key):
+    rc, _, err = _cli(capsys, "config", "show", "--set", f"{key}=2.5")
+    assert rc == 2 and _one_line(err), err
+    with pytest.raises(ConfigError):
+        resolve("B", None, **{key: 2.5})
+
+
+@pytest.mark.parametrize("suffix", ["json", "toml"])
+def test_a_number_too_long_to_read_is_one_line(tmp_path, capsys, suffix):
+    f = tmp_path / f"c.{suffix}"
+    f.write_text(("{" + '"seed": ' + "9" * 5000 + "}") if suffix == "json" else "seed = " + "9" * 5000 + "\n")
+    rc, _, err = _cli(capsys, "run", "--config-file", f, "--steps", "10", "--out", tmp_path / "o")
+    assert rc == 2 and _one_line(err) and "c." in err
+    assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.parametrize(
+    "argv, key",
+    [
+        (
+            ["--config", "C", "--set", "brain.cognition.synaptogenesis.signature_dims=65536",
+             "--set", "brain.cognition.synaptogenesis.capacity=100000"],
+            "brain.cognition.synaptogenesis.capacity",
+        ),
+        (["--config", "C", "--set", "brain.cognition.synaptogenesis.capacity=100000"], "synaptogenesis.capacity"),
+        (
+            ["--config", "C", "--set", "brain.cognition.dream.seq_len=100000",
+             "--set", "brain.cognition.memory.episode_ticks=100000"],
+            "brain.cognition.dream.seq_len",
+        ),
+        (["--config", "ppo", "--set", "ppo.net_width=4096", "--set", "ppo.net_depth=64"], "ppo.net_"),
+    ],
+)  # fmt: skip
+def test_structures_that_would_not_fit_are_refused_before_anything_is_written(tmp_path, argv, key):
+    """In a process of at most 3 GiB of address space: a structure that does not fit must never be allocated."""
+    r = subprocess.run(
+        [sys.executable, "-m", "flocke", "run", *argv, "--steps", "10", "--out", str(tmp_path / "o")],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        env={**os.environ, "FLOCKE_NO_PROGRESS": "1"},
+        preexec_fn=lambda: resource.setrlimit(resource.RLIMIT_AS, (3 * 2**30, 3 * 2**30)),
+    )
+    assert r.returncode == 2 and _one_line(r.stderr) and key in r.stderr and "GiB" in r.stderr, r.stderr
+    assert not (tmp_path / "o").exists()
+
+
+def test_the_broadcast_must_fit_the_hidden_layer(capsys):
+    pool = "brain.cognition.workspace.broadcast_pool=300"
+    rc, _, err = _cli(capsys, "config", "show", "--config", "C", "--set", pool)
+    assert rc == 2 and _one_line(err) and "broadcast_pool" in err and "hidden" in err
+
+
+def test_the_default_structures_are_far_below_the_limit():
+    from flocke.configure import MEMORY_LIMIT, memory_estimate
+
+    for preset in ("A", "B", "C", "ppo"):
+        est = memory_estimate(resolve(preset, None))
+        assert 0 < sum(est.values()) < MEMORY_LIMIT / 10, (preset, est)
+
+
+@pytest.mark.parametrize(
+    "argv, ok",
+    [
+        (["config", "show", "--set", "dashboard.port=9000"], "flocke dashboard"),
+        (["config", "show", "--set", "plot.dpi=90"], "flocke plot"),
+        (["config", "show", "--set", "replay.fps=10"], "flocke replay"),
+    ],
+)
+def test_the_tools_sections_name_the_command_they_belong_to(capsys, argv, ok):
+    rc, _, err = _cli(capsys, *argv)
+    assert rc == 2 and _one_line(err) and ok in err and "--set" in err
+
+
+def test_the_tools_take_their_own_sections(short_run, tmp_path, capsys):
+    rc, _, err = _cli(capsys, "plot", short_run, "--out", tmp_path / "p", "--set", "plot.dpi=40")
+    assert rc == 0, err
+    assert (tmp_path / "p" / "locomotion.png").is_file()
+    rc, _, err = _cli(capsys, "plot", short_run, "--out", tmp_path / "q", "--set", "plot.dpi=5")
+    assert rc == 2 and _one_line(err) and "plot.dpi" in err
+    rc, _, err = _cli(capsys, "plot", short_run, "--out", tmp_path / "q", "--set", "replay.fps=5")
+    assert rc == 2 and _one_line(err) and "replay.fps" in err
+    from flocke.cli import build_parser
+    from flocke.cli.dashboard import dashboard_config
+
+    args = build_parser().parse_args(["dashboard", str(tmp_path), "--set", "dashboard.workers=3"])
+    assert dashboard_config(args).workers == 3
+    args = build_parser().parse_args(["replay", str(short_run), "--set", "replay.width=64", "--width", "128"])
+    from flocke.cli.replay import replay_config
+
+    assert replay_config(args).width == 128  # a flag wins over --set
+
+
+# --------------------------------------------------------------------------------- every setting at its bounds
+def _bounds(s: schema.Setting) -> list:
+    """The setting's bounds, the values just inside its open bounds, and for integers the values just outside."""
+    base, _ = schema._optional(s.type)
+    item = typing.get_args(base)[0] if typing.get_origin(base) is tuple else base
+    if item not in (int, float) or s.spec is None:
+        return []
+    sp, out = s.spec, []
+    for b, step in ((sp.ge, 0), (sp.le, 0), (sp.gt, 1), (sp.lt, -1), (sp.ge, -1), (sp.le, 1)):
+        if b is None or not math.isfinite(b) or (step and item is float and b in (sp.ge, sp.le)):
+            continue
+        if item is int:
+            out.append(int(b) + step)
+        else:
+            out.append(math.nextafter(float(b), math.copysign(math.inf, step)) if step else float(b))
+    if sp.length and typing.get_origin(base) is tuple:
+        out = [tuple([v] * sp.length) for v in out]
+    return out
+
+
+SETTINGS = [s for s in schema.settings(RunConfig()) if _bounds(s)]
+
+
+@pytest.mark.parametrize("preset", ["C", "ppo"])
+def test_every_setting_at_its_bounds_is_accepted_within_the_memory_limit_or_refused(preset):
+    """Each numeric setting alone at each bound: a `ConfigError` naming the key, or a configuration whose
+    estimated structures fit the memory limit (nothing else escapes)."""
+    from flocke.configure import MEMORY_LIMIT, memory_estimate
+
+    tried = refused = 0
+    for s in SETTINGS:
+        for v in _bounds(s):
+            tried += 1
+            try:
+                cfg = resolve(preset, None, **{s.key: v})
+            except ConfigError as e:
+                refused += 1
+                assert s.key.rpartition(".")[2] in str(e) or "needs" in str(e), (s.key, v, str(e))
+                continue
+            assert sum(memory_estimate(cfg).values()) <= MEMORY_LIMIT, (s.key, v)
+    assert tried > 300 and 0 < refused < tried
