@@ -366,8 +366,6 @@ def test_two_writers_on_one_run_directory(run_a, tmp_path):
 
 # ------------------------------------------------------------------------------ a full disk
 def test_a_full_disk_on_the_first_checkpoint_leaves_nothing(tmp_path, capsys, monkeypatch):
-    real_open = open
-
     class Full:
         def __init__(self, f):
             self.f = f
@@ -385,7 +383,8 @@ def test_a_full_disk_on_the_first_checkpoint_leaves_nothing(tmp_path, capsys, mo
         def __exit__(self, *exc):
             self.f.close()
 
-    monkeypatch.setattr(checkpoint, "open", lambda *a, **k: Full(real_open(*a, **k)), raising=False)
+    real_new = rundir.open_new
+    monkeypatch.setattr(rundir, "open_new", lambda p: Full(real_new(p)) if "checkpoint" in p.name else real_new(p))
     out = tmp_path / "run"
     rc, err = _cli(capsys, "run", *A, "--steps", "300", "--out", str(out))
     assert rc == 1 and _one_line(err) and "No space left" in err

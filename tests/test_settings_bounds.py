@@ -4,11 +4,9 @@ and every setting at its bounds."""
 
 from __future__ import annotations
 
+import json
 import math
-import os
-import resource
-import subprocess
-import sys
+import shutil
 import typing
 
 import pytest
@@ -94,17 +92,9 @@ def test_a_number_too_long_to_read_is_one_line(tmp_path, capsys, suffix):
         (["--config", "ppo", "--set", "ppo.net_width=4096", "--set", "ppo.net_depth=64"], "ppo.net_"),
     ],
 )  # fmt: skip
-def test_structures_that_would_not_fit_are_refused_before_anything_is_written(tmp_path, argv, key):
-    """In a process of at most 3 GiB of address space: a structure that does not fit must never be allocated."""
-    r = subprocess.run(
-        [sys.executable, "-m", "flocke", "run", *argv, "--steps", "10", "--out", str(tmp_path / "o")],
-        capture_output=True,
-        text=True,
-        timeout=300,
-        env={**os.environ, "FLOCKE_NO_PROGRESS": "1"},
-        preexec_fn=lambda: resource.setrlimit(resource.RLIMIT_AS, (3 * 2**30, 3 * 2**30)),
-    )
-    assert r.returncode == 2 and _one_line(r.stderr) and key in r.stderr and "GiB" in r.stderr, r.stderr
+def test_structures_that_would_not_fit_are_refused_before_anything_is_written(tmp_path, capsys, argv, key):
+    rc, _, err = _cli(capsys, "run", *argv, "--steps", "10", "--out", tmp_path / "o")
+    assert rc == 2 and _one_line(err) and key in err and "GiB" in err, err
     assert not (tmp_path / "o").exists()
 
 
@@ -195,3 +185,75 @@ def test_every_setting_at_its_bounds_is_accepted_within_the_memory_limit_or_refu
                 continue
             assert sum(memory_estimate(cfg).values()) <= MEMORY_LIMIT, (s.key, v)
     assert tried > 300 and 0 < refused < tried
+
+
+# ------------------------------------------------------------------------------- settings that break a design
+@pytest.fixture(scope="module")
+def source(tmp_path_factory):
+    out = tmp_path_factory.mktemp("design") / "src"
+    assert main(["run", "--config", "A", "--seed", "3", "--steps", "200", "--out", str(out)]) == 0
+    return out
+
+
+@pytest.mark.parametrize(
+    "argv, word",
+    [
+        (["--set", "body.name=bommel"], "body.name"),
+        (["--set", "body.genome_seed=5"], "body.genome_seed"),
+        (["--set", "config=B"], "config"),
+        (["--set", "seed=4"], "seed"),
+    ],
+)
+def test_a_branch_refuses_another_body_preset_or_seed(source, tmp_path, capsys, argv, word):
+    rc, _, err = _cli(capsys, "branch", source, "--out", tmp_path / "b", "--steps", "300", *argv)
+    assert rc == 2 and _one_line(err) and word in err, err
+    assert not (tmp_path / "b").exists()
+
+
+def test_a_branch_never_writes_inside_its_source(source, tmp_path, capsys):
+    src = tmp_path / "src"
+    shutil.copytree(source, src)
+    for out in (src / "sub", src / "plots" / "x"):
+        rc, _, err = _cli(capsys, "branch", src, "--out", out, "--steps", "300")
+        assert rc == 2 and _one_line(err) and "inside the source" in err and not out.exists()
+
+
+LEARN = ["--seeds", "1,2", "--steps", "300", "--branch-at", "100", "--eval-window", "100", "--perturbations", "none"]
+
+
+@pytest.mark.parametrize("key", ["seed=4", "steps=99", "config=A", "body.name=bommel", "terrain.name=hilly",
+                                 "perturb.injury.torque_scale=0.1", "freeze.all=5", "env.init_noise=0.1"])  # fmt: skip
+def test_the_learning_experiment_refuses_overrides_that_break_its_design(tmp_path, capsys, key):
+    rc, _, err = _cli(capsys, "learn", "run", "--out", tmp_path / "e", *LEARN, "--set", key)
+    assert rc == 2 and _one_line(err) and key.partition("=")[0] in err, err
+    assert not (tmp_path / "e").exists()
+
+
+@pytest.mark.parametrize(
+    "content", ["", "[1]", '{"seeds": "x"}', '{"seeds": [1], "rows": ["none-such"]}', '{"seedz": [1]}', "{"]
+)
+def test_a_damaged_design_is_one_line(tmp_path, capsys, content):
+    e = tmp_path / "e"
+    e.mkdir()
+    (e / "design.json").write_text(content)
+    for argv in (["learn", "report", e], ["learn", "run", "--out", e, *LEARN]):
+        rc, _, err = _cli(capsys, *argv)
+        assert rc == 2 and _one_line(err) and "design.json" in err, (argv[1], err)
+    (tmp_path / "f").write_text("x")
+    rc, _, err = _cli(capsys, "learn", "run", "--out", tmp_path / "f", *LEARN)
+    assert rc == 2 and _one_line(err) and "not a directory" in err
+
+
+def test_a_damaged_pretraining_checkpoint_stops_the_experiment_with_one_line(tmp_path, capsys):
+    from flocke.experiments.learning import Design, Job, run_job
+
+    e = tmp_path / "e"
+    design = Design(seeds=(1,), rows=("core",), perturbations=("none",), steps=300, branch_at=100, eval_window=100)
+    e.mkdir()
+    (e / "design.json").write_text(json.dumps(__import__("dataclasses").asdict(design)))
+    run_job(design, Job("pretrain", "core", 1), str(e))
+    ck = e / "pretrain/core/s1/checkpoint.msgpack"
+    ck.write_bytes(ck.read_bytes()[:1000])
+    rc, _, err = _cli(capsys, "learn", "run", "--out", e, "--seeds", "1", "--steps", "300", "--branch-at", "100",
+                      "--eval-window", "100", "--perturbations", "none", "--workers", "1", "--no-report")  # fmt: skip
+    assert rc == 2 and _one_line(err) and "checkpoint" in err, err

@@ -6,7 +6,9 @@ loading it never executes code (unlike pickle). The file is::
     b"FLCK" | version uint16 = 2 | payload length uint64 | SHA-256 of the payload (32 bytes) | payload
 
 `load` refuses (`CheckpointError`, one line) a file that is empty, cut, padded, zeroed,
-flipped anywhere or written without the checksum; `save` writes a temporary file, syncs
+flipped anywhere or written without the checksum; `check_state` refuses a state (a file
+crafted and checksummed again) that does not have the structure, types, shapes and finite
+values of the run it is loaded into; `save` writes a temporary file, syncs
 it to the disk and renames it into place, and leaves no temporary file when it fails.
 
 `save` streams the payload to the file piece by piece (an array's bytes straight from its
@@ -18,7 +20,6 @@ from __future__ import annotations
 
 import hashlib
 import io
-import os
 import struct
 from collections.abc import Callable
 from pathlib import Path
@@ -181,35 +182,94 @@ def decode(blob: bytes, name: str = "checkpoint") -> dict:
 
 
 def save(path: str | Path, state: dict) -> None:
-    """Writes ``state`` atomically: a temporary file, synced to the disk, renamed into place.
+    """Writes ``state`` atomically: a temporary file, synced to the disk, renamed into place (never through
+    a symbolic link: `flocke.rundir.write_file`).
 
     Raises:
         OSError: the file cannot be written (disk full, permission); the temporary file is removed.
     """
-    p = Path(path)
-    tmp = p.with_suffix(p.suffix + ".tmp")
-    try:
-        with open(tmp, "wb") as f:
-            f.write(bytes(HEAD.size))  # the header, once the payload's length and checksum are known
-            n, digest = write_payload(state, f.write)
-            f.seek(0)
-            f.write(HEAD.pack(MAGIC, VERSION, n, digest))
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, p)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
-    try:
-        fd = os.open(p.parent, os.O_RDONLY)
-    except OSError:
-        return
-    try:
-        os.fsync(fd)  # the rename itself survives a power cut
-    except OSError:
-        pass
-    finally:
-        os.close(fd)
+    from flocke import rundir
+
+    def write(f) -> None:
+        f.write(bytes(HEAD.size))  # the header, once the payload's length and checksum are known
+        n, digest = write_payload(state, f.write)
+        f.seek(0)
+        f.write(HEAD.pack(MAGIC, VERSION, n, digest))
+
+    rundir.write_file(path, write, sync=True)
+
+
+def check_state(state: Any, template: Any, name: str = "checkpoint", where: str = "") -> None:
+    """Raises `CheckpointError` unless ``state`` fits ``template`` (a fresh run's state of the same configuration).
+
+    Every key of a map the template has must be there (more keys are allowed); an array must have the
+    template's dtype and shape, and hold finite numbers, and no integer below the template's smallest
+    or 0; a number must be finite, an integer an integer, and a count the template holds as 0 or more
+    must not be negative; a string must be a string, a flag a flag. What the template leaves open (an
+    empty map or list, a None) must hold plain finite values (numbers, strings, flags, maps and lists).
+    """
+    here = where or "the state"
+
+    def bad(why: str) -> CheckpointError:
+        return CheckpointError(f"{name}: {here} {why} (crafted or damaged)")
+
+    if isinstance(template, dict):
+        if not isinstance(state, dict):
+            raise bad("is not a map")
+        if not template:
+            _check_plain(state, bad)
+        for k, t in template.items():
+            if k not in state:
+                raise bad(f"lacks {k!r}")
+            check_state(state[k], t, name, f"{where}.{k}" if where else str(k))
+    elif isinstance(template, np.ndarray):
+        if not isinstance(state, np.ndarray) or state.dtype != template.dtype or state.shape != template.shape:
+            shown = f"{state.dtype} {state.shape}" if isinstance(state, np.ndarray) else type(state).__name__
+            raise bad(f"is {shown}, not an array of {template.dtype} {template.shape}")
+        if state.dtype.kind in "fc" and not np.isfinite(state).all():
+            raise bad("holds a value that is not finite")
+        if state.dtype.kind == "i" and state.size and state.min() < min(0, template.min(initial=0)):
+            raise bad("holds a negative count")
+    elif isinstance(template, list | tuple):
+        if not isinstance(state, list | tuple):
+            raise bad("is not a list")
+        _check_plain(state, bad)
+    elif template is None:
+        _check_plain(state, bad)
+    elif isinstance(template, bool):
+        if not isinstance(state, bool):
+            raise bad("is not true or false")
+    elif isinstance(template, int):
+        if not isinstance(state, int) or isinstance(state, bool):
+            raise bad("is not an integer")
+        if state < min(0, template):
+            raise bad(f"is {state}, a negative count")
+    elif isinstance(template, float):
+        if not isinstance(state, int | float) or isinstance(state, bool) or not np.isfinite(state):
+            raise bad("is not a finite number")
+    elif isinstance(template, str):
+        if not isinstance(state, str):
+            raise bad("is not a string")
+
+
+def _check_plain(x: Any, bad: Callable[[str], CheckpointError], depth: int = 0) -> None:
+    """Plain, finite values only: numbers, strings, flags, None, and maps, lists and arrays of them."""
+    if depth > 64:
+        raise bad("is nested too deeply")
+    if isinstance(x, dict):
+        for v in x.values():
+            _check_plain(v, bad, depth + 1)
+    elif isinstance(x, list | tuple):
+        for v in x:
+            _check_plain(v, bad, depth + 1)
+    elif isinstance(x, np.ndarray):
+        if x.dtype.kind not in "biuf" or (x.dtype.kind == "f" and not np.isfinite(x).all()):
+            raise bad("holds an array that is not of finite numbers")
+    elif isinstance(x, float):
+        if not np.isfinite(x):
+            raise bad("holds a value that is not finite")
+    elif not isinstance(x, int | str | bool) and x is not None:
+        raise bad(f"holds a {type(x).__name__}")
 
 
 def load(path: str | Path) -> dict:

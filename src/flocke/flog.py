@@ -11,7 +11,8 @@ readers of the original format skip it by type).
 
 The reader accepts any bytes after a valid header: it returns every well-formed frame,
 skips and counts malformed ones (a payload that is not a map of string keys, a frame
-without its integer ``step``, values of the wrong type under the keys the tools use),
+without its integer ``step``, values of the wrong type under the keys the tools use, a count,
+index or step beyond what a run can hold: see `check_payload`),
 resynchronises on the next plausible frame after a corrupt length, and says why it
 stopped (`Flog.stop`). A file cut anywhere yields its complete frames and ``truncated``.
 """
@@ -69,6 +70,13 @@ _META_TYPES: dict[str, tuple[type, ...]] = {
 
 _META_POSITIVE = frozenset({"dt", "physics_every", "stats_every"})
 
+# What a frame may claim (`check_payload`): the tools size arrays and loops by these numbers, so each
+# is checked against what a run can hold before anything is allocated.
+INT64_MAX = 2**63 - 1  # steps and counters are signed 64-bit integers (numpy, SQLite)
+MAX_SPIKE_WINDOW_STEPS = 100_000  # the bound of brain.snn.spike_window_steps
+MAX_NEURONS = 2**26  # above the largest network a configuration may ask for (flocke.configure)
+DT_RANGE = (1e-6, 10.0)  # s, a control step the tools can divide by
+
 
 class FlogError(ValueError):
     """The file is not a FLOG v1 log."""
@@ -76,6 +84,11 @@ class FlogError(ValueError):
 
 class FlogHeaderTruncated(FlogError):
     """The file starts like a FLOG log but ends inside its header."""
+
+
+class LogLimitError(FlogError):
+    """The log's frames are well formed but claim more than the tools place one by one (the message names
+    the field), e.g. a falls counter of millions."""
 
 
 def _plain(x: Any) -> Any:
@@ -93,17 +106,11 @@ def _header(meta: dict, phase: int) -> bytes:
 
 
 def _replace_file(path: Path, blob: bytes) -> None:
-    """Writes ``blob`` to ``path`` atomically (temporary file, fsync, rename); no temporary file is left."""
-    tmp = path.with_name(path.name + ".tmp")
-    try:
-        with open(tmp, "wb") as f:
-            f.write(blob)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
+    """Writes ``blob`` to ``path`` atomically (temporary file, fsync, rename; never through a symbolic link);
+    no temporary file is left."""
+    from flocke import rundir
+
+    rundir.write_file(path, blob, sync=True)
 
 
 class FlogWriter:
@@ -136,6 +143,8 @@ class FlogWriter:
             FlogError: (append) the file is not a FLOG log, or ``keep_bytes`` does not end
                 on a frame boundary the file reaches; the file is left as it was.
         """
+        from flocke import rundir
+
         self.path = Path(path)
         header = _header(meta, phase)
         self._pack = msgpack.Packer(default=_plain, use_bin_type=True)
@@ -153,10 +162,10 @@ class FlogWriter:
                         f"({keep} bytes of frames; the file's intact frames end after {reach})"
                     )
             _replace_file(self.path, header + data[first : first + keep])
-            self._f: BinaryIO = open(self.path, "ab")
+            self._f: BinaryIO = rundir.open_log(self.path, append=True)
             self.frames_bytes = keep
         else:
-            self._f = open(self.path, "wb")
+            self._f = rundir.open_log(self.path, append=False)
             self._f.write(header)
             self.frames_bytes = 0
         self._header_len = len(header)
@@ -284,10 +293,11 @@ def check_payload(ftype: int, payload: Any) -> str | None:
         return f"payload is a {type(payload).__name__}, not a map"
     if not _keys_are_strings(payload):
         return "a map key is not a string"
-    if ftype in (TRAINING, PHYSICS, SPIKES):
-        step = payload.get("step")
-        if not _is_int(step) or step < 0:
-            return f"{FRAME_NAMES[ftype]} frame without a non-negative integer step"
+    name = FRAME_NAMES.get(ftype, "event")
+    step = payload.get("step")
+    if ftype in (TRAINING, PHYSICS, SPIKES) or "step" in payload:
+        if not _is_int(step) or not 0 <= step <= INT64_MAX:
+            return f"{name} frame without a non-negative 64-bit integer step"
     if ftype == PHYSICS:
         for k in ("x", "y", "heading", "speed"):
             if k in payload and not _is_num(payload[k]):
@@ -295,22 +305,54 @@ def check_payload(ftype: int, payload: Any) -> str | None:
         for k in ("pos", "vel", "com", "scent"):
             if k in payload and not _num_list(payload[k]):
                 return f"physics frame: {k} is not a list of numbers"
-    elif ftype == TRAINING:
+        return _count(payload, "found", step, name)
+    if ftype == TRAINING:
         for k in ("falls", "resets"):
-            if k in payload and (not _is_int(payload[k]) or payload[k] < 0):
-                return f"training frame: {k} is not a non-negative integer"
+            why = _count(payload, k, step, name)
+            if why:
+                return why
     elif ftype == SPIKES:
-        for k in ("steps", "n_neurons"):
-            if k in payload and not _is_int(payload[k]):
-                return f"spike frame: {k} is not an integer"
-        if "dt" in payload and not _is_num(payload["dt"]):
-            return "spike frame: dt is not a number"
-        for k in ("t", "i"):
-            if k in payload and not _int_list(payload[k]):
-                return f"spike frame: {k} is not a list of integers"
-        pops = payload.get("populations", [])
-        if not isinstance(pops, list) or not all(isinstance(q, dict) for q in pops):
-            return "spike frame: populations is not a list of maps"
+        return _check_spikes(payload)
+    return None
+
+
+def _count(payload: dict, key: str, step: int, name: str) -> str | None:
+    """Why counter ``key`` (one event at most per step) is not a count the frame's step allows, or None."""
+    if key not in payload:
+        return None
+    v = payload[key]
+    if not _is_int(v) or v < 0:
+        return f"{name} frame: {key} is not a non-negative integer"
+    if v > step:
+        return f"{name} frame: {key} {v} exceeds its step {step} (one at most per step)"
+    return None
+
+
+def _check_spikes(payload: dict) -> str | None:
+    """Why a spike window's sizes and indices do not fit each other or what a network can hold, or None."""
+    bounds = {"steps": (1, MAX_SPIKE_WINDOW_STEPS), "n_neurons": (1, MAX_NEURONS)}
+    for k, (lo, hi) in bounds.items():
+        if k in payload and (not _is_int(payload[k]) or not lo <= payload[k] <= hi):
+            return f"spike frame: {k} is not an integer in [{lo}, {hi:,}]"
+    if "dt" in payload and not _is_num(payload["dt"]):
+        return "spike frame: dt is not a number"
+    for k, size in (("t", "steps"), ("i", "n_neurons")):
+        if k not in payload:
+            continue
+        v = payload[k]
+        if not _int_list(v):
+            return f"spike frame: {k} is not a list of integers"
+        limit = payload.get(size, bounds[size][1])
+        if v and not (0 <= min(v) and max(v) < limit):
+            return f"spike frame: an entry of {k} lies outside [0, {size})"
+    pops = payload.get("populations", [])
+    if not isinstance(pops, list) or not all(isinstance(q, dict) for q in pops):
+        return "spike frame: populations is not a list of maps"
+    n = payload.get("n_neurons", MAX_NEURONS)
+    for q in pops:
+        for k in ("start", "stop"):
+            if k in q and (not _is_int(q[k]) or not 0 <= q[k] <= n):
+                return f"spike frame: a population's {k} lies outside [0, n_neurons]"
     return None
 
 
@@ -345,6 +387,13 @@ def _clean_meta(meta: Any, log: Flog) -> dict:
         if k in _META_POSITIVE and not v > 0:
             log._problem(0, f"metadata {k!r} is not positive; ignored")
             continue
+        if k == "dt" and not DT_RANGE[0] <= v <= DT_RANGE[1]:
+            log._problem(0, f"metadata 'dt' lies outside [{DT_RANGE[0]:g}, {DT_RANGE[1]:g}] s; ignored")
+            continue
+        if isinstance(v, int) and k in ("steps", "seed", "terrain_seed", "physics_every", "stats_every"):
+            if abs(v) > INT64_MAX:
+                log._problem(0, f"metadata {k!r} does not fit a 64-bit integer; ignored")
+                continue
         out[k] = v
     return out
 

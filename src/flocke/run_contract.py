@@ -13,7 +13,6 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import json
-import os
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -178,14 +177,9 @@ def config_hash(cfg: RunConfig) -> str:
 
 
 def write_atomic(path: Path, text: str) -> None:
-    """Writes ``text`` to ``path`` through a temporary file and a rename: the old file or the new one, never half."""
-    tmp = path.with_name(path.name + ".tmp")
-    try:
-        tmp.write_text(text)
-        os.replace(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
+    """Writes ``text`` to ``path`` through a temporary file and a rename: the old file or the new one, never half,
+    and never through a symbolic link (`flocke.rundir.write_file`)."""
+    rundir.write_file(path, text.encode())
 
 
 def write_run_config(out: Path, cfg: RunConfig) -> None:

@@ -1,8 +1,10 @@
-"""Run directories: recognising one, locking one against a second writer, replacing one safely.
+"""Run directories: recognising one, locking one against a second writer, writing into one without
+following a symbolic link, replacing one atomically, and cleaning what a killed command left.
 
 A run directory holds ``config.json`` and ``log.flog`` and, once finished, ``summary.json``
 and ``checkpoint.msgpack`` (see `flocke.train`). Every command that writes one (``run``,
-``resume``, ``branch``) holds its lock for as long as it writes::
+``resume``, ``branch``, ``plot``, ``replay``, ``export``, ``learn``) holds its lock for as long
+as it writes, taken before anything is deleted::
 
     with rundir.lock(path, "resume"):
         ...
@@ -11,36 +13,58 @@ The lock is ``.lock`` in the directory: an exclusive ``flock`` held on it (the o
 system releases it when the process ends, also on ``kill -9``, so the lock of a dead
 process is simply free to take), with the holder's pid, host, command and start time
 written into the file so that a refused writer can name it. The file is created
-atomically (``O_CREAT``); after the ``flock`` succeeds the lock checks that the file it
-holds is still the one at the path (a holder that finished removes it), else it retries.
+atomically (``O_CREAT``, never through a symbolic link); after the ``flock`` succeeds the
+lock checks that the file it holds is still the one at the path (a holder that finished
+removes it), else it retries. A note left by a killed holder is taken over and reported
+(`RunLock.stale`).
+
+Writes never follow a symbolic link: a run directory holding a link flocke did not make is
+refused (`links`), and each file is written through a temporary file opened with
+``O_CREAT | O_EXCL | O_NOFOLLOW`` and renamed into place (`write_file`), so a link planted
+between the check and the write is not followed either.
 """
 
 from __future__ import annotations
 
+import ctypes
 import errno
 import fcntl
 import json
 import os
+import re
 import shutil
 import socket
 import sys
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
+from typing import BinaryIO
 
 LOCK_FILE = ".lock"
 CONFIG_FILE, LOG_FILE, SUMMARY_FILE, CHECKPOINT_FILE = "config.json", "log.flog", "summary.json", "checkpoint.msgpack"
 # what a run directory may hold: its own files and what `flocke plot` / `flocke replay` write into it
 RUN_FILES = frozenset(
-    {CONFIG_FILE, LOG_FILE, SUMMARY_FILE, CHECKPOINT_FILE, CHECKPOINT_FILE + ".tmp", LOG_FILE + ".tmp", LOCK_FILE}
+    {CONFIG_FILE, LOG_FILE, SUMMARY_FILE, CHECKPOINT_FILE, LOCK_FILE}
+    | {f + ".tmp" for f in (CONFIG_FILE, LOG_FILE, SUMMARY_FILE, CHECKPOINT_FILE)}
 )
 RUN_EXTRA_SUFFIXES = (".mp4", ".png")
 PLOTS_DIR = "plots"
+WRITE_TEST = ".write-test"
+NOFOLLOW = os.O_NOFOLLOW | os.O_CLOEXEC
 
 
 class RunDirLocked(RuntimeError):
     """Another live process writes the run directory (the message names it)."""
+
+
+class LinkError(OSError):
+    """A path flocke would write through is a symbolic link it did not make (the message names it)."""
+
+
+def describe_stale(info: dict) -> str:
+    """A stale lock note as words: 'pid 41234 (`flocke run`), which was killed'."""
+    return f"pid {info.get('pid', '?')} (`{info.get('command', '?')}`), which no longer runs"
 
 
 def holder_info(path: Path) -> dict:
@@ -93,6 +117,7 @@ class RunLock:
         self.command = command
         self._fd: int | None = None
         self._key = ""
+        self.stale: dict = {}  # the note of a holder that was killed, taken over by `acquire`
 
     def acquire(self) -> RunLock:
         """Takes the lock.
@@ -107,7 +132,12 @@ class RunLock:
             self._fd, self._key = _HELD[key][0], key
             return self
         for _ in range(20):
-            fd = os.open(self.path, os.O_RDWR | os.O_CREAT | os.O_CLOEXEC, 0o644)
+            try:
+                fd = os.open(self.path, os.O_RDWR | os.O_CREAT | NOFOLLOW, 0o644)
+            except OSError as e:
+                if e.errno == errno.ELOOP:
+                    raise LinkError(f"{str(self.path)!r} is a symbolic link, which flocke did not make") from None
+                raise
             try:
                 fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
             except OSError as e:
@@ -129,6 +159,11 @@ class RunLock:
                 "command": self.command,
                 "started": round(time.time(), 3),
             }
+            try:
+                old = json.loads(os.pread(fd, 4096, 0) or b"null")
+            except (OSError, ValueError):
+                old = {"pid": "?"}  # an unreadable note: still a holder's, who is gone
+            self.stale = old if isinstance(old, dict) else ({"pid": "?"} if old is not None else {})
             try:
                 os.ftruncate(fd, 0)
                 os.pwrite(fd, (json.dumps(info) + "\n").encode(), 0)
@@ -157,6 +192,15 @@ class RunLock:
             pass
         os.close(self._fd)  # closing the last descriptor releases the flock
         self._fd = None
+
+    def moved_to(self, path: str | Path) -> None:
+        """The locked directory was renamed to ``path`` (an atomic swap): release removes the lock file there."""
+        held = _HELD.pop(self._key, None)
+        self.dir = Path(path)
+        self.path = self.dir / LOCK_FILE
+        self._key = os.path.realpath(self.dir)
+        if held is not None:
+            _HELD[self._key] = held
 
     def __enter__(self) -> RunLock:
         return self.acquire()
@@ -207,10 +251,14 @@ def not_a_run(path: Path) -> str | None:
         name = entry.name
         if entry.is_symlink():
             return f"it holds a symbolic link {name!r}"
-        if entry.is_file() and (name in RUN_FILES or name.endswith(RUN_EXTRA_SUFFIXES)):
+        if entry.is_file() and is_flocke_file(name):
             continue
         if entry.is_dir() and name == PLOTS_DIR:
-            odd = [p.name for p in entry.iterdir() if p.is_symlink() or not p.is_file() or p.suffix != ".png"]
+            odd = [
+                p.name
+                for p in entry.iterdir()
+                if p.is_symlink() or not p.is_file() or not is_flocke_file(f"{PLOTS_DIR}/{p.name}")
+            ]
             if odd:
                 return f"its plots/ holds {odd[0]!r}, which flocke did not write"
             continue
@@ -228,20 +276,246 @@ def sibling_temp(path: Path, tag: str) -> Path:
     return cand
 
 
-def swap_in(new: Path, target: Path) -> None:
-    """Puts directory ``new`` in the place of directory ``target`` and removes the old one.
-
-    Two renames (the old directory to a hidden sibling, the new one into place), then the
-    old one is deleted; a crash between them leaves both as hidden siblings, nothing lost.
-    """
-    old = sibling_temp(target, "old")
-    os.rename(target, old)
+# ------------------------------------------------------------------------------------ writing
+def links(path: Path) -> list[str]:
+    """The symbolic links in run directory ``path`` and in its ``plots/`` (flocke makes none)."""
+    out = []
     try:
-        os.rename(new, target)
+        entries = list(os.scandir(path))
     except OSError:
-        os.rename(old, target)
+        return []
+    for e in entries:
+        if e.is_symlink():
+            out.append(e.name)
+        elif e.name == PLOTS_DIR and e.is_dir(follow_symlinks=False):
+            try:
+                out += [f"{PLOTS_DIR}/{q.name}" for q in os.scandir(e.path) if q.is_symlink()]
+            except OSError:
+                pass
+    return sorted(out)
+
+
+def open_new(path: Path) -> BinaryIO:
+    """``path`` created for writing, never through a link and never over an existing file
+    (``O_CREAT | O_EXCL | O_NOFOLLOW``)."""
+    fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL | NOFOLLOW, 0o644)
+    return os.fdopen(fd, "wb")
+
+
+def open_log(path: Path, append: bool) -> BinaryIO:
+    """A log file opened to write (truncated) or to append, refusing a symbolic link at ``path``."""
+    flags = os.O_WRONLY | os.O_CREAT | NOFOLLOW | (os.O_APPEND if append else os.O_TRUNC)
+    try:
+        fd = os.open(path, flags, 0o644)
+    except OSError as e:
+        if e.errno == errno.ELOOP:
+            raise LinkError(errno.ELOOP, "a symbolic link, which flocke did not make", str(path)) from None
         raise
-    shutil.rmtree(old, ignore_errors=True)
+    return os.fdopen(fd, "ab" if append else "wb")
+
+
+def write_file(
+    path: str | Path, write: bytes | Callable[[BinaryIO], None], sync: bool = False, hidden: bool = False
+) -> None:
+    """Writes ``path`` atomically and without following a symbolic link: a temporary file beside it
+    (``<name>.tmp``; one left there, or a link planted there, is removed first, never followed) is
+    created with `open_new`, written, optionally synced to the disk, and renamed over ``path`` (a
+    rename replaces a link at ``path`` instead of writing through it).
+
+    Args:
+        path: the file to write.
+        write: its bytes, or a function writing them to the open file.
+        sync: fsync the file and, after the rename, its directory.
+        hidden: name the temporary file ``.<name>.tmp`` (a figure being written is skipped by the dashboard).
+
+    Raises:
+        OSError: writing failed (disk full, permission); the temporary file is removed and the
+            error names ``path``.
+    """
+    p = Path(path)
+    tmp = p.with_name(f".{p.name}.tmp" if hidden else p.name + ".tmp")
+    try:
+        tmp.unlink(missing_ok=True)
+        with open_new(tmp) as f:
+            if isinstance(write, bytes | bytearray | memoryview):
+                f.write(write)
+            else:
+                write(f)
+            f.flush()
+            if sync:
+                os.fsync(f.fileno())
+        os.replace(tmp, p)
+    except BaseException as e:
+        try:
+            tmp.unlink(missing_ok=True)
+        except OSError:
+            pass
+        if isinstance(e, OSError) and not isinstance(e, LinkError) and e.filename != str(p):
+            raise OSError(e.errno, e.strerror or str(e), str(p)) from None
+        raise
+    if sync:
+        sync_dir(p.parent)
+
+
+def sync_dir(path: Path) -> None:
+    """fsync of a directory (a rename in it survives a power cut); best effort."""
+    try:
+        fd = os.open(path, os.O_RDONLY)
+    except OSError:
+        return
+    try:
+        os.fsync(fd)
+    except OSError:
+        pass
+    finally:
+        os.close(fd)
+
+
+def copy_file(src: Path, dst: Path) -> None:
+    """Copies ``src`` to a new file ``dst`` (never through a link, never over a file); an error names
+    the file that failed (``dst`` when writing, ``src`` when reading) and leaves no partial ``dst``."""
+    try:
+        fin = open(src, "rb")
+    except OSError as e:
+        raise OSError(e.errno, e.strerror or str(e), str(src)) from None
+    with fin:
+        try:
+            with open_new(dst) as fout:
+                shutil.copyfileobj(fin, fout, 1 << 20)
+        except OSError as e:
+            try:
+                dst.unlink(missing_ok=True)
+            except OSError:
+                pass
+            raise OSError(e.errno, e.strerror or str(e), str(dst)) from None
+
+
+# ------------------------------------------------------------------------- replacing, cleaning
+_PLOT_TMP = re.compile(r"^\..+(\.(png|mp4)\.tmp|\.partial\.(png|mp4))$")  # a figure or video being written
+_LEFTOVER = re.compile(r"^\.(?P<name>.+)\.(?P<tag>new|old)-(?P<pid>\d+)(\.\d+)?$")
+
+
+def leftovers(target: Path) -> list[tuple[Path, str]]:
+    """Hidden siblings ``.<name>.new-<pid>`` and ``.<name>.old-<pid>`` of ``target`` whose command is
+    gone (their lock is free; a command holds the lock of every sibling it makes), with their tag."""
+    out = []
+    try:
+        entries = list(os.scandir(target.parent))
+    except OSError:
+        return []
+    for e in entries:
+        m = _LEFTOVER.match(e.name)
+        if not m or m["name"] != target.name or not e.is_dir(follow_symlinks=False):
+            continue
+        try:
+            RunLock(e.path, "check").acquire().release()
+        except (RunDirLocked, OSError):
+            continue
+        out.append((Path(e.path), m["tag"]))
+    return sorted(out)
+
+
+def is_flocke_file(rel: str) -> bool:
+    """Whether a path inside a run directory (``plots/x.png``) is one flocke writes there: the run's files
+    and their temporary files, the lock, and the PNGs and MP4s of ``flocke plot`` and ``flocke replay``."""
+    head, _, rest = rel.partition("/")
+    if rest:
+        return head == PLOTS_DIR and "/" not in rest and rest.endswith((".png", ".png.tmp"))
+    return rel in RUN_FILES or rel == WRITE_TEST or rel.endswith(RUN_EXTRA_SUFFIXES) or _PLOT_TMP.match(rel) is not None
+
+
+def discard_run(path: Path, keep_as: Path) -> str | None:
+    """Removes run directory ``path`` as far as flocke wrote it; what it did not write is kept: the
+    directory is renamed to ``keep_as`` holding only those entries. Returns a note saying what was
+    kept and where (None if nothing was)."""
+    foreign = []
+    for e in sorted(os.scandir(path), key=lambda e: e.name):
+        if e.name == PLOTS_DIR and e.is_dir(follow_symlinks=False):
+            for q in list(os.scandir(e.path)):
+                if not q.is_symlink() and q.is_file() and is_flocke_file(f"{PLOTS_DIR}/{q.name}"):
+                    os.unlink(q.path)
+                else:
+                    foreign.append(f"{PLOTS_DIR}/{q.name}")
+            try:
+                os.rmdir(e.path)
+            except OSError:
+                pass
+        elif not e.is_symlink() and e.is_file() and is_flocke_file(e.name):
+            os.unlink(e.path)
+        else:
+            foreign.append(e.name)
+    if not foreign:
+        os.rmdir(path)
+        return None
+    keep = keep_as
+    k = 0
+    while keep.exists() or keep.is_symlink():
+        k += 1
+        keep = keep_as.with_name(f"{keep_as.name}.{k}")
+    os.rename(path, keep)
+    shown = ", ".join(foreign[:3]) + (f" and {len(foreign) - 3} more" if len(foreign) > 3 else "")
+    return f"kept {shown}, which flocke did not write, in {str(keep)!r}"
+
+
+def _exchange(a: Path, b: Path) -> bool:
+    """Swaps directories ``a`` and ``b`` in one step (Linux ``renameat2(RENAME_EXCHANGE)``); False where
+    the system or the file system cannot."""
+    fn = getattr(ctypes.CDLL(None, use_errno=True), "renameat2", None)
+    if fn is None:
+        return False
+    at_fdcwd, rename_exchange = -100, 2
+    if fn(at_fdcwd, os.fsencode(a), at_fdcwd, os.fsencode(b), rename_exchange) == 0:
+        return True
+    err = ctypes.get_errno()
+    if err in (errno.EINVAL, errno.ENOSYS, errno.ENOTSUP, errno.EOPNOTSUPP):
+        return False
+    raise OSError(err, os.strerror(err), str(b))
+
+
+def swap_in(new: Path, target: Path) -> str | None:
+    """Puts directory ``new`` in the place of run directory ``target`` and removes the old run.
+
+    One atomic exchange where the system has it (else two renames: the old run to a hidden
+    sibling, the new one into place), so ``target`` always names a whole run. The old run is then
+    removed as far as flocke wrote it (`discard_run`): a file added to it meanwhile is kept in a
+    sibling ``<target>.kept-<time>``, and the returned note says so.
+    """
+    if _exchange(new, target):
+        old = new
+    else:
+        old = sibling_temp(target, "old")
+        os.rename(target, old)
+        try:
+            os.rename(new, target)
+        except OSError:
+            os.rename(old, target)
+            raise
+    try:
+        return discard_run(old, target.with_name(f"{target.name}.kept-{time.strftime('%Y%m%d-%H%M%S')}"))
+    except OSError as e:  # the new run is in place; the old one stays hidden for the next command to clean
+        why = e.strerror or e
+        return f"the replaced run stays in {str(old)!r} ({why}); the next command on {target.name} cleans it"
+
+
+def clean_leftovers(target: Path) -> list[str]:
+    """Cleans what a killed command left beside ``target`` (`leftovers`) and says what it did.
+
+    A hidden new run (``.<name>.new-<pid>``) is removed as far as flocke wrote it; an old run
+    moved aside by a replacement that was killed between its two renames (``.<name>.old-<pid>``)
+    is put back when ``target`` is missing, else removed likewise.
+    """
+    notes = []
+    for path, tag in leftovers(target):
+        size = sum(f.stat().st_size for f in path.rglob("*") if f.is_file() and not f.is_symlink())
+        if tag == "old" and not target.exists():
+            os.rename(path, target)
+            notes.append(f"put back {str(target)!r} from {path.name}, left by a replacement that was killed")
+            continue
+        kept = discard_run(path, path.with_name(f"{target.name}.kept-{time.strftime('%Y%m%d-%H%M%S')}"))
+        notes.append(f"removed {path.name} ({size / 1e6:.1f} MB), left by a command that was killed")
+        if kept:
+            notes.append(kept)
+    return notes
 
 
 def remove_tree(path: Path) -> None:

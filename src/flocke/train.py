@@ -8,7 +8,6 @@ the PPO baseline is a second learner beside this one (`flocke.experiments.ppo`),
 
 from __future__ import annotations
 
-import shutil
 import time
 from collections import Counter, deque
 from pathlib import Path
@@ -249,6 +248,7 @@ def train_brain(
         run = Run(cfg, out)
         if resume:
             state = read_checkpoint(out, cfg, same_config=not _branch)
+            checkpoint.check_state(state, run.state_dict(), CHECKPOINT_FILE)
             try:
                 run.load_state_dict(state)
             except (KeyError, TypeError, ValueError, IndexError, AttributeError) as e:
@@ -328,11 +328,15 @@ def branch(source: str | Path, cfg: RunConfig, out: str | Path, progress: Progre
         raise BranchError("a branch keeps its source's seed (its generators continue from the checkpoint)")
     with rundir.lock(out, "flocke branch"):
         try:
-            Run(cfg, out).load_state_dict(state)
+            run = Run(cfg, out)
+            checkpoint.check_state(state, run.state_dict(), CHECKPOINT_FILE)
+            run.load_state_dict(state)
+        except checkpoint.CheckpointError as e:
+            raise BranchError(f"{str(source)!r}: {e}") from None
         except (ValueError, KeyError, IndexError, TypeError, AttributeError) as e:
             raise BranchError(f"the configuration does not fit the source's checkpoint: {e}") from None
-        shutil.copyfile(ckpt, out / CHECKPOINT_FILE)
-        shutil.copyfile(source / LOG_FILE, out / LOG_FILE)
+        rundir.copy_file(ckpt, out / CHECKPOINT_FILE)  # an error names the file that failed
+        rundir.copy_file(source / LOG_FILE, out / LOG_FILE)
         write_run_config(out, cfg)
         summary = train_brain(cfg, out, progress, resume=True, _branch={"run": str(source), "step": done})
     return summary

@@ -78,6 +78,15 @@ def _position(s: RunSeries, step: int) -> tuple[float, float]:
     return float(s.x[k]), float(s.y[k])
 
 
+def positions(s: RunSeries, steps) -> list[tuple[float, float]]:
+    """`_position` of many steps at once (one search over the snapshots)."""
+    steps = np.asarray(steps, dtype=np.int64)
+    if len(s.phys_step) == 0:
+        return [(math.nan, math.nan)] * len(steps)
+    k = np.maximum(0, np.searchsorted(s.phys_step, steps, side="right") - 1)
+    return list(zip(s.x[k].tolist(), s.y[k].tolist(), strict=True))
+
+
 def physics_labels(s: RunSeries) -> list[str | None]:
     """The behavior at every snapshot: its own ``behavior`` key, else the latest training frame's."""
     if any(b is not None for b in s.phys_behavior):
@@ -126,20 +135,29 @@ def _outcome_from_counter(s: RunSeries, counter, done: list[ScentSource], step: 
 
 
 def reset_steps(s: RunSeries) -> list[int]:
-    """Steps of the auto-resets (see the module docstring)."""
-    out: list[int] = []
-    for st in s.reset_steps.tolist():
+    """Steps of the auto-resets (see the module docstring).
+
+    The resets of one training frame take, in order of step, the snapshots of its window where the
+    trunk stood up; those left over keep the frame's step. Costs a sort of the snapshots and of the
+    resets, not a pass over the snapshots per reset.
+    """
+    resets = np.asarray(s.reset_steps, dtype=np.int64)
+    if not len(resets):
+        return []
+    up = s.upright
+    k = np.arange(1, len(s.phys_step))
+    stood = np.sort(s.phys_step[k[(up[k - 1] < UPRIGHT_LOW) & (up[k] > UPRIGHT_HIGH)]])
+    out = resets.copy()
+    groups = np.flatnonzero(np.diff(resets, prepend=resets[0] - 1))  # first index of each run of equal steps
+    ends = np.append(groups[1:], len(resets))
+    for a, b in zip(groups.tolist(), ends.tolist(), strict=True):
+        st = int(resets[a])
         j = int(np.searchsorted(s.train_step, st, side="left"))
         lo = int(s.train_step[j - 1]) if j > 0 else 0
-        ks = np.nonzero((s.phys_step > lo) & (s.phys_step <= st))[0]
-        pick = st
-        for k in ks.tolist():
-            stood_up = k > 0 and s.upright[k - 1] < UPRIGHT_LOW and s.upright[k] > UPRIGHT_HIGH
-            if stood_up and int(s.phys_step[k]) not in out:
-                pick = int(s.phys_step[k])
-                break
-        out.append(pick)
-    return out
+        first, last = np.searchsorted(stood, [lo, st], side="right")
+        cand = np.unique(stood[first:last])[: b - a]  # distinct steps: each snapshot places one reset
+        out[a : a + len(cand)] = cand
+    return out.tolist()
 
 
 def derive_events(log: flog.Flog, s: RunSeries) -> list[Event]:
@@ -150,10 +168,8 @@ def derive_events(log: flog.Flog, s: RunSeries) -> list[Event]:
         s: its signals (`flocke.viz.series.from_log`).
     """
     ev: list[Event] = []
-    for st in s.fall_steps.tolist():
-        ev.append(Event(int(st), "fall", *_position(s, st)))
-    for st in reset_steps(s):
-        ev.append(Event(int(st), "reset", *_position(s, st)))
+    for kind, steps in (("fall", s.fall_steps.tolist()), ("reset", reset_steps(s))):
+        ev.extend(Event(int(st), kind, x, y) for st, (x, y) in zip(steps, positions(s, steps), strict=True))
     for src in scent_sources(s):
         ev.append(Event(src.spawn_step, "scent_spawned", *_position(s, src.spawn_step), "", src.x, src.y))
         if src.end_step is not None and src.outcome in ("found", "lost"):

@@ -283,6 +283,7 @@ def export(run: RunData, path: str | Path) -> Path:
     path = Path(path)
     nwb = build(run)
     tmp = path.with_name(f".{path.stem}.partial.nwb")
+    tmp.unlink(missing_ok=True)  # a leftover, or a link planted there: removed, never written through
     try:
         with pynwb.NWBHDF5IO(str(tmp), "w") as io:
             io.write(nwb)

@@ -71,6 +71,22 @@ def _matrix(frames: list[dict], key: str, width: int) -> np.ndarray:
     return out
 
 
+def _population_of(pops, neuron: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The population name and kind of each spike's neuron (None outside every population), by a search
+    over the populations' ranges: the cost follows the spikes, never the largest index a log names."""
+    name_of = np.full(len(neuron), None, dtype=object)
+    kind_of = np.full(len(neuron), None, dtype=object)
+    if not len(pops) or not len(neuron):
+        return name_of, kind_of
+    p = pops.sort_values("start", kind="stable")
+    starts, stops = p["start"].to_numpy(dtype=np.int64), p["stop"].to_numpy(dtype=np.int64)
+    k = np.searchsorted(starts, neuron, side="right") - 1
+    inside = (k >= 0) & (neuron < stops[np.maximum(k, 0)])
+    name_of[inside] = p["name"].to_numpy(dtype=object)[k[inside]]
+    kind_of[inside] = p["kind"].to_numpy(dtype=object)[k[inside]]
+    return name_of, kind_of
+
+
 class RunData:
     """One run directory, read for analysis (see `open_run`)."""
 
@@ -159,8 +175,7 @@ class RunData:
         phys = self.log.of_type(flog.PHYSICS)
         s = self.series
         names, qj, vj = self._layout
-        nq = max((len(p.get("pos", ())) for p in phys), default=FREE_JOINT_QPOS + len(names))
-        nv = max((len(p.get("vel", ())) for p in phys), default=FREE_JOINT_QVEL + len(names))
+        nq, nv = FREE_JOINT_QPOS + len(names), FREE_JOINT_QVEL + len(names)  # the body's; other lengths are NaN
         pos, vel = _matrix(phys, "pos", nq), _matrix(phys, "vel", nv)
         tau = _matrix(phys, "tau", len(names))
         com = _matrix(phys, "com", 3)
@@ -263,19 +278,14 @@ class RunData:
             win.append(np.full(n, k, dtype=np.int64))
         step = np.concatenate(steps) if steps else np.zeros(0, dtype=np.int64)
         neuron = np.concatenate(neurons) if neurons else np.zeros(0, dtype=np.int64)
-        pops = self.populations
-        n = max(int(pops["stop"].max()) if len(pops) else 0, int(neuron.max()) + 1 if len(neuron) else 0)
-        name_of, kind_of = np.full(n, None, dtype=object), np.full(n, None, dtype=object)
-        for r in pops.itertuples():
-            name_of[r.start : r.stop] = r.name
-            kind_of[r.start : r.stop] = r.kind
+        name_of, kind_of = _population_of(self.populations, neuron)
         return pd.DataFrame(
             {
                 "time": step * self.dt,
                 "step": step,
                 "neuron": neuron,
-                "population": pd.Categorical(name_of[neuron]),
-                "kind": pd.Categorical(kind_of[neuron]),
+                "population": pd.Categorical(name_of),
+                "kind": pd.Categorical(kind_of),
                 "window": np.concatenate(win) if win else np.zeros(0, dtype=np.int64),
             }
         )

@@ -5,7 +5,9 @@ from __future__ import annotations
 import argparse
 import importlib
 import os
+import signal
 import sys
+import threading
 
 from rich.console import Console
 from rich.markup import escape
@@ -34,6 +36,14 @@ class UsageError(Exception):
 
 class EnvironmentFailure(Exception):
     """A failure of the machine, not of the input (disk full, permission): one line on stderr, exit status 1."""
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM arrived: unwinds like Ctrl-C, so that a command cleans up what it wrote (exit status 143)."""
+
+
+def _terminate(signum, frame) -> None:
+    raise Terminated
 
 
 class _Parser(argparse.ArgumentParser):
@@ -67,12 +77,16 @@ def main(argv: list[str] | None = None) -> int:
     if args.command is None:
         parser.print_help()
         return 2
+    in_main = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGTERM, _terminate) if in_main else None
     try:
         return int(args.handler(args) or 0)
     except UsageError as e:
         fail(str(e))
     except EnvironmentFailure as e:
         fail(str(e), status=1)
+    except Terminated:
+        fail("terminated", status=143)
     except OSError as e:  # an environmental failure no command anticipated: still one line
         where = f" ({e.filename})" if getattr(e, "filename", None) else ""
         fail(f"{e.strerror or e}{where}", status=1)
@@ -82,4 +96,7 @@ def main(argv: list[str] | None = None) -> int:
         if os.environ.get("FLOCKE_DEBUG") == "1":
             raise
         fail(f"internal error: {type(e).__name__}: {e} (FLOCKE_DEBUG=1 shows the traceback)", status=1)
+    finally:
+        if in_main:
+            signal.signal(signal.SIGTERM, previous)
     return 0

@@ -5,10 +5,11 @@ from __future__ import annotations
 import os
 import time
 from contextlib import contextmanager
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from rich.console import Console
+from rich.markup import escape
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 from rich.table import Table
 
@@ -20,77 +21,138 @@ class OutDir:
     """Where a run goes: ``target`` (the directory the user named) and ``work`` (where it is written).
 
     ``work`` is ``target`` except when ``--force`` replaces an existing run: then it is a
-    hidden sibling that `finish` swaps into place once the run succeeded.
+    hidden sibling that `finish_out_dir` swaps into place once the run succeeded.
     ``created`` says that this command created ``work`` (and may remove it on failure).
+    ``locks`` are held from `prepare_out_dir` until `finish_out_dir` or `discard_out_dir`.
     """
 
     target: Path
     work: Path
     created: bool
     replaces: bool
+    locks: list = field(default_factory=list)
+
+    def release(self) -> None:
+        """Releases the locks (idempotent)."""
+        while self.locks:
+            self.locks.pop(0).release()
 
 
-def prepare_out_dir(path: Path, force: bool) -> OutDir:
-    """Checks the output path and says where to write; raises `UsageError` naming the problem.
+def note(text: str) -> None:
+    """One line of what a command noticed and did about it (a stale lock, a killed command's leftovers)."""
+    console.print(f"[yellow]note:[/] {escape(text)}", soft_wrap=True)
 
-    Nothing is deleted here: an empty or missing directory is used (created), a directory
-    holding a flocke run is replaced with ``force`` only, and only after the new run
-    succeeded (`finish`); a symbolic link, a file or a directory holding anything else is refused.
+
+def prepare_out_dir(path: Path, force: bool, command: str = "flocke run") -> OutDir:
+    """Checks the output path, creates and locks it, and says where to write; `UsageError` names the problem.
+
+    The directory's lock is taken before anything is deleted, and held until `finish_out_dir` or
+    `discard_out_dir`; a second writer is refused (exit 2) and removes nothing. Under the lock, what
+    a killed command left beside the directory is cleaned, and said. An empty or missing directory
+    is used (created); a directory holding a flocke run is replaced with ``force`` only, and only
+    after the new run succeeded; a symbolic link, a file, a directory holding anything else, a
+    directory holding links, or (with ``force``) the directory the command runs in, is refused.
     """
     from flocke import rundir
     from flocke.cli import UsageError
 
+    path = Path(os.path.abspath(path))
     if path.is_symlink():
         raise UsageError(f"output path {str(path)!r} is a symbolic link; give the directory itself")
     if path.exists() and not path.is_dir():
         raise UsageError(f"output path {str(path)!r} exists and is not a directory")
-    occupied = path.is_dir() and any(path.iterdir())
-    if occupied and not force:
-        raise UsageError(f"output directory {str(path)!r} is not empty (use --force to overwrite)")
-    if occupied:
-        why = rundir.not_a_run(path)
-        if why is not None:
-            raise UsageError(f"--force replaces only a flocke run directory; {str(path)!r} is not one: {why}")
-    work = rundir.sibling_temp(path, "new") if occupied else path
-    created = not work.exists()
+    if not path.exists():
+        for msg in rundir.clean_leftovers(path):  # a replacement killed between its renames: put the run back
+            note(msg)
+    created = False
+    if not path.exists():
+        try:
+            path.mkdir(parents=True)
+            created = True
+        except FileExistsError:
+            pass
+        except OSError as e:
+            raise UsageError(f"cannot create output directory {str(path)!r}: {e.strerror or e}") from None
+    out = OutDir(path, path, created, False, [hold(path, command)])
     try:
-        work.mkdir(parents=True, exist_ok=True)
-        probe = work / ".write-test"
-        probe.write_text("")
+        occupied = any(p.name != rundir.LOCK_FILE for p in path.iterdir())
+        if occupied and not force:
+            raise UsageError(f"output directory {str(path)!r} is not empty (use --force to overwrite)")
+        if occupied:
+            why = rundir.not_a_run(path)
+            if why is not None:
+                raise UsageError(f"--force replaces only a flocke run directory; {str(path)!r} is not one: {why}")
+            cwd = os.path.realpath(os.getcwd())
+            if os.path.commonpath([cwd, os.path.realpath(path)]) == os.path.realpath(path):
+                raise UsageError(f"--force cannot replace {str(path)!r}: this command runs inside it (cd out of it)")
+            out.work, out.replaces, out.created = rundir.sibling_temp(path, "new"), True, True
+            out.work.mkdir()
+            out.locks.append(hold(out.work, command))
+        probe = out.work / rundir.WRITE_TEST
+        with rundir.open_new(probe):
+            pass
         probe.unlink()
-    except OSError as e:
-        if created:
-            rundir.remove_tree(work) if occupied else remove_if_empty(work)
-        raise UsageError(f"cannot write output directory {str(path)!r}: {e.strerror or e}") from None
-    return OutDir(path, work, created, occupied)
+    except BaseException as e:
+        _undo_prepare(out)
+        if isinstance(e, OSError):
+            raise UsageError(f"cannot write output directory {str(path)!r}: {e.strerror or e}") from None
+        raise
+    return out
+
+
+def _undo_prepare(out: OutDir) -> None:
+    """Takes back what `prepare_out_dir` made (its hidden sibling, or the directory it created while still
+    empty) and releases the locks; never touches what was there before."""
+    from flocke import rundir
+
+    try:
+        if out.replaces:
+            rundir.remove_tree(out.work)
+        elif out.created and all(p.name in (rundir.LOCK_FILE, rundir.WRITE_TEST) for p in out.target.iterdir()):
+            rundir.remove_tree(out.target)
+    finally:
+        out.release()
 
 
 def finish_out_dir(out: OutDir) -> None:
-    """Puts a successful run in place: with ``--force``, swaps the new run in for the old one."""
+    """Puts a successful run in place (with ``--force``, swaps the new run in for the old one, keeping and
+    naming what the user added to the old one meanwhile) and releases the locks."""
     from flocke import rundir
 
-    if out.replaces:
-        rundir.swap_in(out.work, out.target)
+    try:
+        if out.replaces:
+            kept = rundir.swap_in(out.work, out.target)
+            out.locks[-1].moved_to(out.target)
+            out.work = out.target
+            if kept:
+                note(kept)
+    finally:
+        out.release()
 
 
 def discard_out_dir(out: OutDir) -> None:
-    """Removes what a failed run wrote: the hidden directory of a ``--force`` run, or a run directory this
-    command created, unless it holds a checkpoint past step 0 (then it stays, resumable)."""
+    """Removes what a failed run wrote, under its lock, then releases it: the hidden directory of a
+    ``--force`` run, or a run directory this command created, unless it holds a checkpoint past step 0
+    (then it stays, resumable)."""
     from flocke import rundir
 
-    if out.replaces:
-        rundir.remove_tree(out.work)
-        return
-    if resumable_step(out.work) > 0:
-        return
-    if out.created:
-        rundir.remove_tree(out.work)
-    else:  # an empty directory the user made: take out our files again
-        for name in (*rundir.RUN_FILES, ".write-test"):
-            try:
-                (out.work / name).unlink()
-            except OSError:
-                pass
+    try:
+        if out.replaces:
+            rundir.remove_tree(out.work)
+        elif not out.locks:
+            return  # never locked: nothing of ours there
+        elif resumable_step(out.work) > 0:
+            return
+        elif out.created:
+            rundir.remove_tree(out.work)
+        else:  # an empty directory the user made: take out our files again
+            for name in (*rundir.RUN_FILES, rundir.WRITE_TEST):
+                try:
+                    (out.work / name).unlink()
+                except OSError:
+                    pass
+    finally:
+        out.release()
 
 
 def resumable_step(path: Path) -> int:
@@ -162,18 +224,41 @@ def remove_if_empty(path: Path) -> None:
         pass
 
 
-@contextmanager
-def hold_run_dir(path: Path, command: str):
-    """Holds the run directory's lock (`flocke.rundir.lock`); another writer is `UsageError`."""
+def hold(path: Path, command: str, hint: str = ""):
+    """Takes run directory ``path``'s lock (`flocke.rundir.RunLock`) for a command that writes it, refusing a
+    directory holding symbolic links; notes a lock taken over from a killed holder and cleans (and notes)
+    what a killed command left beside it. Another writer, or a link, is `UsageError`."""
     from flocke import rundir
     from flocke.cli import UsageError
 
+    found = rundir.links(path)
+    if found:
+        raise UsageError(
+            f"{str(path)!r} holds a symbolic link {found[0]!r}, which flocke did not make; "
+            "flocke writes no run directory through a link (remove it, or copy the run)"
+        )
     try:
         lock = rundir.RunLock(path, command).acquire()
     except rundir.RunDirLocked as e:
-        raise UsageError(str(e)) from None
+        raise UsageError(str(e) + (f"; {hint}" if hint else "")) from None
     except OSError as e:
         raise UsageError(f"cannot lock {str(path)!r}: {e.strerror or e}") from None
+    try:
+        if lock.stale:
+            note(f"took over the lock of {str(path)!r} left by {rundir.describe_stale(lock.stale)}")
+        for msg in rundir.clean_leftovers(path):
+            note(msg)
+    except BaseException:
+        lock.release()
+        raise
+    return lock
+
+
+@contextmanager
+def hold_run_dir(path: Path, command: str, hint: str = ""):
+    """Holds the run directory's lock for the ``with`` block (`hold`); another writer is `UsageError`
+    (with ``hint`` appended: what to do instead)."""
+    lock = hold(path, command, hint)
     try:
         yield lock
     finally:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-from contextlib import nullcontext
+import os
 from pathlib import Path
 
 from flocke.cli._common import (
@@ -12,7 +12,6 @@ from flocke.cli._common import (
     discard_out_dir,
     environment_error,
     finish_out_dir,
-    hold_run_dir,
     parse_sets,
     prepare_out_dir,
     print_summary,
@@ -42,6 +41,12 @@ def add_parser(sub, name: str) -> None:
     p.set_defaults(handler=main)
 
 
+def _get(cfg, key: str):
+    for part in key.split("."):
+        cfg = getattr(cfg, part)
+    return cfg
+
+
 def main(args: argparse.Namespace) -> int:
     """Validates source, overrides and output, then continues the run into the branch."""
     from flocke.cli import UsageError
@@ -53,22 +58,32 @@ def main(args: argparse.Namespace) -> int:
     src = args.source
     if not (src / CHECKPOINT_FILE).is_file():
         raise UsageError(f"{str(src)!r} holds no checkpoint ({CHECKPOINT_FILE})")
-    if args.out.resolve() == src.resolve():
+    real_src, real_out = os.path.realpath(src), os.path.realpath(args.out)
+    if real_out == real_src:
         raise UsageError("--out must differ from the source run (a branch never changes its source)")
+    if os.path.commonpath([real_src, real_out]) == real_src:
+        raise UsageError(f"--out {str(args.out)!r} lies inside the source run (a branch never writes into its source)")
     try:
-        cfg = load_run_config(src)
+        source_cfg = load_run_config(src)
+        cfg = source_cfg
         if args.config_file is not None:
             cfg = override(cfg, load_config_file(args.config_file))
         cfg = override(cfg, parse_sets(args.set))
         cfg = validate(dataclasses.replace(cfg, steps=args.steps))
     except (OSError, ValueError, ConfigError) as e:
         raise UsageError(str(e)) from None
-    out = prepare_out_dir(args.out, args.force)
+    for key in ("body.name", "body.genome_seed", "config", "seed"):
+        was, now = _get(source_cfg, key), _get(cfg, key)
+        if was != now:
+            raise UsageError(
+                f"{key}: a branch continues its source's body, preset and seed ({key} = {was!r}, not {now!r}); "
+                "start a new run for another"
+            )
+    out = prepare_out_dir(args.out, args.force, "flocke branch --force" if args.force else "flocke branch")
     try:
-        with hold_run_dir(out.target, "flocke branch --force") if out.replaces else nullcontext():
-            with step_progress(cfg.steps, label=f"branch of {src.name}") as cb:
-                summary = branch(src, cfg, out.work, progress=cb)
-            finish_out_dir(out)
+        with step_progress(cfg.steps, label=f"branch of {src.name}") as cb:
+            summary = branch(src, cfg, out.work, progress=cb)
+        finish_out_dir(out)
     except BranchError as e:
         discard_out_dir(out)
         raise UsageError(str(e)) from None

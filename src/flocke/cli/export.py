@@ -4,11 +4,12 @@ from __future__ import annotations
 
 import argparse
 import time
+from contextlib import nullcontext
 from pathlib import Path
 
 from rich.markup import escape
 
-from flocke.cli._common import console, require_run_dir
+from flocke.cli._common import console, hold_run_dir, require_run_dir
 from flocke.rundir import CONFIG_FILE, LOG_FILE
 
 
@@ -28,6 +29,28 @@ def add_parser(sub, name: str) -> None:
     p.set_defaults(handler=main)
 
 
+def _check_units(run) -> None:
+    """The log's spike windows name no more neurons than the run's network has (the file gets one unit per
+    neuron); `UsageError` otherwise."""
+    from flocke.cli import UsageError
+    from flocke.config import BASELINES, ConfigError
+    from flocke.configure import network_estimate
+
+    pops = run.populations
+    if not len(pops):
+        return
+    try:
+        cfg = run.config
+    except (ConfigError, ValueError, TypeError) as e:
+        raise UsageError(f"{run.path / CONFIG_FILE}: {e}") from None
+    have = 0 if cfg.config in BASELINES else network_estimate(cfg).neurons
+    named = int(pops["stop"].max())
+    if named > have:
+        raise UsageError(
+            f"{run.path / LOG_FILE}: its spike windows name {named:,} neurons, the run's network has {have:,}"
+        )
+
+
 def main(args: argparse.Namespace) -> int:
     """Validates the input, reads the run, writes the file."""
     from flocke import flog
@@ -40,6 +63,8 @@ def main(args: argparse.Namespace) -> int:
     out: Path = args.nwb
     if out.suffix != ".nwb":
         raise UsageError(f"--nwb {str(out)!r}: the file name must end in .nwb")
+    if out.is_symlink():
+        raise UsageError(f"--nwb {str(out)!r} is a symbolic link; give the file itself")
     if out.is_dir():
         raise UsageError(f"--nwb {str(out)!r} is a directory")
     if out.exists() and not args.force:
@@ -59,12 +84,18 @@ def main(args: argparse.Namespace) -> int:
         raise UsageError(f"{run_dir / LOG_FILE}: {e}") from None
     except (OSError, ValueError) as e:
         raise UsageError(f"cannot read {str(run_dir)!r}: {e}") from None
+    _check_units(run)
+    parent = out.parent if str(out.parent) else Path(".")
+    in_run = (parent / CONFIG_FILE).is_file() and (parent / LOG_FILE).is_file()
     t0 = time.perf_counter()
-    try:
-        with console.status(f"exporting {run_dir}"):
-            nwb.export(run, out)
-    except OSError as e:
-        fail(f"cannot write {str(out)!r}: {e.strerror or e}", status=1)
+    with hold_run_dir(parent, "flocke export") if in_run else nullcontext():  # the file goes into a run: a writer
+        try:
+            with console.status(f"exporting {run_dir}"):
+                nwb.export(run, out)
+        except flog.FlogError as e:
+            raise UsageError(f"{run_dir / LOG_FILE}: {e}") from None
+        except OSError as e:
+            fail(f"cannot write {str(out)!r}: {e.strerror or e}", status=1)
     size = out.stat().st_size
     units = int(run.populations["stop"].max()) if len(run.populations) else 0
     console.print(

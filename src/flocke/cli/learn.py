@@ -3,9 +3,12 @@
 from __future__ import annotations
 
 import argparse
+import json
+import os
+from contextlib import nullcontext
 from pathlib import Path
 
-from flocke.cli._common import add_set_flag, console
+from flocke.cli._common import add_set_flag, console, hold_run_dir
 
 
 def _csv(text: str) -> tuple[str, ...]:
@@ -49,15 +52,59 @@ def add_parser(sub, name: str) -> None:
     p.set_defaults(handler=lambda a: (p.print_help(), 2)[1])
 
 
+# settings the experiment's design sets itself, or that its gain-matched A control would not share
+DESIGN_KEYS = ("seed", "steps", "config")
+DESIGN_SECTIONS = ("body", "terrain", "env", "perturb", "freeze")
+
+
+def _check_overrides(sets: dict) -> None:
+    """`UsageError` for an override that would break the design (its seeds, steps, preset, body or world)."""
+    from flocke.cli import UsageError
+
+    for key in sets:
+        head = key.partition(".")[0]
+        if key in DESIGN_KEYS or head in DESIGN_SECTIONS:
+            what = {"seed": "--seeds", "steps": "--steps", "config": "--config"}.get(key)
+            hint = f"use {what}" if what else "the brain and gain-matched A would no longer share it"
+            raise UsageError(f"--set {key}: the experiment's design sets this itself ({hint})")
+
+
+def read_design(root: Path):
+    """The `Design` recorded in an experiment directory's ``design.json``; `UsageError` if it is damaged."""
+    from flocke.cli import UsageError
+    from flocke.config import ConfigError
+    from flocke.experiments.learning import Design
+
+    f = root / "design.json"
+    try:
+        d = json.loads(f.read_text())
+        if not isinstance(d, dict):
+            raise TypeError("not an object")
+        for k in ("seeds", "rows", "perturbations", "gain_twin"):
+            if k in d:
+                if not isinstance(d[k], list):
+                    raise TypeError(f"{k} is not a list")
+                d[k] = tuple(d[k])
+        design = Design(**d)
+        design.validate()
+        if not isinstance(design.overrides, dict) or not all(isinstance(x, int) for x in design.seeds):
+            raise TypeError("overrides or seeds of the wrong type")
+    except (OSError, ValueError, TypeError, ConfigError) as e:
+        raise UsageError(f"{f} is not a readable design ({e}); use a new directory") from None
+    return design
+
+
 def main_run(args: argparse.Namespace) -> int:
     """Validates the design, runs the missing jobs with a progress bar, writes the report."""
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
+    from flocke.checkpoint import CheckpointError
     from flocke.cli import UsageError
     from flocke.cli._common import parse_sets
     from flocke.config import ConfigError
     from flocke.experiments.learning import Design, jobs, run
     from flocke.rundir import RunDirLocked
+    from flocke.train import BranchError
 
     try:
         seeds = tuple(int(s) for s in _csv(args.seeds))
@@ -67,6 +114,17 @@ def main_run(args: argparse.Namespace) -> int:
         raise UsageError(f"--seeds {args.seeds!r}: seeds must lie in [0, 2^32)")
     if args.workers < 1:
         raise UsageError(f"--workers {args.workers} must be at least 1")
+    if args.out.exists() and not args.out.is_dir():
+        raise UsageError(f"--out {str(args.out)!r} exists and is not a directory")
+    if args.out.is_symlink():
+        raise UsageError(f"--out {str(args.out)!r} is a symbolic link; give the directory itself")
+    try:
+        sets = parse_sets(args.set)
+    except ConfigError as e:
+        raise UsageError(str(e)) from None
+    _check_overrides(sets)
+    if (args.out / "design.json").is_file():
+        read_design(args.out)
     try:
         design = Design(
             seeds=seeds,
@@ -76,7 +134,7 @@ def main_run(args: argparse.Namespace) -> int:
             branch_at=args.branch_at,
             eval_window=args.eval_window,
             config=args.config,
-            overrides=parse_sets(args.set),
+            overrides=sets,
             gain_twin=_csv(args.gain_twin) if args.gain_twin else (),
         )
         design.validate()
@@ -97,8 +155,13 @@ def main_run(args: argparse.Namespace) -> int:
             bar.update(task, completed=done, last=job.path)
 
         try:
-            wall = run(design, args.out, workers=args.workers, progress=progress)
-        except (ConfigError, RunDirLocked) as e:
+            args.out.mkdir(parents=True, exist_ok=True)
+        except OSError as e:
+            raise UsageError(f"cannot create {str(args.out)!r}: {e.strerror or e}") from None
+        try:
+            with hold_run_dir(args.out, "flocke learn run"):  # one experiment writer at a time
+                wall = run(design, args.out, workers=args.workers, progress=progress)
+        except (ConfigError, RunDirLocked, BranchError, CheckpointError) as e:
             raise UsageError(str(e)) from None
     console.print(f"{total} runs in {args.out} ({wall / 60:.1f} min this invocation)")
     if not args.no_report:
@@ -115,5 +178,8 @@ def main_report(args: argparse.Namespace) -> int:
 
     if not (args.dir / "design.json").is_file():
         raise UsageError(f"{str(args.dir)!r} is not a learning experiment (no design.json)")
-    console.print(f"report: {write_report(args.dir, args.out)}")
+    read_design(args.dir)
+    into = args.out is None or os.path.realpath(args.out) == os.path.realpath(args.dir)
+    with hold_run_dir(args.dir, "flocke learn report") if into else nullcontext():
+        console.print(f"report: {write_report(args.dir, args.out)}")
     return 0

@@ -3,11 +3,22 @@
 from __future__ import annotations
 
 import argparse
+import os
+from contextlib import nullcontext
 from pathlib import Path
 
 from rich.markup import escape
 
-from flocke.cli._common import add_set_flag, console, read_run_log, require_run_dir, tool_config
+from flocke import flog
+from flocke.cli._common import (
+    add_set_flag,
+    console,
+    environment_error,
+    hold_run_dir,
+    read_run_log,
+    require_run_dir,
+    tool_config,
+)
 
 
 def add_parser(sub, name: str) -> None:
@@ -41,15 +52,27 @@ def main(args: argparse.Namespace) -> int:
     except MissingExtra as e:
         raise UsageError(f"flocke plot: {e}") from None
     log = read_run_log(run_dir)
+    try:
+        series = from_log(log)
+    except flog.FlogError as e:
+        raise UsageError(f"{run_dir / 'log.flog'}: {e}") from None
     out = args.out or run_dir / "plots"
+    if out.is_symlink():
+        raise UsageError(f"output path {str(out)!r} is a symbolic link; give a directory")
     if out.exists() and not out.is_dir():
         raise UsageError(f"output path {str(out)!r} exists and is not a directory")
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as e:
-        raise UsageError(f"cannot create {str(out)!r}: {e.strerror or e}") from None
-    with console.status(f"plotting {run_dir}"):
-        result = plots.plot_run(from_log(log), out, cfg, args.spike_window)
+    inside = os.path.commonpath([os.path.realpath(run_dir), os.path.realpath(out)]) == os.path.realpath(run_dir)
+    hint = "--out DIR plots it elsewhere"
+    with hold_run_dir(run_dir, "flocke plot", hint) if inside else nullcontext():  # PNGs inside: a writer of the run
+        try:
+            out.mkdir(parents=True, exist_ok=True)
+        except OSError as e:
+            raise UsageError(f"cannot create {str(out)!r}: {e.strerror or e}") from None
+        try:
+            with console.status(f"plotting {run_dir}"):
+                result = plots.plot_run(series, out, cfg, args.spike_window)
+        except OSError as e:
+            raise environment_error(e, f"plotting {run_dir}", "the figures written before it are complete") from None
     for path in result.written:
         console.print(f"wrote {escape(str(path))}", soft_wrap=True)
     for note in result.notes:

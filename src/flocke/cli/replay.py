@@ -6,12 +6,14 @@ import argparse
 import dataclasses
 import os
 import time
+from contextlib import nullcontext
 from pathlib import Path
 
 from rich.markup import escape
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 
-from flocke.cli._common import add_set_flag, console, read_run_log, require_run_dir
+from flocke import flog
+from flocke.cli._common import add_set_flag, console, hold_run_dir, read_run_log, require_run_dir
 from flocke.rundir import CONFIG_FILE, LOG_FILE
 
 MAX_SIZE = 4096
@@ -67,6 +69,8 @@ def _check_target(path: Path, suffix: str, flag: str) -> Path:
 
     if path.suffix.lower() != suffix:
         raise UsageError(f"{flag} {str(path)!r} must end in {suffix}")
+    if path.is_symlink():
+        raise UsageError(f"{flag} {str(path)!r} is a symbolic link; give the file itself")
     if path.is_dir():
         raise UsageError(f"{flag} {str(path)!r} is a directory")
     parent = path.parent if str(path.parent) else Path(".")
@@ -112,7 +116,12 @@ def main(args: argparse.Namespace) -> int:
         replay = Replay(run_dir, cfg, log, rc, backend)
     except (ReplayError, gl.GLBackendError) as e:
         raise UsageError(str(e)) from None
-    with replay:
+    except flog.FlogError as e:
+        raise UsageError(f"{run_dir / LOG_FILE}: {e}") from None
+    real = os.path.realpath(run_dir)
+    inside = any(p is not None and os.path.commonpath([real, os.path.realpath(p)]) == real for p in (video, args.still))
+    hint = "--out FILE.mp4 outside it renders it elsewhere"
+    with hold_run_dir(run_dir, "flocke replay", hint) if inside else nullcontext(), replay:
         if args.still is not None:
             step = write_still(replay, args.still, args.at)
             console.print(f"wrote {escape(str(args.still))} (step {step:,})", soft_wrap=True)

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import time
-from contextlib import contextmanager
 from pathlib import Path
 
 from flocke.cli._common import (
@@ -12,16 +11,13 @@ from flocke.cli._common import (
     discard_out_dir,
     environment_error,
     finish_out_dir,
-    hold_run_dir,
     prepare_out_dir,
     print_summary,
-    remove_if_empty,
     resumable_step,
     step_progress,
 )
 from flocke.config import LEARNING_PRESETS, ConfigError
 from flocke.configure import resolve
-from flocke.rundir import CHECKPOINT_FILE
 
 
 def add_parser(sub, name: str) -> None:
@@ -107,42 +103,25 @@ def main(args: argparse.Namespace) -> int:
             check_available()
         except MissingExtra as e:
             raise UsageError(str(e)) from None
-    out = prepare_out_dir(args.out or default_out(cfg), args.force)
+    command = "flocke run --force" if args.force else "flocke run"
+    out = prepare_out_dir(args.out or default_out(cfg), args.force, command)
     label = f"{cfg.body.name} {cfg.config} {cfg.terrain.name}"
     try:
-        # the old run stays locked until the new one replaced it; a fresh directory is checked again under its lock
-        with hold_run_dir(out.target, "flocke run --force") if out.replaces else _nothing():
-            with hold_run_dir(out.work, "flocke run"):
-                left = [p.name for p in out.work.iterdir() if p.name != ".lock"]
-                if left:
-                    raise UsageError(f"output directory {str(out.work)!r} is not empty (another run started in it)")
-                with step_progress(cfg.steps, label=label) as cb:
-                    summary = train(cfg, out.work, progress=cb)
-            finish_out_dir(out)
-    except UsageError:  # another writer holds the directory: leave it alone (only our hidden copy goes)
-        if out.replaces:
-            discard_out_dir(out)
-        raise
+        with step_progress(cfg.steps, label=label) as cb:
+            summary = train(cfg, out.work, progress=cb)
+        finish_out_dir(out)
     except OSError as e:
-        discard_out_dir(out)
         step = resumable_step(out.work) if not out.replaces else 0
+        discard_out_dir(out)
         hint = f"`flocke resume {out.work}` continues from step {step}" if step else "nothing of the run was kept"
         raise environment_error(e, f"run into {out.target}", hint) from None
     except BaseException as e:  # an interrupt (or a bug): a fresh run stays, resumable from its last checkpoint
-        if out.replaces:
-            discard_out_dir(out)
-        else:
-            remove_if_empty(out.work)
         step = resumable_step(out.work) if not out.replaces else 0
-        if isinstance(e, KeyboardInterrupt) and (out.work / CHECKPOINT_FILE).is_file():
+        discard_out_dir(out)
+        if isinstance(e, KeyboardInterrupt) and step:
             from flocke.cli._common import console
 
             console.print(f"interrupted; `flocke resume {out.work}` continues from step {step}", soft_wrap=True)
         raise
     print_summary(summary, out.target)
     return 0
-
-
-@contextmanager
-def _nothing():
-    yield None

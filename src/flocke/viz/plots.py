@@ -5,7 +5,6 @@ matplotlib is imported only here and only when plotting (the ``[viz]`` extra).
 
 from __future__ import annotations
 
-import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -34,18 +33,24 @@ class PlotResult:
 
 
 def _save(fig, canvas_cls, path: Path, dpi: int) -> Path:
+    """Writes the figure as ``path`` through a hidden temporary file, never through a symbolic link
+    (`flocke.rundir.write_file`); a failure leaves no temporary file and its error names ``path``."""
+    from flocke import rundir
+
     canvas_cls(fig)
-    tmp = path.with_name(f".{path.name}.tmp")
-    fig.savefig(tmp, dpi=dpi, format="png")
-    os.replace(tmp, path)
+    rundir.write_file(path, lambda f: fig.savefig(f, dpi=dpi, format="png"), hidden=True)
     return path
 
 
 def _marks(ax, s: RunSeries, first: bool) -> None:
-    for k, st in enumerate(s.fall_steps):
-        ax.axvline(st, color=FALL_COLOR, lw=1.0, ls="--", alpha=0.8, label="fall" if first and k == 0 else None)
-    for k, st in enumerate(s.reset_steps):
-        ax.axvline(st, color=RESET_COLOR, lw=1.0, ls=":", alpha=0.9, label="reset" if first and k == 0 else None)
+    """A vertical line at each step with a fall (dashed) or a reset (dotted); one collection per kind."""
+    for steps, color, ls, alpha, label in (
+        (s.fall_steps, FALL_COLOR, "--", 0.8, "fall"),
+        (s.reset_steps, RESET_COLOR, ":", 0.9, "reset"),
+    ):
+        if len(steps):
+            ax.vlines(np.unique(steps), 0, 1, transform=ax.get_xaxis_transform(), colors=color, lw=1.0,
+                      linestyles=ls, alpha=alpha, label=label if first else None)  # fmt: skip
 
 
 def _panel(ax, p: Panel, s: RunSeries, first: bool) -> None:

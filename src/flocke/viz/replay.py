@@ -198,6 +198,7 @@ def write_video(
     """
     iio = require_imageio()
     tmp = path.with_name(f".{path.stem}.partial{path.suffix}")
+    tmp.unlink(missing_ok=True)  # a leftover, or a link planted there: removed, never written through
     writer = iio.get_writer(
         tmp,
         format="FFMPEG",
@@ -232,6 +233,7 @@ def write_still(replay: Replay, path: Path, step: int | None = None) -> int:
     k = len(replay.series.phys_step) - 1 if step is None else replay.snapshot_at(step)
     img = replay.render_snapshot(k)
     tmp = path.with_name(f".{path.stem}.partial{path.suffix}")
+    tmp.unlink(missing_ok=True)  # a leftover, or a link planted there: removed, never written through
     iio.imwrite(tmp, img, format="PNG")
     os.replace(tmp, path)
     return int(replay.series.phys_step[k])

@@ -5,6 +5,10 @@ show the same numbers. Falls follow the paper's definition (`flocke.metrics`) ap
 uprightness of the physics snapshots (every 10 steps); where a training frame's ``falls``
 counter says more falls happened than the snapshots show, the missing ones are placed at
 that frame's step. Resets are placed at the training frame whose ``resets`` counter grew.
+
+The work is bounded by the log's size: every loop runs over frames, never over a count a frame
+claims; falls and resets are placed at most `MAX_EVENTS` each (a log claiming more raises
+`flocke.flog.LogLimitError` naming the counter, before anything is allocated for them).
 """
 
 from __future__ import annotations
@@ -21,6 +25,7 @@ from flocke.metrics import RunMetrics
 
 # training-frame keys that are counters or bookkeeping, not signals to chart
 COUNTER_KEYS = frozenset({"step", "falls", "resets", "is_fallen"})
+MAX_EVENTS = 100_000  # falls (and resets) placed one by one at most: one every 10 steps of a 1M-step run
 
 
 def uprightness(quat: np.ndarray) -> np.ndarray:
@@ -127,28 +132,57 @@ def _physics_falls(steps: np.ndarray, x, y, up, speed) -> list[int]:
 
 
 def _reconcile_falls(phys_falls: list[int], train_step: np.ndarray, counter: np.ndarray) -> np.ndarray:
-    """Adds the falls a training counter reports but the snapshots missed, at the frame's step."""
-    phys = np.asarray(phys_falls, dtype=np.int64)
-    extra: list[int] = []
-    for s, c in zip(train_step, counter, strict=True):
-        seen = int(np.searchsorted(phys, s, side="right")) + sum(1 for e in extra if e <= s)
-        extra.extend([int(s)] * max(0, int(c) - seen))
-    return np.sort(np.concatenate([phys, np.asarray(extra, dtype=np.int64)]))
+    """Adds the falls a training counter reports but the snapshots missed, at the frame's step.
+
+    At each frame (in log order) the falls seen so far are the snapshot falls and the added falls at
+    or before its step; the counter's excess over them is added at the frame's step.
+    """
+    phys = np.sort(np.asarray(phys_falls, dtype=np.int64))
+    seen_phys = np.searchsorted(phys, train_step, side="right")
+    order = np.unique(train_step)  # the added falls are counted at or before a step by a Fenwick tree
+    tree = np.zeros(len(order) + 1, dtype=np.int64)
+    add = np.zeros(len(train_step), dtype=np.int64)
+    total = len(phys)
+    for k, (s, c) in enumerate(zip(train_step.tolist(), counter.tolist(), strict=True)):
+        pos = int(np.searchsorted(order, s, side="right"))
+        seen, j = int(seen_phys[k]), pos
+        while j > 0:
+            seen += int(tree[j])
+            j -= j & -j
+        add[k] = max(0, int(c) - seen)
+        total += int(add[k])
+        _check_total(total, "falls")
+        if add[k]:
+            j = pos
+            while j <= len(order):
+                tree[j] += add[k]
+                j += j & -j
+    return np.sort(np.concatenate([phys, np.repeat(train_step, add)]))
 
 
-def _counter_events(train_step: np.ndarray, counter: np.ndarray) -> np.ndarray:
+def _counter_events(train_step: np.ndarray, counter: np.ndarray, name: str = "resets") -> np.ndarray:
     """One step per unit increase of a cumulative counter, at the frame where it grew."""
-    out: list[int] = []
-    prev = 0
-    for s, c in zip(train_step, counter, strict=True):
-        c = int(c)
-        out.extend([int(s)] * max(0, c - prev))
-        prev = max(prev, c)
-    return np.asarray(out, dtype=np.int64)
+    c = np.asarray(counter, dtype=np.int64)
+    high = np.maximum.accumulate(np.concatenate([[0], c]))
+    grew = np.maximum(0, c - high[:-1])
+    _check_total(sum(grew.tolist()), name)  # a Python sum: numpy's would wrap around
+    return np.repeat(np.asarray(train_step, dtype=np.int64), grew)
+
+
+def _check_total(n: int, name: str) -> None:
+    if n > MAX_EVENTS:
+        raise flog.LogLimitError(
+            f"training frames: the {name} counter claims {n:,} {name}, more than the {MAX_EVENTS:,} the tools "
+            "place one by one"
+        )
 
 
 def from_log(log: flog.Flog) -> RunSeries:
-    """The signals of a parsed log (`flocke.flog.read`)."""
+    """The signals of a parsed log (`flocke.flog.read`).
+
+    Raises:
+        flocke.flog.LogLimitError: its counters claim more than `MAX_EVENTS` falls or resets.
+    """
     phys = log.of_type(flog.PHYSICS)
     train = log.of_type(flog.TRAINING)
     n = len(phys)
@@ -193,7 +227,7 @@ def from_log(log: flog.Flog) -> RunSeries:
         falls_counter=falls_c,
         resets_counter=resets_c,
         fall_steps=falls,
-        reset_steps=_counter_events(train_step, resets_c),
+        reset_steps=_counter_events(train_step, resets_c, "resets"),
         latest=dict(train[-1]) if train else {},
         spike_windows=log.of_type(flog.SPIKES),
         phys_behavior=[b if isinstance(b := p.get("behavior"), str) else None for p in phys],

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from flocke.analysis.events import ScentSource, physics_labels, reset_steps, scent_sources
+from flocke.analysis.events import ScentSource, physics_labels, positions, reset_steps, scent_sources
 from flocke.viz.series import RunSeries
 
 
@@ -77,9 +77,10 @@ class TrajectoryMap:
         return min(xs) - margin, max(xs) + margin, min(ys) - margin, max(ys) + margin
 
 
-def _mark(s: RunSeries, step: int) -> Mark:
-    k = max(0, int(np.searchsorted(s.phys_step, step, side="right")) - 1)
-    return Mark(int(step), float(s.x[k]), float(s.y[k]))
+def _marks(s: RunSeries, steps) -> list[Mark]:
+    """The creature's position at each of ``steps`` (the snapshot at or before it)."""
+    steps = [int(st) for st in steps]
+    return [Mark(st, x, y) for st, (x, y) in zip(steps, positions(s, steps), strict=True)]
 
 
 def trajectory(s: RunSeries) -> TrajectoryMap | None:
@@ -87,7 +88,7 @@ def trajectory(s: RunSeries) -> TrajectoryMap | None:
     if not len(s.phys_step):
         return None
     sources = scent_sources(s)
-    found = [_mark(s, src.end_step) for src in sources if src.outcome == "found" and src.end_step is not None]
+    found = _marks(s, [src.end_step for src in sources if src.outcome == "found" and src.end_step is not None])
     return TrajectoryMap(
         step=s.phys_step,
         x=s.x,
@@ -95,8 +96,8 @@ def trajectory(s: RunSeries) -> TrajectoryMap | None:
         behavior=physics_labels(s),
         sources=sources,
         found=found,
-        falls=[_mark(s, int(st)) for st in s.fall_steps.tolist()],
-        resets=[_mark(s, st) for st in reset_steps(s)],
+        falls=_marks(s, s.fall_steps.tolist()),
+        resets=_marks(s, reset_steps(s)),
     )
 
 
