@@ -21,6 +21,14 @@ def _where(items: list[str]) -> dict[str, str]:
     return out
 
 
+def _what(metric: str) -> str:
+    if metric.startswith("speed@"):
+        return "a learning curve that covers that window"
+    if metric.startswith(("roll@", "pitch@")):
+        return "physics frames in that window"
+    return "a summary field of that name"
+
+
 def add_parser(sub, name: str) -> None:
     """Registers ``flocke compare``."""
     p = sub.add_parser(
@@ -62,20 +70,29 @@ def main(args: argparse.Namespace) -> int:
     from rich.table import Table
 
     from flocke.cli import UsageError
-    from flocke.experiments.paired import by_seed, load_summaries, paired
+    from flocke.experiments.paired import MAX_BOOT, by_seed, check_metric, load_summaries, paired
 
     for d in (args.a, args.b):
         if not d.is_dir():
             raise UsageError(f"{str(d)!r} is not a directory")
-    if args.boot < 100:
-        raise UsageError(f"--boot {args.boot} is too small (at least 100)")
+    if not 100 <= args.boot <= MAX_BOOT:
+        raise UsageError(f"--boot {args.boot} must lie in [100, {MAX_BOOT:,}] resamples")
     metrics = args.metric or ["distance_m"]
+    for m in metrics:
+        try:
+            check_metric(m)
+        except ValueError as e:
+            raise UsageError(str(e)) from None
     sa, sb = load_summaries(args.a), load_summaries(args.b)
     wa, wb = _where(args.where_a), _where(args.where_b)
     rows = []
     for m in metrics:
         try:
-            rows.append(paired(by_seed(sa, m, wa), by_seed(sb, m, wb), m, n_boot=args.boot).as_dict())
+            va, vb = by_seed(sa, m, wa), by_seed(sb, m, wb)
+            for side, d, vals in (("A", args.a, va), ("B", args.b, vb)):
+                if not vals:
+                    raise UsageError(f"{m}: no run of {side} ({str(d)!r}) has it ({_what(m)})")
+            rows.append(paired(va, vb, m, n_boot=args.boot).as_dict())
         except ValueError as e:
             raise UsageError(str(e)) from None
     if args.json:

@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from rich.markup import escape
+
 from flocke.cli._common import console
 
 
@@ -30,6 +32,13 @@ def main(args: argparse.Namespace) -> int:
     if not is_sweep_dir(args.dir):
         raise UsageError(f"{str(args.dir)!r} is not a sweep directory (no results.sqlite)")
     out = args.out or args.dir
+    from flocke.experiments.report import load
+    from flocke.experiments.store import StoreError
+
+    try:
+        data = load(args.dir)  # a damaged store is refused before anything is written
+    except StoreError as e:
+        raise UsageError(str(e)) from None
     if out.exists() and not out.is_dir():
         raise UsageError(f"output path {str(out)!r} exists and is not a directory")
     try:
@@ -41,6 +50,8 @@ def main(args: argparse.Namespace) -> int:
         raise UsageError(f"cannot write output directory {str(out)!r}: {e.strerror or e}") from None
     from flocke.experiments.report import write_report
 
-    path = write_report(args.dir, out)
+    path = write_report(args.dir, out, data)
+    for note in data.notes:
+        console.print(f"[yellow]note:[/] {escape(note)}", soft_wrap=True)
     console.print(f"report: {path}")
     return 0

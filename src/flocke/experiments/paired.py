@@ -30,6 +30,24 @@ from flocke.spinal.vestibular import tilt
 SPEED = re.compile(r"^speed@(\d+)-(\d+)$")
 TILT = re.compile(r"^(roll|pitch)@(\d+)-(\d+)$")
 N_BOOT = 10_000
+MAX_BOOT = 1_000_000  # resamples at most (a CI's percentiles settle long before)
+_BOOT_CHUNK = 100_000  # resamples drawn at a time: memory stays n · 0.8 MB for any n_boot
+
+
+def check_metric(metric: str) -> None:
+    """Raises ValueError naming a malformed window metric (``speed@``, ``roll@``, ``pitch@`` without a window
+    START-STOP of whole steps with START < STOP)."""
+    head, at, _ = metric.partition("@")
+    if not at:
+        if not metric or any(not part for part in metric.split(".")):
+            raise ValueError(f"metric {metric!r}: a summary field is a dotted path of names")
+        return
+    m = SPEED.match(metric) or TILT.match(metric)
+    if head not in ("speed", "roll", "pitch") or m is None:
+        raise ValueError(f"metric {metric!r}: a window metric is speed@START-STOP, roll@START-STOP or pitch@START-STOP")
+    start, stop = int(m.groups()[-2]), int(m.groups()[-1])
+    if not start < stop:
+        raise ValueError(f"metric {metric!r}: the window's START must be below its STOP")
 
 
 @dataclass(frozen=True)
@@ -76,8 +94,15 @@ def paired(a: dict[int, float], b: dict[int, float], metric: str = "", n_boot: i
     d = xb - xa
     n = d.size
     se = float(d.std(ddof=1) / math.sqrt(n))
+    if not 1 <= n_boot <= MAX_BOOT:
+        raise ValueError(f"n_boot {n_boot} must lie in [1, {MAX_BOOT:,}]")
     rng = np.random.default_rng(seed)
-    means = d[rng.integers(0, n, size=(n_boot, n))].mean(axis=1)
+    means = np.concatenate(
+        [
+            d[rng.integers(0, n, size=(min(_BOOT_CHUNK, n_boot - a), n))].mean(axis=1)
+            for a in range(0, n_boot, _BOOT_CHUNK)
+        ]
+    )
     lo, hi = np.percentile(means, [2.5, 97.5])
     return Paired(metric, seeds, float(xa.mean()), float(xb.mean()), float(d.mean()), se, float(lo), float(hi))
 

@@ -8,15 +8,17 @@ this module writes the Markdown around them. matplotlib is imported lazily (the 
 
 from __future__ import annotations
 
+import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 from flocke import flog
 from flocke.config import LEARNING_PRESETS
 from flocke.experiments import claims, tables
 from flocke.experiments.report_figures import behavior_plot, final_distance_plot, line_plot
-from flocke.experiments.store import RunRow, Store
+from flocke.experiments.store import RunRow, read_store
 from flocke.experiments.tables import Condition, Result
 from flocke.extras import require
 from flocke.run_contract import LOG_FILE
@@ -33,6 +35,7 @@ class SweepData:
     directory: Path
     rows: list[RunRow]
     sessions: list[dict]
+    notes: list[str] = field(default_factory=list)  # what was left out of the store, and why
 
     @property
     def done(self) -> list[RunRow]:
@@ -49,11 +52,54 @@ class SweepData:
         return [Result(r.summary, r.ablation, r.condition, r.name) for r in self.done]
 
 
+# summary fields the tables and claims read: identity (typed), metrics (finite numbers; the first two always)
+_IDENTITY = {"body": str, "config": str, "terrain": str, "seed": int, "steps": int}
+_METRICS = ("distance_m", "falls", *(m for m, _, _ in tables.TABLE3_METRICS), *tables.CSV_EXTRA_METRICS, "wall_s")
+
+
+def summary_problem(summary: Any) -> str | None:
+    """Why a stored summary cannot enter the tables (None if it can): not a map, an identity field missing or
+    of the wrong type, a number that is not finite or a metric that is not a number."""
+    if not isinstance(summary, dict):
+        return "its summary is not a map"
+    for k, tp in _IDENTITY.items():
+        if not isinstance(summary.get(k), tp) or isinstance(summary.get(k), bool):
+            return f"its summary's {k} is missing or not a {tp.__name__}"
+    for k, v in summary.items():
+        if isinstance(v, float) and not math.isfinite(v):
+            return f"its summary's {k} is not finite"
+        if k in _METRICS and v is not None and (not isinstance(v, int | float) or isinstance(v, bool)):
+            return f"its summary's {k} is not a number"
+    for k in _METRICS[:2]:
+        if not isinstance(summary.get(k), int | float) or isinstance(summary.get(k), bool):
+            return f"its summary's {k} is missing or not a number"
+    bt = summary.get("behavior_time")
+    if bt is not None and (not isinstance(bt, dict) or not all(isinstance(v, int | float) for v in bt.values())):
+        return "its summary's behavior_time is not a map of shares"
+    return None
+
+
 def load(directory: str | Path) -> SweepData:
-    """Reads a sweep directory's store (read-only use; a running sweep may go on writing)."""
+    """Reads a sweep directory's store, read only (`flocke.experiments.store.read_store`; a running sweep may
+    go on writing). A finished run whose summary cannot enter the tables is left out, and a note names it.
+
+    Raises:
+        flocke.experiments.store.StoreError: the file is not a readable results store.
+    """
     d = Path(directory)
-    with Store(d) as store:
-        return SweepData(d, store.runs(), store.sessions())
+    runs, sessions, notes = read_store(d)
+    rows = []
+    for r in runs:
+        if r.status == "done":
+            try:
+                why = summary_problem(r.summary)
+            except ValueError:
+                why = "its summary is not JSON"
+            if why:
+                notes.append(f"left out run {r.name!r}: {why}")
+                continue
+        rows.append(r)
+    return SweepData(d, rows, sessions, notes)
 
 
 def training_frames(run_dir: Path) -> list[dict]:
@@ -143,12 +189,13 @@ def _speed(data: SweepData) -> list[str]:
     return lines
 
 
-def write_report(directory: str | Path, out: str | Path | None = None) -> Path:
+def write_report(directory: str | Path, out: str | Path | None = None, data: SweepData | None = None) -> Path:
     """Writes ``report.md``, ``tables/`` (Markdown + CSV) and ``plots/`` (PNG) for a sweep directory.
 
     Args:
         directory: the sweep directory (holds ``results.sqlite``).
         out: where to write (default: the sweep directory itself).
+        data: the store as `load` read it (default: read it now).
 
     Returns:
         The path of ``report.md``.
@@ -159,7 +206,7 @@ def write_report(directory: str | Path, out: str | Path | None = None) -> Path:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    data = load(directory)
+    data = data if data is not None else load(directory)
     out = Path(out) if out is not None else data.directory
     (out / PLOTS_DIR).mkdir(parents=True, exist_ok=True)
     (out / TABLES_DIR).mkdir(parents=True, exist_ok=True)
@@ -182,6 +229,9 @@ def write_report(directory: str | Path, out: str | Path | None = None) -> Path:
         "(`flocke.metrics`) for every configuration, PPO included. See `docs/experiments.md` for the protocol."
     )
     md.append("")
+    if data.notes:
+        md += ["Left out of this report (the store's rows could not be used):", ""]
+        md += [f"- {n}" for n in data.notes] + [""]
     md += _provenance(data)
     md += _differences(conds)
     md += ["## Table 3: results per condition", "", tables.table3_caption(conds), "", t3md]

@@ -10,6 +10,7 @@ process writes; ``flocke report`` and other readers may read while it runs.
 from __future__ import annotations
 
 import json
+import math
 import sqlite3
 import time
 from collections.abc import Iterable
@@ -110,6 +111,82 @@ class RunRow:
 
 
 _ROW_FIELDS = tuple(RunRow.__dataclass_fields__)
+_ROW_TYPES = {"key": str, "name": str, "condition": str, "body": str, "config": str, "terrain": str,
+              "ablation": str, "seed": int, "steps": int, "status": str, "attempts": int}  # fmt: skip
+
+
+class StoreError(ValueError):
+    """A file is not a readable flocke results store (the message names why)."""
+
+
+def _number(x: Any) -> bool:
+    return isinstance(x, int | float) and not isinstance(x, bool) and math.isfinite(x)
+
+
+def read_store(directory: str | Path) -> tuple[list[RunRow], list[dict[str, Any]], list[str]]:
+    """The runs and sessions of a sweep's store, read only: nothing is created or written (not even the
+    schema, a ``-wal`` or a ``-shm`` file), also while a sweep writes it.
+
+    Returns:
+        (runs in queue order, sessions oldest first, notes naming each row left out and why).
+
+    Raises:
+        StoreError: the file is empty, not SQLite, or lacks the tables and columns of a store.
+    """
+    from urllib.parse import quote
+
+    path = Path(directory) / STORE_FILE
+    try:
+        size = path.stat().st_size
+    except OSError as e:
+        raise StoreError(f"cannot read {path}: {e.strerror or e}") from None
+    if size == 0:
+        raise StoreError(f"{path} is empty (not a results store)")
+    live = Path(str(path) + "-wal").exists()  # a sweep still writing: read its WAL too
+    uri = f"file:{quote(str(path))}?mode=ro" + ("" if live else "&immutable=1")
+    try:
+        db = sqlite3.connect(uri, uri=True, timeout=5.0)
+    except sqlite3.Error as e:
+        raise StoreError(f"cannot open {path}: {e}") from None
+    try:
+        try:
+            cols = {t: {r[1] for r in db.execute(f"PRAGMA table_info({t})")} for t in ("runs", "sessions")}
+        except sqlite3.DatabaseError as e:
+            raise StoreError(f"{path} is not a results store ({e})") from None
+        for t, need in (("runs", set(_ROW_FIELDS)), ("sessions", {"id", "machine_json", "sweep_json"})):
+            missing = sorted(need - cols[t])
+            if missing:
+                raise StoreError(f"{path} is not a flocke results store (table {t} lacks {', '.join(missing[:3])})")
+        notes: list[str] = []
+        runs = []
+        for r in db.execute(f"SELECT {', '.join(_ROW_FIELDS)} FROM runs ORDER BY queued_at, name"):
+            row = dict(zip(_ROW_FIELDS, r, strict=True))
+            bad = [k for k, tp in _ROW_TYPES.items() if not isinstance(row[k], tp) or isinstance(row[k], bool)]
+            if bad:
+                notes.append(f"left out run {row.get('name')!r}: its {bad[0]} is not a {_ROW_TYPES[bad[0]].__name__}")
+                continue
+            runs.append(RunRow(*r))
+        cur = db.execute("SELECT * FROM sessions ORDER BY id")
+        names = [d[0] for d in cur.description]
+        sessions = []
+        for r in cur.fetchall():
+            d = dict(zip(names, r, strict=True))
+            for k in ("machine", "sweep"):
+                try:
+                    v = json.loads(d.pop(f"{k}_json") or "{}")
+                except (TypeError, ValueError):
+                    v = {}
+                d[k] = v if isinstance(v, dict) else {}
+            times = [d.get(k) for k in ("started_at", "ended_at", "last_seen")]
+            if not _number(times[0]) or not all(t is None or _number(t) for t in times[1:]):
+                notes.append(f"left out session {d.get('id')!r}: its times are not numbers")
+                continue
+            sessions.append(d)
+        return runs, sessions, notes
+    except sqlite3.DatabaseError as e:
+        raise StoreError(f"{path} cannot be read ({e})") from None
+    finally:
+        db.close()
 
 
 class Store:
