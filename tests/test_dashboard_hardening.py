@@ -85,25 +85,43 @@ def test_idle_and_half_sent_connections_time_out(server):
     assert 0.4 < time.monotonic() - t0 < 5
 
 
-def test_the_worker_pool_and_its_queue_are_bounded(server):
-    srv, _ = server(workers=2, queue=2, timeout_s=5.0)
+def test_the_worker_pool_and_its_queue_are_bounded(server, monkeypatch):
+    """Idle connections hold no worker (the oldest beyond `pending` are closed) and a normal request is still
+    answered; complete requests beyond the workers and their queue are answered 503 at once."""
+    srv, _ = server(workers=2, queue=2, pending=8, pending_per_client=8, timeout_s=5.0)
     port = srv.server_address[1]
     base = threading.active_count()
     held = [socket.create_connection(("127.0.0.1", port)) for _ in range(30)]
     time.sleep(0.5)
     assert threading.active_count() <= base + 2
-    refused = 0
+    closed = 0
     for s in held:
         s.settimeout(0.05)
         try:
-            if s.recv(64).startswith(b"HTTP/1.1 503"):
-                refused += 1
+            if s.recv(64) == b"":
+                closed += 1
         except TimeoutError:
             pass
-    assert refused >= 30 - 4
+    assert closed >= 30 - 8
+    assert _get(srv, "/api/runs")[0] == 200  # while the rest are still held
     for s in held:
         s.close()
-    time.sleep(0.3)
+
+    real = Catalog.listing
+
+    def slow(self):
+        time.sleep(1.0)
+        return real(self)
+
+    monkeypatch.setattr(Catalog, "listing", slow)
+    statuses = []
+    threads = [threading.Thread(target=lambda: statuses.append(_get(srv, "/api/runs")[0])) for _ in range(10)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert statuses.count(200) <= 4 and statuses.count(503) >= 6 and len(statuses) == 10
+    monkeypatch.undo()
     assert _get(srv, "/api/runs")[0] == 200  # and it serves again
 
 

@@ -33,6 +33,8 @@ from typing import Any, BinaryIO
 import msgpack
 import numpy as np
 
+from flocke import cancel
+
 MAGIC = b"FLOG"
 VERSION = 1
 PHASE_TRAINING = 0
@@ -438,6 +440,7 @@ def _resync(data: bytes, start: int) -> int | None:
         if m is None:
             return None
         q = m.start()
+        cancel.check()
         head = _plausible_at(data, q)
         if head is not None:
             _, ftype, n = head
@@ -500,7 +503,9 @@ def parse(data: bytes, types: set[int] | None = None) -> Flog:
         log._problem(0, meta)
         meta = {}
     log.meta = _clean_meta(meta, log)
-    for q, ts, ftype, blob in _frames(data, off, log):
+    for k, (q, ts, ftype, blob) in enumerate(_frames(data, off, log)):
+        if not k % 512:
+            cancel.check()  # a server's request that no longer wants the answer stops here
         if types is not None and ftype not in types:
             continue
         payload, why = decode_payload(ftype, blob)

@@ -31,7 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from flocke import flog
+from flocke import cancel, flog
 from flocke.metrics import UPRIGHT_HIGH, UPRIGHT_LOW
 from flocke.viz.series import RunSeries
 
@@ -106,6 +106,8 @@ def scent_sources(s: RunSeries) -> list[ScentSource]:
     prev_found = -1
     counter = s.numeric.get("scents_found")
     for k in range(len(s.phys_step)):
+        if not k % 1024:
+            cancel.check()
         sx, sy = s.scent_xy[k]
         if not (math.isfinite(sx) and math.isfinite(sy)):
             continue
@@ -151,6 +153,7 @@ def reset_steps(s: RunSeries) -> list[int]:
     groups = np.flatnonzero(np.diff(resets, prepend=resets[0] - 1))  # first index of each run of equal steps
     ends = np.append(groups[1:], len(resets))
     for a, b in zip(groups.tolist(), ends.tolist(), strict=True):
+        cancel.check()
         st = int(resets[a])
         j = int(np.searchsorted(s.train_step, st, side="left"))
         lo = int(s.train_step[j - 1]) if j > 0 else 0

@@ -59,14 +59,14 @@ def main(args: argparse.Namespace) -> int:
     except OSError as e:
         raise UsageError(f"cannot listen on {cfg.host}:{cfg.port}: {e.strerror or e}") from None
     runs, sweeps = scan(catalog.root)
-    console.print(
-        f"flocke dashboard: {len(runs)} run(s), {len(sweeps)} sweep(s) under {escape(str(catalog.root))}\n"
-        f"serving at [bold]{server.url}[/] (Ctrl-C to stop)",
-        soft_wrap=True,
-    )
-    console.file.flush()
-    previous = signal.signal(signal.SIGTERM, _stop)  # `kill` stops it as cleanly as Ctrl-C
+    previous = signal.signal(signal.SIGTERM, _stop)  # `kill` stops it as cleanly as Ctrl-C (set before the URL shows)
     try:
+        console.print(
+            f"flocke dashboard: {len(runs)} run(s), {len(sweeps)} sweep(s) under {escape(str(catalog.root))}\n"
+            f"serving at [bold]{server.url}[/] (Ctrl-C to stop)",
+            soft_wrap=True,
+        )
+        console.file.flush()
         server.serve_forever(poll_interval=0.25)
     except (KeyboardInterrupt, _Stopped):
         console.print("dashboard stopped")

@@ -67,9 +67,17 @@ class DashboardConfig:
         120.0, gt=0.0, doc="s: a run without summary.json counts as running if its log changed this recently"
     )
     points_limit: int = setting(4000, ge=4, le=10_000_000, doc="most points per series a request may ask for")
-    timeout_s: float = setting(15.0, gt=0.0, le=3600.0, doc="s a connection may stay idle or take to send a request")
-    workers: int = setting(16, ge=1, le=1024, doc="connections served at a time (more wait in a queue of `queue` …)")
+    timeout_s: float = setting(
+        15.0, gt=0.0, le=3600.0, doc="s a request may take, from its first byte (or idle keep-alive) to its answer"
+    )
+    workers: int = setting(16, ge=1, le=1024, doc="requests served at a time (more wait in a queue of `queue` …)")
     queue: int = setting(64, ge=0, le=100_000, doc="… and beyond that are answered 503")
+    pending: int = setting(
+        256, ge=1, le=100_000, doc="connections still sending their request, in all (beyond: the oldest is closed)"
+    )
+    pending_per_client: int = setting(
+        64, ge=1, le=100_000, doc="… and from one address (beyond: that address's oldest is closed)"
+    )
     cache_mb: float = setting(64.0, gt=0.0, le=65536.0, doc="MiB of parsed logs and answers the server keeps")
 
 

@@ -17,6 +17,8 @@ from typing import Any
 
 import numpy as np
 
+from flocke import cancel
+
 CACHE_SIZE = 512  # entries at most (besides the byte bound, `DashboardConfig.cache_mb`)
 
 
@@ -62,6 +64,7 @@ class StampedCache:
         self._lock = threading.Lock()
         self._entries: OrderedDict[tuple, tuple[tuple, Any, int]] = OrderedDict()
         self._bytes = 0
+        self._building: dict[tuple, threading.Lock] = {}  # a value being built: others wait for it
 
     @property
     def nbytes(self) -> int:
@@ -69,13 +72,35 @@ class StampedCache:
         return self._bytes
 
     def get(self, key: tuple, stamp: tuple, build: Callable[[], Any]) -> Any:
-        """The value of ``key`` if it was built under ``stamp``, else ``build()`` (kept unless over the limit)."""
+        """The value of ``key`` if it was built under ``stamp``, else ``build()`` (kept unless over the limit).
+
+        One build per key at a time: a second request for a value being built waits for it (up to its own
+        deadline, `flocke.cancel`) instead of building it again.
+        """
         with self._lock:
             hit = self._entries.get(key)
             if hit is not None and hit[0] == stamp:
                 self._entries.move_to_end(key)
                 return hit[1]
-        value = build()
+            building = self._building.setdefault(key, threading.Lock())
+        wait = cancel.remaining()
+        if not building.acquire(timeout=-1 if wait is None else wait):
+            raise cancel.Cancelled("a value this request needs is still being built")
+        try:
+            with self._lock:
+                hit = self._entries.get(key)
+                if hit is not None and hit[0] == stamp:  # built meanwhile by the request we waited for
+                    self._entries.move_to_end(key)
+                    return hit[1]
+            value = build()
+        finally:
+            building.release()
+            with self._lock:
+                if self._building.get(key) is building:
+                    del self._building[key]
+        return self._keep(key, stamp, value)
+
+    def _keep(self, key: tuple, stamp: tuple, value: Any) -> Any:
         size = approx_size(value)
         with self._lock:
             old = self._entries.pop(key, None)

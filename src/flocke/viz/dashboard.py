@@ -10,23 +10,35 @@ than a path component, or one naming nothing, is a plain 404 that does not echo 
 
 Hardening: a request whose ``Host`` is not the bound loopback address or ``localhost``
 (with the port) is answered 421 — a web page elsewhere that rebinds its DNS name to
-127.0.0.1 gets nothing; connections are served by a bounded pool of worker threads
-(`DashboardConfig.workers`, a queue of `DashboardConfig.queue` behind it, 503 beyond),
-each with a timeout (`DashboardConfig.timeout_s`) for idle and half-sent requests.
+127.0.0.1 gets nothing. A connection is read by one reader thread (`RequestReader`) until
+its request is complete: a client that sends a byte at a time holds no worker, only a slot
+among the `DashboardConfig.pending` connections still sending (at most
+`DashboardConfig.pending_per_client` from one address; beyond either, the oldest is closed).
+Every request has one deadline (`DashboardConfig.timeout_s`) from its first byte, or from
+the end of the previous answer on a kept-alive connection, to its answer: reading it,
+computing it (the log parsing and the signals check `flocke.cancel`, so the work stops
+when the deadline passes or the server stops; the answer is then 503) and sending it.
+Complete requests are served by a bounded pool of worker threads
+(`DashboardConfig.workers`, a queue of `DashboardConfig.queue` behind it, 503 beyond).
 """
 
 from __future__ import annotations
 
+import io
 import ipaddress
 import json
+import selectors
 import socket
 import threading
+import time
+from collections import OrderedDict
 from concurrent.futures import ThreadPoolExecutor
 from http import HTTPStatus
 from http.server import BaseHTTPRequestHandler, HTTPServer
 from importlib import resources
 from urllib.parse import parse_qs, urlsplit
 
+from flocke import cancel
 from flocke.viz.catalog import Catalog
 
 CONTENT_TYPES = {".html": "text/html; charset=utf-8", ".js": "text/javascript; charset=utf-8", ".css": "text/css"}
@@ -83,11 +95,167 @@ def allowed_hosts(host: str, port: int) -> frozenset[str] | None:
     return frozenset(out)
 
 
+MAX_HEADER = 64 * 1024  # bytes of a request's line and headers at most (beyond: 431)
+_503 = b"HTTP/1.1 503 Service Unavailable\r\nContent-Length: 0\r\nConnection: close\r\n\r\n"
+_431 = b"HTTP/1.1 431 Request Header Fields Too Large\r\nContent-Length: 0\r\nConnection: close\r\n\r\n"
+
+
+class Connection:
+    """A client connection and what it has sent of its current request, with that request's deadline."""
+
+    __slots__ = ("addr", "buf", "deadline", "keep", "sock")
+
+    def __init__(self, sock: socket.socket, addr, deadline: float, buf: bytes = b""):
+        self.sock, self.addr, self.deadline, self.buf = sock, addr, deadline, buf
+        self.keep = False
+
+    @property
+    def client(self) -> str:
+        """The client's address (without the port)."""
+        return str(self.addr[0]) if isinstance(self.addr, tuple) and self.addr else str(self.addr)
+
+    def complete(self) -> bool:
+        """Whether the request's line and headers have arrived."""
+        return b"\r\n\r\n" in self.buf or self.buf.startswith(b"\r\n")
+
+
+class _Writer(io.RawIOBase):
+    """Writes all it is given to a socket (``sendall``); closing it leaves the socket open."""
+
+    def __init__(self, sock: socket.socket):
+        self._sock = sock
+
+    def writable(self) -> bool:
+        return True
+
+    def write(self, b) -> int:
+        self._sock.sendall(b)
+        return len(b)
+
+
+class RequestReader:
+    """One thread reading every connection until its request is complete (then handed to the server's pool).
+
+    A connection that sends too slowly costs a slot here, not a worker: its request's deadline closes it,
+    and beyond `DashboardConfig.pending` connections (or `pending_per_client` from one address) the oldest
+    one (of that address) is closed to make room.
+    """
+
+    def __init__(self, server: DashboardServer, total: int, per_client: int):
+        self.server = server
+        self.total, self.per_client = total, per_client
+        self._sel = selectors.DefaultSelector()
+        self._pending: OrderedDict[int, Connection] = OrderedDict()
+        self._incoming: list[Connection] = []
+        self._lock = threading.Lock()
+        self._wake_r, self._wake_w = socket.socketpair()
+        self._wake_r.setblocking(False)
+        self._sel.register(self._wake_r, selectors.EVENT_READ, None)
+        self.evicted = 0  # connections closed to make room (counted for tests and benchmarks)
+        self._thread = threading.Thread(target=self._run, name="dashboard-reader", daemon=True)
+        self._thread.start()
+
+    def add(self, conn: Connection) -> None:
+        """Reads ``conn`` until its request is complete (thread-safe)."""
+        with self._lock:
+            self._incoming.append(conn)
+        self._wake()
+
+    def _wake(self) -> None:
+        try:
+            self._wake_w.send(b"x")
+        except OSError:
+            pass
+
+    def close(self) -> None:
+        """Stops the thread and closes every pending connection."""
+        self._wake()
+        self._thread.join(timeout=5)
+
+    def _drop(self, conn: Connection, reply: bytes = b"") -> None:
+        self._pending.pop(conn.sock.fileno(), None)
+        try:
+            self._sel.unregister(conn.sock)
+        except (KeyError, ValueError, OSError):
+            pass
+        if reply:
+            try:
+                conn.sock.send(reply)
+            except OSError:
+                pass
+        self.server.shutdown_request(conn.sock)
+
+    def _admit(self, conn: Connection) -> None:
+        same = [c for c in self._pending.values() if c.client == conn.client]
+        if len(same) >= self.per_client:
+            self._drop(same[0])
+            self.evicted += 1
+        if len(self._pending) >= self.total:
+            self._drop(next(iter(self._pending.values())))
+            self.evicted += 1
+        conn.sock.setblocking(False)
+        self._pending[conn.sock.fileno()] = conn
+        self._sel.register(conn.sock, selectors.EVENT_READ, conn)
+        if conn.complete():  # a pipelined request already in the buffer
+            self._ready(conn)
+
+    def _ready(self, conn: Connection) -> None:
+        self._pending.pop(conn.sock.fileno(), None)
+        self._sel.unregister(conn.sock)
+        self.server.dispatch(conn)
+
+    def _run(self) -> None:
+        stop = self.server.stopping
+        while not stop.is_set():
+            now = time.monotonic()
+            first = min((c.deadline for c in self._pending.values()), default=now + 0.5)
+            for key, _ in self._sel.select(timeout=max(0.0, min(0.5, first - now))):
+                conn = key.data
+                if conn is None:
+                    try:
+                        while self._wake_r.recv(4096):
+                            pass
+                    except OSError:
+                        pass
+                    continue
+                try:
+                    data = conn.sock.recv(65536)
+                except (BlockingIOError, InterruptedError):
+                    continue
+                except OSError:
+                    data = b""
+                if not data:
+                    self._drop(conn)
+                    continue
+                conn.buf += data
+                if conn.complete():
+                    self._ready(conn)
+                elif len(conn.buf) > MAX_HEADER:
+                    self._drop(conn, _431)
+            with self._lock:
+                incoming, self._incoming = self._incoming, []
+            for conn in incoming:
+                self._admit(conn)
+            now = time.monotonic()
+            for conn in [c for c in self._pending.values() if c.deadline <= now]:
+                self._drop(conn)  # its request's deadline passed while it was still being sent
+        for conn in list(self._pending.values()):
+            self._drop(conn)
+        with self._lock:
+            for conn in self._incoming:
+                self.server.shutdown_request(conn.sock)
+            self._incoming = []
+        self._sel.close()
+        self._wake_r.close()
+        self._wake_w.close()
+
+
 class DashboardServer(HTTPServer):
-    """The HTTP server; holds the catalog and the page's files, serves on a bounded thread pool."""
+    """The HTTP server; holds the catalog and the page's files; reads requests on one thread and serves
+    complete ones on a bounded pool."""
 
     allow_reuse_address = True
-    request_queue_size = 128  # the listen backlog; the pool's own queue decides what is served
+    request_queue_size = 128  # the listen backlog; the reader and the pool decide what is served
 
     def __init__(self, host: str, port: int, catalog: Catalog):
         """Args:
@@ -105,43 +273,57 @@ class DashboardServer(HTTPServer):
         self.files = static_files()
         cfg = catalog.cfg
         self.timeout_s = float(cfg.timeout_s)
+        self.stopping = threading.Event()
         self._pool = ThreadPoolExecutor(max_workers=max(1, cfg.workers), thread_name_prefix="dashboard")
         self._slots = threading.BoundedSemaphore(max(1, cfg.workers) + max(0, cfg.queue))
         super().__init__((host.strip("[]"), port), Handler)
         self.hosts = allowed_hosts(host, self.server_address[1])
+        self.reader = RequestReader(self, cfg.pending, cfg.pending_per_client)
 
     def process_request(self, request, client_address) -> None:
-        """Hands the connection to the pool, or answers 503 when the pool and its queue are full."""
-        if not self._slots.acquire(blocking=False):
+        """Hands a new connection to the reader, with its first request's deadline."""
+        self.reader.add(Connection(request, client_address, time.monotonic() + self.timeout_s))
+
+    def dispatch(self, conn: Connection) -> None:
+        """Serves a complete request on the pool, or answers 503 when the pool and its queue are full."""
+        if self.stopping.is_set() or not self._slots.acquire(blocking=False):
             try:
-                request.settimeout(1.0)
-                request.sendall(b"HTTP/1.1 503 Service Unavailable\r\nContent-Length: 0\r\nConnection: close\r\n\r\n")
+                conn.sock.send(_503)
             except OSError:
                 pass
-            self.shutdown_request(request)
+            self.shutdown_request(conn.sock)
             return
         try:
-            self._pool.submit(self._serve_one, request, client_address)
+            self._pool.submit(self._serve_one, conn)
         except RuntimeError:  # the pool is shut down
             self._slots.release()
-            self.shutdown_request(request)
+            self.shutdown_request(conn.sock)
 
-    def _serve_one(self, request, client_address) -> None:
+    def _serve_one(self, conn: Connection) -> None:
+        keep = False
         try:
-            request.settimeout(self.timeout_s)
-            self.finish_request(request, client_address)
+            conn.sock.setblocking(True)
+            conn.sock.settimeout(max(0.05, conn.deadline - time.monotonic()))
+            with cancel.scope(conn.deadline, self.stopping):
+                Handler(conn, conn.addr, self)
+            keep = conn.keep and not self.stopping.is_set()
         except Exception:
-            self.handle_error(request, client_address)
+            self.handle_error(conn.sock, conn.addr)
         finally:
-            self.shutdown_request(request)
             self._slots.release()
+        if keep:  # the next request on this connection: read again, with a fresh deadline
+            self.reader.add(Connection(conn.sock, conn.addr, time.monotonic() + self.timeout_s, conn.buf))
+        else:
+            self.shutdown_request(conn.sock)
 
     def handle_error(self, request, client_address) -> None:  # a dropped connection: nothing to print
         return
 
     def server_close(self) -> None:
-        """Closes the socket and stops the pool's threads."""
+        """Closes the socket, cancels the requests being computed and stops the reader and the pool."""
+        self.stopping.set()
         super().server_close()
+        self.reader.close()
         self._pool.shutdown(wait=False, cancel_futures=True)
 
     @property
@@ -157,6 +339,21 @@ class Handler(BaseHTTPRequestHandler):
 
     server: DashboardServer
     protocol_version = "HTTP/1.1"
+
+    def setup(self) -> None:
+        """Reads the request from the bytes the reader collected; writes to the connection's socket."""
+        conn: Connection = self.request
+        self.connection = conn.sock
+        self.rfile = io.BytesIO(conn.buf)
+        self.wfile = _Writer(conn.sock)
+
+    def handle(self) -> None:
+        """One request; whether the connection stays open and what was sent after it is left for the server."""
+        self.close_connection = True
+        self.handle_one_request()
+        conn: Connection = self.request
+        conn.keep = not self.close_connection
+        conn.buf = self.rfile.read()
 
     def log_message(self, format, *args) -> None:  # quiet: the terminal shows the URL only
         return
@@ -219,6 +416,9 @@ class Handler(BaseHTTPRequestHandler):
             return self._error(HTTPStatus.NOT_FOUND, "no such page")
         except (BrokenPipeError, ConnectionResetError):
             return None
+        except cancel.Cancelled:
+            self.close_connection = True
+            return self._error(HTTPStatus.SERVICE_UNAVAILABLE, "the answer took longer than the request's deadline")
         except Exception as e:  # a file that changed under us, an odd log: answer (without echoing input), keep serving
             return self._error(HTTPStatus.INTERNAL_SERVER_ERROR, f"internal error ({type(e).__name__})")
 

@@ -20,7 +20,7 @@ from numbers import Real
 
 import numpy as np
 
-from flocke import flog
+from flocke import cancel, flog
 from flocke.metrics import RunMetrics
 
 # training-frame keys that are counters or bookkeeping, not signals to chart
@@ -124,6 +124,8 @@ def _physics_falls(steps: np.ndarray, x, y, up, speed) -> list[int]:
     m = RunMetrics()
     out = []
     for k in range(len(steps)):
+        if not k % 1024:
+            cancel.check()
         before = m.falls
         m.update({"x": x[k], "y": y[k], "upright": up[k], "resets": 0, "v_forward": speed[k]})
         if m.falls > before:
@@ -144,6 +146,8 @@ def _reconcile_falls(phys_falls: list[int], train_step: np.ndarray, counter: np.
     add = np.zeros(len(train_step), dtype=np.int64)
     total = len(phys)
     for k, (s, c) in enumerate(zip(train_step.tolist(), counter.tolist(), strict=True)):
+        if not k % 1024:
+            cancel.check()
         pos = int(np.searchsorted(order, s, side="right"))
         seen, j = int(seen_phys[k]), pos
         while j > 0:
@@ -201,6 +205,7 @@ def from_log(log: flog.Flog) -> RunSeries:
     found = np.fromiter((int(p.get("found", -1)) for p in phys), dtype=np.int64, count=n)
     maxd = np.maximum.accumulate(dist) if n else np.zeros(0)
 
+    cancel.check()
     m = len(train)
     train_step = np.fromiter((t.get("step", 0) for t in train), dtype=np.int64, count=m)
     flat = [_flatten(t) for t in train]
