@@ -70,3 +70,19 @@ def test_bench_memory_worker_measures_a_save_both_ways():
     res = __import__("json").loads(out.stdout.strip().splitlines()[-1])
     assert res["peak_rss_mb"] > 0 and res["checkpoint_mb"] > 0
     assert res["one_piece_rise_mb"] > res["streamed_rise_mb"]  # the one-piece encoding holds the payload twice
+
+
+def test_bench_dashboard_slow_measures_both_phases(tmp_path, synthetic_run):
+    import shutil
+
+    bench = _module("bench_dashboard_slow")
+    shutil.copytree(synthetic_run, tmp_path / "solo")
+    proc, port = bench.start_server(tmp_path, None)
+    try:
+        slow = bench.Slowloris(port, 3, 0.2)
+        r = bench.normal_requests(port, 1.0)
+        slow.stop()
+    finally:
+        proc.terminate()
+        proc.wait(timeout=30)
+    assert r["requests"] > 0 and r["answered_200"] == r["requests"] and r["p95_ms"] is not None
