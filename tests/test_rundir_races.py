@@ -71,8 +71,11 @@ def _hold_lock(path: Path) -> subprocess.Popen:
 
 
 # ----------------------------------------------------------------------------- --force and the user's files
-def test_force_keeps_a_file_added_to_the_old_run_while_the_new_one_runs(run_a, tmp_path, capsys, monkeypatch):
+@pytest.mark.parametrize("exchange", [True, False], ids=["one exchange", "two renames"])
+def test_force_keeps_a_file_added_to_the_old_run_while_the_new_one_runs(run_a, tmp_path, capsys, monkeypatch, exchange):
     run = _copy(run_a, tmp_path / "r")
+    if not exchange:  # a file system without renameat2(RENAME_EXCHANGE)
+        monkeypatch.setattr(rundir, "_exchange", lambda a, b: False)
     from flocke import train as train_mod
 
     real = train_mod.Run.advance

@@ -458,18 +458,14 @@ def discard_run(path: Path, keep_as: Path) -> str | None:
 
 
 def _exchange(a: Path, b: Path) -> bool:
-    """Swaps directories ``a`` and ``b`` in one step (Linux ``renameat2(RENAME_EXCHANGE)``); False where
-    the system or the file system cannot."""
+    """Swaps directories ``a`` and ``b`` in one step (Linux ``renameat2(RENAME_EXCHANGE)``); False (and
+    nothing moved) where the system or the file system cannot."""
     fn = getattr(ctypes.CDLL(None, use_errno=True), "renameat2", None)
     if fn is None:
         return False
     at_fdcwd, rename_exchange = -100, 2
-    if fn(at_fdcwd, os.fsencode(a), at_fdcwd, os.fsencode(b), rename_exchange) == 0:
-        return True
-    err = ctypes.get_errno()
-    if err in (errno.EINVAL, errno.ENOSYS, errno.ENOTSUP, errno.EOPNOTSUPP):
-        return False
-    raise OSError(err, os.strerror(err), str(b))
+    # any failure leaves both in place; the two renames of `swap_in` then do it, or name the error
+    return fn(at_fdcwd, os.fsencode(a), at_fdcwd, os.fsencode(b), rename_exchange) == 0
 
 
 def swap_in(new: Path, target: Path) -> str | None:
