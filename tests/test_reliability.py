@@ -19,7 +19,7 @@ from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 import _killrun
-from flocke import checkpoint, flog, rundir
+from flocke import checkpoint, files, flog, rundir
 from flocke.cli import main
 
 A = ["--config", "A", "--seed", "3"]
@@ -383,8 +383,8 @@ def test_a_full_disk_on_the_first_checkpoint_leaves_nothing(tmp_path, capsys, mo
         def __exit__(self, *exc):
             self.f.close()
 
-    real_new = rundir.open_new
-    monkeypatch.setattr(rundir, "open_new", lambda p: Full(real_new(p)) if "checkpoint" in p.name else real_new(p))
+    real_new = files.open_new
+    monkeypatch.setattr(files, "open_new", lambda p: Full(real_new(p)) if "checkpoint" in p.name else real_new(p))
     out = tmp_path / "run"
     rc, err = _cli(capsys, "run", *A, "--steps", "300", "--out", str(out))
     assert rc == 1 and _one_line(err) and "No space left" in err

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import pytest
 
-from flocke import flog, rundir
+from flocke import files, flog, rundir
 from flocke.cli import main
 
 A = ["--config", "A", "--seed", "3"]
@@ -222,21 +222,21 @@ def test_the_writers_themselves_never_follow_a_link(tmp_path):
     d = tmp_path / "d"
     d.mkdir()
     (d / "config.json.tmp").symlink_to(victim)
-    rundir.write_file(d / "config.json", b"{}")
+    files.write_file(d / "config.json", b"{}")
     assert victim.read_text() == "precious" and (d / "config.json").read_bytes() == b"{}"
     assert not (d / "config.json.tmp").exists()
     (d / "summary.json").symlink_to(victim)
-    rundir.write_file(d / "summary.json", b"{}")  # the link is replaced by the file
+    files.write_file(d / "summary.json", b"{}")  # the link is replaced by the file
     assert victim.read_text() == "precious" and not (d / "summary.json").is_symlink()
     (d / "log.flog").symlink_to(victim)
-    with pytest.raises(rundir.LinkError):
+    with pytest.raises(files.LinkError):
         flog.FlogWriter(d / "log.flog", {})
     (d / ".lock").symlink_to(victim)
-    with pytest.raises(rundir.LinkError):
+    with pytest.raises(files.LinkError):
         rundir.RunLock(d, "x").acquire()
     (d / "new").symlink_to(tmp_path / "absent")
     with pytest.raises(FileExistsError):
-        rundir.open_new(d / "new")
+        files.open_new(d / "new")
     assert victim.read_text() == "precious" and not (tmp_path / "absent").exists()
 
 
@@ -339,3 +339,7 @@ def test_a_full_disk_while_branching_names_the_file_it_failed_to_write(run_a, tm
     err = " ".join(err.split())
     assert rc == 1 and "No space left" in err and str(out / "checkpoint.msgpack") in err, err
     assert str(run_a) + "/" not in err and not out.exists()
+
+
+def test_the_run_directory_knows_how_a_log_starts():
+    assert rundir.FLOG_MAGIC == flog.MAGIC

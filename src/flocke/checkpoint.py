@@ -28,6 +28,8 @@ from typing import Any
 import msgpack
 import numpy as np
 
+from flocke import files
+
 MAGIC = b"FLCK"
 VERSION = 2
 HEAD = struct.Struct("<4sHQ32s")  # magic, version, payload length, sha256 of the payload
@@ -183,12 +185,11 @@ def decode(blob: bytes, name: str = "checkpoint") -> dict:
 
 def save(path: str | Path, state: dict) -> None:
     """Writes ``state`` atomically: a temporary file, synced to the disk, renamed into place (never through
-    a symbolic link: `flocke.rundir.write_file`).
+    a symbolic link: `flocke.files.write_file`).
 
     Raises:
         OSError: the file cannot be written (disk full, permission); the temporary file is removed.
     """
-    from flocke import rundir
 
     def write(f) -> None:
         f.write(bytes(HEAD.size))  # the header, once the payload's length and checksum are known
@@ -196,22 +197,23 @@ def save(path: str | Path, state: dict) -> None:
         f.seek(0)
         f.write(HEAD.pack(MAGIC, VERSION, n, digest))
 
-    rundir.write_file(path, write, sync=True)
+    files.write_file(path, write, sync=True)
 
 
-def check_state(state: Any, template: Any, name: str = "checkpoint", where: str = "") -> None:
-    """Raises `CheckpointError` unless ``state`` fits ``template`` (a fresh run's state of the same configuration).
+def check_state(state: Any, template: Any, name: str = "checkpoint", where: str = "", shapes: bool = True) -> None:
+    """Raises `CheckpointError` unless ``state`` fits ``template`` (a fresh run's state of its configuration).
 
     Every key of a map the template has must be there (more keys are allowed); an array must have the
-    template's dtype and shape, and hold finite numbers, and no integer below the template's smallest
-    or 0; a number must be finite, an integer an integer, and a count the template holds as 0 or more
-    must not be negative; a string must be a string, a flag a flag. What the template leaves open (an
-    empty map or list, a None) must hold plain finite values (numbers, strings, flags, maps and lists).
+    template's dtype and (with ``shapes``; a branch may change some, which its loader checks) its shape,
+    hold finite numbers, and no integer below the template's smallest or 0; a number must be finite,
+    an integer an integer, and a count the template holds as 0 or more must not be negative; a string
+    must be a string, a flag a flag. What the template leaves open (an empty map or list, a None) must
+    hold plain finite values (numbers, strings, flags, maps and lists).
     """
     here = where or "the state"
 
     def bad(why: str) -> CheckpointError:
-        return CheckpointError(f"{name}: {here} {why} (crafted or damaged)")
+        return CheckpointError(f"{name} does not fit the run: {here} {why}")
 
     if isinstance(template, dict):
         if not isinstance(state, dict):
@@ -221,9 +223,10 @@ def check_state(state: Any, template: Any, name: str = "checkpoint", where: str 
         for k, t in template.items():
             if k not in state:
                 raise bad(f"lacks {k!r}")
-            check_state(state[k], t, name, f"{where}.{k}" if where else str(k))
+            check_state(state[k], t, name, f"{where}.{k}" if where else str(k), shapes)
     elif isinstance(template, np.ndarray):
-        if not isinstance(state, np.ndarray) or state.dtype != template.dtype or state.shape != template.shape:
+        shape_ok = not shapes or (isinstance(state, np.ndarray) and state.shape == template.shape)
+        if not isinstance(state, np.ndarray) or state.dtype != template.dtype or not shape_ok:
             shown = f"{state.dtype} {state.shape}" if isinstance(state, np.ndarray) else type(state).__name__
             raise bad(f"is {shown}, not an array of {template.dtype} {template.shape}")
         if state.dtype.kind in "fc" and not np.isfinite(state).all():

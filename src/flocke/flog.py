@@ -33,7 +33,7 @@ from typing import Any, BinaryIO
 import msgpack
 import numpy as np
 
-from flocke import cancel
+from flocke import cancel, files
 
 MAGIC = b"FLOG"
 VERSION = 1
@@ -110,9 +110,7 @@ def _header(meta: dict, phase: int) -> bytes:
 def _replace_file(path: Path, blob: bytes) -> None:
     """Writes ``blob`` to ``path`` atomically (temporary file, fsync, rename; never through a symbolic link);
     no temporary file is left."""
-    from flocke import rundir
-
-    rundir.write_file(path, blob, sync=True)
+    files.write_file(path, blob, sync=True)
 
 
 class FlogWriter:
@@ -145,8 +143,6 @@ class FlogWriter:
             FlogError: (append) the file is not a FLOG log, or ``keep_bytes`` does not end
                 on a frame boundary the file reaches; the file is left as it was.
         """
-        from flocke import rundir
-
         self.path = Path(path)
         header = _header(meta, phase)
         self._pack = msgpack.Packer(default=_plain, use_bin_type=True)
@@ -164,10 +160,10 @@ class FlogWriter:
                         f"({keep} bytes of frames; the file's intact frames end after {reach})"
                     )
             _replace_file(self.path, header + data[first : first + keep])
-            self._f: BinaryIO = rundir.open_log(self.path, append=True)
+            self._f: BinaryIO = files.open_log(self.path, append=True)
             self.frames_bytes = keep
         else:
-            self._f = rundir.open_log(self.path, append=False)
+            self._f = files.open_log(self.path, append=False)
             self._f.write(header)
             self.frames_bytes = 0
         self._header_len = len(header)

@@ -17,7 +17,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
-from flocke import __version__, rundir
+from flocke import __version__, files, rundir
 from flocke.body.env import LeggedEnv
 from flocke.config import RunConfig, to_dict
 from flocke.configure import from_dict
@@ -178,8 +178,8 @@ def config_hash(cfg: RunConfig) -> str:
 
 def write_atomic(path: Path, text: str) -> None:
     """Writes ``text`` to ``path`` through a temporary file and a rename: the old file or the new one, never half,
-    and never through a symbolic link (`flocke.rundir.write_file`)."""
-    rundir.write_file(path, text.encode())
+    and never through a symbolic link (`flocke.files.write_file`)."""
+    files.write_file(path, text.encode())
 
 
 def write_run_config(out: Path, cfg: RunConfig) -> None:

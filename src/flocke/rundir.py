@@ -20,8 +20,8 @@ removes it), else it retries. A note left by a killed holder is taken over and r
 
 Writes never follow a symbolic link: a run directory holding a link flocke did not make is
 refused (`links`), and each file is written through a temporary file opened with
-``O_CREAT | O_EXCL | O_NOFOLLOW`` and renamed into place (`write_file`), so a link planted
-between the check and the write is not followed either.
+``O_CREAT | O_EXCL | O_NOFOLLOW`` and renamed into place (`flocke.files.write_file`), so a
+link planted between the check and the write is not followed either.
 """
 
 from __future__ import annotations
@@ -36,12 +36,14 @@ import shutil
 import socket
 import sys
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
-from typing import BinaryIO
+
+from flocke import files
 
 LOCK_FILE = ".lock"
+FLOG_MAGIC = b"FLOG"  # how a log starts (flocke.flog.MAGIC; a test checks they agree)
 CONFIG_FILE, LOG_FILE, SUMMARY_FILE, CHECKPOINT_FILE = "config.json", "log.flog", "summary.json", "checkpoint.msgpack"
 # what a run directory may hold: its own files and what `flocke plot` / `flocke replay` write into it
 RUN_FILES = frozenset(
@@ -51,15 +53,10 @@ RUN_FILES = frozenset(
 RUN_EXTRA_SUFFIXES = (".mp4", ".png")
 PLOTS_DIR = "plots"
 WRITE_TEST = ".write-test"
-NOFOLLOW = os.O_NOFOLLOW | os.O_CLOEXEC
 
 
 class RunDirLocked(RuntimeError):
     """Another live process writes the run directory (the message names it)."""
-
-
-class LinkError(OSError):
-    """A path flocke would write through is a symbolic link it did not make (the message names it)."""
 
 
 def describe_stale(info: dict) -> str:
@@ -133,10 +130,10 @@ class RunLock:
             return self
         for _ in range(20):
             try:
-                fd = os.open(self.path, os.O_RDWR | os.O_CREAT | NOFOLLOW, 0o644)
+                fd = os.open(self.path, os.O_RDWR | os.O_CREAT | files.NOFOLLOW, 0o644)
             except OSError as e:
                 if e.errno == errno.ELOOP:
-                    raise LinkError(f"{str(self.path)!r} is a symbolic link, which flocke did not make") from None
+                    raise files.LinkError(f"{str(self.path)!r} is a symbolic link, which flocke did not make") from None
                 raise
             try:
                 fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
@@ -232,8 +229,6 @@ def not_a_run(path: Path) -> str | None:
     and nothing but the files of a run (summary, checkpoint, lock, temporary files of
     those) and what ``flocke plot`` and ``flocke replay`` write into it.
     """
-    from flocke import flog
-
     if path.is_symlink():
         return "it is a symbolic link"
     if not path.is_dir():
@@ -242,10 +237,10 @@ def not_a_run(path: Path) -> str | None:
         return f"it has no {CONFIG_FILE}"
     try:
         with open(path / LOG_FILE, "rb") as f:
-            head = f.read(len(flog.MAGIC))
+            head = f.read(len(FLOG_MAGIC))
     except OSError:
         return f"it has no readable {LOG_FILE}"
-    if head != flog.MAGIC or (path / LOG_FILE).is_symlink():
+    if head != FLOG_MAGIC or (path / LOG_FILE).is_symlink():
         return f"its {LOG_FILE} is not a FLOG log"
     for entry in path.iterdir():
         name = entry.name
@@ -293,101 +288,6 @@ def links(path: Path) -> list[str]:
             except OSError:
                 pass
     return sorted(out)
-
-
-def open_new(path: Path) -> BinaryIO:
-    """``path`` created for writing, never through a link and never over an existing file
-    (``O_CREAT | O_EXCL | O_NOFOLLOW``)."""
-    fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL | NOFOLLOW, 0o644)
-    return os.fdopen(fd, "wb")
-
-
-def open_log(path: Path, append: bool) -> BinaryIO:
-    """A log file opened to write (truncated) or to append, refusing a symbolic link at ``path``."""
-    flags = os.O_WRONLY | os.O_CREAT | NOFOLLOW | (os.O_APPEND if append else os.O_TRUNC)
-    try:
-        fd = os.open(path, flags, 0o644)
-    except OSError as e:
-        if e.errno == errno.ELOOP:
-            raise LinkError(errno.ELOOP, "a symbolic link, which flocke did not make", str(path)) from None
-        raise
-    return os.fdopen(fd, "ab" if append else "wb")
-
-
-def write_file(
-    path: str | Path, write: bytes | Callable[[BinaryIO], None], sync: bool = False, hidden: bool = False
-) -> None:
-    """Writes ``path`` atomically and without following a symbolic link: a temporary file beside it
-    (``<name>.tmp``; one left there, or a link planted there, is removed first, never followed) is
-    created with `open_new`, written, optionally synced to the disk, and renamed over ``path`` (a
-    rename replaces a link at ``path`` instead of writing through it).
-
-    Args:
-        path: the file to write.
-        write: its bytes, or a function writing them to the open file.
-        sync: fsync the file and, after the rename, its directory.
-        hidden: name the temporary file ``.<name>.tmp`` (a figure being written is skipped by the dashboard).
-
-    Raises:
-        OSError: writing failed (disk full, permission); the temporary file is removed and the
-            error names ``path``.
-    """
-    p = Path(path)
-    tmp = p.with_name(f".{p.name}.tmp" if hidden else p.name + ".tmp")
-    try:
-        tmp.unlink(missing_ok=True)
-        with open_new(tmp) as f:
-            if isinstance(write, bytes | bytearray | memoryview):
-                f.write(write)
-            else:
-                write(f)
-            f.flush()
-            if sync:
-                os.fsync(f.fileno())
-        os.replace(tmp, p)
-    except BaseException as e:
-        try:
-            tmp.unlink(missing_ok=True)
-        except OSError:
-            pass
-        if isinstance(e, OSError) and not isinstance(e, LinkError) and e.filename != str(p):
-            raise OSError(e.errno, e.strerror or str(e), str(p)) from None
-        raise
-    if sync:
-        sync_dir(p.parent)
-
-
-def sync_dir(path: Path) -> None:
-    """fsync of a directory (a rename in it survives a power cut); best effort."""
-    try:
-        fd = os.open(path, os.O_RDONLY)
-    except OSError:
-        return
-    try:
-        os.fsync(fd)
-    except OSError:
-        pass
-    finally:
-        os.close(fd)
-
-
-def copy_file(src: Path, dst: Path) -> None:
-    """Copies ``src`` to a new file ``dst`` (never through a link, never over a file); an error names
-    the file that failed (``dst`` when writing, ``src`` when reading) and leaves no partial ``dst``."""
-    try:
-        fin = open(src, "rb")
-    except OSError as e:
-        raise OSError(e.errno, e.strerror or str(e), str(src)) from None
-    with fin:
-        try:
-            with open_new(dst) as fout:
-                shutil.copyfileobj(fin, fout, 1 << 20)
-        except OSError as e:
-            try:
-                dst.unlink(missing_ok=True)
-            except OSError:
-                pass
-            raise OSError(e.errno, e.strerror or str(e), str(dst)) from None
 
 
 # ------------------------------------------------------------------------- replacing, cleaning

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from flocke import __version__, checkpoint, flog, rundir
+from flocke import __version__, checkpoint, files, flog, rundir
 from flocke.body.perturb import Perturbations
 from flocke.brain import Brain
 from flocke.config import BASELINES, FREEZABLE, RunConfig
@@ -248,7 +248,7 @@ def train_brain(
         run = Run(cfg, out)
         if resume:
             state = read_checkpoint(out, cfg, same_config=not _branch)
-            checkpoint.check_state(state, run.state_dict(), CHECKPOINT_FILE)
+            checkpoint.check_state(state, run.state_dict(), CHECKPOINT_FILE, shapes=not _branch)
             try:
                 run.load_state_dict(state)
             except (KeyError, TypeError, ValueError, IndexError, AttributeError) as e:
@@ -329,14 +329,14 @@ def branch(source: str | Path, cfg: RunConfig, out: str | Path, progress: Progre
     with rundir.lock(out, "flocke branch"):
         try:
             run = Run(cfg, out)
-            checkpoint.check_state(state, run.state_dict(), CHECKPOINT_FILE)
+            checkpoint.check_state(state, run.state_dict(), CHECKPOINT_FILE, shapes=False)  # the loader checks sizes
             run.load_state_dict(state)
         except checkpoint.CheckpointError as e:
             raise BranchError(f"{str(source)!r}: {e}") from None
         except (ValueError, KeyError, IndexError, TypeError, AttributeError) as e:
             raise BranchError(f"the configuration does not fit the source's checkpoint: {e}") from None
-        rundir.copy_file(ckpt, out / CHECKPOINT_FILE)  # an error names the file that failed
-        rundir.copy_file(source / LOG_FILE, out / LOG_FILE)
+        files.copy_file(ckpt, out / CHECKPOINT_FILE)  # an error names the file that failed
+        files.copy_file(source / LOG_FILE, out / LOG_FILE)
         write_run_config(out, cfg)
         summary = train_brain(cfg, out, progress, resume=True, _branch={"run": str(source), "step": done})
     return summary

@@ -53,7 +53,7 @@ def prepare_out_dir(path: Path, force: bool, command: str = "flocke run") -> Out
     after the new run succeeded; a symbolic link, a file, a directory holding anything else, a
     directory holding links, or (with ``force``) the directory the command runs in, is refused.
     """
-    from flocke import rundir
+    from flocke import files, rundir
     from flocke.cli import UsageError
 
     path = Path(os.path.abspath(path))
@@ -89,7 +89,7 @@ def prepare_out_dir(path: Path, force: bool, command: str = "flocke run") -> Out
             out.work.mkdir()
             out.locks.append(hold(out.work, command))
         probe = out.work / rundir.WRITE_TEST
-        with rundir.open_new(probe):
+        with files.open_new(probe):
             pass
         probe.unlink()
     except BaseException as e:

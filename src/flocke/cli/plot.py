@@ -19,6 +19,7 @@ from flocke.cli._common import (
     require_run_dir,
     tool_config,
 )
+from flocke.rundir import LOG_FILE
 
 
 def add_parser(sub, name: str) -> None:
@@ -55,7 +56,7 @@ def main(args: argparse.Namespace) -> int:
     try:
         series = from_log(log)
     except flog.FlogError as e:
-        raise UsageError(f"{run_dir / 'log.flog'}: {e}") from None
+        raise UsageError(f"{run_dir / LOG_FILE}: {e}") from None
     out = args.out or run_dir / "plots"
     if out.is_symlink():
         raise UsageError(f"output path {str(out)!r} is a symbolic link; give a directory")

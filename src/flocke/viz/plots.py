@@ -34,11 +34,11 @@ class PlotResult:
 
 def _save(fig, canvas_cls, path: Path, dpi: int) -> Path:
     """Writes the figure as ``path`` through a hidden temporary file, never through a symbolic link
-    (`flocke.rundir.write_file`); a failure leaves no temporary file and its error names ``path``."""
-    from flocke import rundir
+    (`flocke.files.write_file`); a failure leaves no temporary file and its error names ``path``."""
+    from flocke import files
 
     canvas_cls(fig)
-    rundir.write_file(path, lambda f: fig.savefig(f, dpi=dpi, format="png"), hidden=True)
+    files.write_file(path, lambda f: fig.savefig(f, dpi=dpi, format="png"), hidden=True)
     return path
 
 
