@@ -32,8 +32,8 @@ def _frame(ftype: int, payload: dict, ts: float = 30.0) -> bytes:
     return flog.FRAME.pack(ts, ftype, len(body)) + body
 
 
-BIG = (2**64 - 1, 10**9)  # the long class adds more (`test_huge_counts_long`)
-BIG_LONG = (2**63 - 1, 2**63, 200_000_000, 1_000_000, 100_001, 100_000)
+BIG = (10**9,)  # the long class adds more (`test_huge_counts_long`); 2^64 − 1 below
+BIG_LONG = (2**63 - 1, 2**63, 2**64 - 1, 200_000_000, 1_000_000, 100_001, 100_000)
 SPIKE = {"step": 6000, "steps": 10, "dt": 0.005, "n_neurons": 10, "t": [1], "i": [2],
          "populations": [{"name": "E0", "start": 0, "stop": 10, "kind": "E"}]}  # fmt: skip
 # (frame type, field, a function of the value giving the payload)
@@ -180,9 +180,30 @@ CRAFTED = {
 }
 
 
+@pytest.fixture(scope="module")
+def fresh_state(run_a):
+    """The state of a fresh run of ``run_a``'s configuration (what a checkpoint of it must fit)."""
+    from flocke.run_contract import load_run_config
+    from flocke.train import Run
+
+    return Run(load_run_config(run_a), run_a).state_dict()
+
+
 @pytest.mark.parametrize("name", sorted(CRAFTED))
+def test_a_crafted_state_does_not_fit_the_run(run_a, fresh_state, name):
+    from flocke import checkpoint
+
+    state = checkpoint.load(run_a / "checkpoint.msgpack")
+    checkpoint.check_state(state, fresh_state)  # the real one fits
+    CRAFTED[name](state)
+    with pytest.raises(checkpoint.CheckpointError, match="does not fit the run"):
+        checkpoint.check_state(state, fresh_state)
+
+
+@pytest.mark.parametrize("name", ["NaN simulator state", "string array as observation"])
 def test_a_crafted_checkpoint_is_refused_before_anything_is_rewritten(run_a, tmp_path, capsys, name):
-    """The checkpoint is edited and checksummed again (it passes `load`): resume refuses it, all bytes stay."""
+    """The checkpoint is edited and checksummed again (it passes `load`): resume refuses it, all bytes stay;
+    a branch of it is refused too."""
     import hashlib
     import shutil
 

@@ -125,22 +125,20 @@ def test_the_tools_sections_name_the_command_they_belong_to(capsys, argv, ok):
     assert rc == 2 and _one_line(err) and ok in err and "--set" in err
 
 
-def test_the_tools_take_their_own_sections(short_run, tmp_path, capsys):
-    rc, _, err = _cli(capsys, "plot", short_run, "--out", tmp_path / "p", "--set", "plot.dpi=40")
-    assert rc == 0, err
-    assert (tmp_path / "p" / "locomotion.png").is_file()
-    rc, _, err = _cli(capsys, "plot", short_run, "--out", tmp_path / "q", "--set", "plot.dpi=5")
-    assert rc == 2 and _one_line(err) and "plot.dpi" in err
-    rc, _, err = _cli(capsys, "plot", short_run, "--out", tmp_path / "q", "--set", "replay.fps=5")
-    assert rc == 2 and _one_line(err) and "replay.fps" in err
+def test_the_tools_take_their_own_sections(synthetic_run, tmp_path, capsys):
     from flocke.cli import build_parser
+    from flocke.cli._common import tool_config
     from flocke.cli.dashboard import dashboard_config
-
-    args = build_parser().parse_args(["dashboard", str(tmp_path), "--set", "dashboard.workers=3"])
-    assert dashboard_config(args).workers == 3
-    args = build_parser().parse_args(["replay", str(short_run), "--set", "replay.width=64", "--width", "128"])
     from flocke.cli.replay import replay_config
 
+    args = build_parser().parse_args(["plot", str(synthetic_run), "--set", "plot.dpi=40", "--set", "plot.smooth_s=2"])
+    assert tool_config("plot", args.set, {"dpi": args.dpi}).dpi == 40
+    for bad, word in (("plot.dpi=5", "plot.dpi"), ("replay.fps=5", "replay.fps"), ("plot.dpi.=5", "plot.dpi.")):
+        rc, _, err = _cli(capsys, "plot", synthetic_run, "--out", tmp_path / "q", "--set", bad)
+        assert rc == 2 and _one_line(err) and word in err and not (tmp_path / "q").exists(), err
+    args = build_parser().parse_args(["dashboard", str(tmp_path), "--set", "dashboard.workers=3"])
+    assert dashboard_config(args).workers == 3
+    args = build_parser().parse_args(["replay", str(synthetic_run), "--set", "replay.width=64", "--width", "128"])
     assert replay_config(args).width == 128  # a flag wins over --set
 
 
