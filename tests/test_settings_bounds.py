@@ -4,7 +4,6 @@ and every setting at its bounds."""
 
 from __future__ import annotations
 
-import json
 import math
 import shutil
 import typing
@@ -242,16 +241,17 @@ def test_a_damaged_design_is_one_line(tmp_path, capsys, content):
     assert rc == 2 and _one_line(err) and "not a directory" in err
 
 
-def test_a_damaged_pretraining_checkpoint_stops_the_experiment_with_one_line(tmp_path, capsys):
-    from flocke.experiments.learning import Design, Job, run_job
-
+def test_a_damaged_pretraining_checkpoint_fails_its_branches_with_one_line_each(tmp_path, capsys):
     e = tmp_path / "e"
-    design = Design(seeds=(1,), rows=("core",), perturbations=("none",), steps=300, branch_at=100, eval_window=100)
-    e.mkdir()
-    (e / "design.json").write_text(json.dumps(__import__("dataclasses").asdict(design)))
-    run_job(design, Job("pretrain", "core", 1), str(e))
+    argv = ["learn", "run", "--out", e, "--seeds", "1", "--steps", "400", "--branch-at", "200", "--eval-window", "100",
+            "--perturbations", "none", "--workers", "1", "--no-report", "--set", "log.stats_every=50"]  # fmt: skip
+    rc, _, err = _cli(capsys, *argv)
+    assert rc == 0, err
     ck = e / "pretrain/core/s1/checkpoint.msgpack"
     ck.write_bytes(ck.read_bytes()[:1000])
-    rc, _, err = _cli(capsys, "learn", "run", "--out", e, "--seeds", "1", "--steps", "300", "--branch-at", "100",
-                      "--eval-window", "100", "--perturbations", "none", "--workers", "1", "--no-report")  # fmt: skip
-    assert rc == 2 and _one_line(err) and "checkpoint" in err, err
+    rc, out, err = _cli(capsys, *argv, "--lesions", "critic")  # a lesion arm joins: it branches from the damage
+    text = " ".join(out.split())  # the console wraps long lines
+    assert rc == 1 and "Traceback" not in out + err, out + err
+    assert text.count("failed:") == 1 and "failed: core/none/lesion-critic/s1: flocke.train.BranchError" in text
+    assert "checkpoint.msgpack holds 954 bytes of payload" in text, text
+    assert not (e / "core/none/lesion-critic/s1" / "summary.json").exists()

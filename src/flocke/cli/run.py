@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import time
 from pathlib import Path
 
 from flocke.cli._common import (
@@ -18,6 +17,7 @@ from flocke.cli._common import (
 )
 from flocke.config import LEARNING_PRESETS, ConfigError
 from flocke.configure import resolve
+from flocke.rundir import default_run_dir
 
 
 def add_parser(sub, name: str) -> None:
@@ -83,12 +83,6 @@ def resolve_flags(args: argparse.Namespace):
         raise UsageError(str(e)) from None
 
 
-def default_out(cfg) -> Path:
-    """runs/<body>-<config><1 flat|2 hilly>-s<seed>-<YYYYmmdd-HHMMSS>."""
-    idx = 1 if cfg.terrain.name == "flat" else 2
-    return Path("runs") / f"{cfg.body.name}-{cfg.config}{idx}-s{cfg.seed}-{time.strftime('%Y%m%d-%H%M%S')}"
-
-
 def main(args: argparse.Namespace) -> int:
     """Validates the input, prepares the directory, trains, prints the summary."""
     from flocke.cli import UsageError
@@ -104,7 +98,7 @@ def main(args: argparse.Namespace) -> int:
         except MissingExtra as e:
             raise UsageError(str(e)) from None
     command = "flocke run --force" if args.force else "flocke run"
-    out = prepare_out_dir(args.out or default_out(cfg), args.force, command)
+    out = prepare_out_dir(args.out or default_run_dir(cfg), args.force, command)
     label = f"{cfg.body.name} {cfg.config} {cfg.terrain.name}"
     try:
         with step_progress(cfg.steps, label=label) as cb:
