@@ -16,10 +16,15 @@ Prints JSON:
   dashboard catalog on the same mutated logs, `flocke log` and `flocke plot` on them
   (and ``--replays`` times `flocke replay --still`), the checkpoint loader
   (cuts, flips, splices, garbage) and resume of a run with a damaged checkpoint.
+- ``bounds``: every numeric setting alone at each of its bounds (the values just inside an
+  open bound, and for integers the values just outside), under each preset of ``--presets``:
+  settings and values tried, refused (a `ConfigError` naming the key), accepted, and the
+  largest estimated memory of an accepted configuration against the limit.
 
     python benchmarks/bench_reliability.py checkpoint [--steps 20000] [--every 10000] [--repeats 1]
     python benchmarks/bench_reliability.py dashboard [--points 200] [--rounds 2]
     python benchmarks/bench_reliability.py fuzz [--n 2000] [--replays 0]
+    python benchmarks/bench_reliability.py bounds [--presets C,ppo]
 """
 
 from __future__ import annotations
@@ -313,6 +318,31 @@ def bench_fuzz(n: int, replays: int = 0) -> dict:
     return {"targets": out, "examples": {k: v[:3] for k, v in crashes.items()}}
 
 
+def bench_bounds(presets: list[str]) -> dict:
+    """Counts of the settings-at-their-bounds check (`tests/test_settings_bounds.py` tries the same values)."""
+    from flocke.config import ConfigError
+    from flocke.configure import MEMORY_LIMIT, memory_estimate, resolve
+    from test_settings_bounds import SETTINGS, _bounds
+
+    out = {"settings": len(SETTINGS), "values": sum(len(_bounds(s)) for s in SETTINGS), "memory_limit": MEMORY_LIMIT}
+    for preset in presets:
+        refused, accepted, largest, escaped = 0, 0, 0, []
+        for s in SETTINGS:
+            for v in _bounds(s):
+                try:
+                    cfg = resolve(preset, None, **{s.key: v})
+                except ConfigError:
+                    refused += 1
+                    continue
+                except Exception as e:  # anything else escaping is a failure of the check
+                    escaped.append(f"{s.key}={v!r}: {type(e).__name__}: {e}"[:200])
+                    continue
+                accepted += 1
+                largest = max(largest, sum(memory_estimate(cfg).values()))
+        out[preset] = {"refused": refused, "accepted": accepted, "largest_accepted_bytes": largest, "escaped": escaped}
+    return out
+
+
 def main() -> None:
     """Parses the arguments and prints the chosen measurement as JSON."""
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -327,8 +357,12 @@ def main() -> None:
     f = sub.add_parser("fuzz")
     f.add_argument("--n", type=int, default=2000)
     f.add_argument("--replays", type=int, default=0, help="also this many `flocke replay --still` (needs OpenGL)")
+    b = sub.add_parser("bounds")
+    b.add_argument("--presets", default="C,ppo", help="comma-separated presets (default C,ppo)")
     args = ap.parse_args()
-    if args.what == "checkpoint":
+    if args.what == "bounds":
+        result = bench_bounds([p for p in args.presets.split(",") if p])
+    elif args.what == "checkpoint":
         result = bench_checkpoint(args.steps, args.every, args.repeats)
     elif args.what == "dashboard":
         result = bench_dashboard(args.points, args.rounds)

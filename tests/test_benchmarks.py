@@ -62,6 +62,14 @@ def test_bench_reliability_times_a_run_with_and_without_checkpoints(tmp_path):
     assert any(bench._mutate(data, random.Random(k)) != data for k in range(5))
 
 
+def test_bench_reliability_counts_the_settings_at_their_bounds():
+    r = _module("bench_reliability").bench_bounds(["ppo"])
+    ppo = r["ppo"]
+    assert r["settings"] > 300 and ppo["refused"] + ppo["accepted"] == r["values"] > r["settings"]
+    assert ppo["escaped"] == [] and 0 < ppo["refused"] < r["values"]
+    assert 0 < ppo["largest_accepted_bytes"] <= r["memory_limit"]
+
+
 def test_bench_memory_worker_measures_a_save_both_ways():
     bench = _module("bench_memory")
     out = subprocess.run(
