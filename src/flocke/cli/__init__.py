@@ -27,6 +27,7 @@ COMMANDS = {
     "report": "report",
     "config": "config",
     "export": "export",
+    "verify": "verify",
 }
 
 
