@@ -3,13 +3,12 @@
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import signal
 from pathlib import Path
 
 from rich.markup import escape
 
-from flocke.cli._common import console
+from flocke.cli._common import add_set_flag, console, tool_config
 
 
 def add_parser(sub, name: str) -> None:
@@ -27,13 +26,18 @@ def add_parser(sub, name: str) -> None:
     p.add_argument(
         "--allow-remote", action="store_true", help="allow a non-loopback --host (the page has no authentication)"
     )
+    add_set_flag(p, "dashboard.workers=32")
     p.set_defaults(handler=main)
+
+
+def dashboard_config(args: argparse.Namespace):
+    """The server's settings: `flocke.config.DashboardConfig`, ``--set dashboard.KEY=VALUE``, then the flags."""
+    return tool_config("dashboard", args.set, {"host": args.host, "port": args.port})
 
 
 def main(args: argparse.Namespace) -> int:
     """Validates the input, starts the server, serves until interrupted."""
     from flocke.cli import UsageError
-    from flocke.config import DashboardConfig
     from flocke.viz.catalog import Catalog, scan
     from flocke.viz.dashboard import DashboardServer, HostError, check_host
 
@@ -42,10 +46,9 @@ def main(args: argparse.Namespace) -> int:
         raise UsageError(f"no such directory {str(root)!r}")
     if not root.is_dir():
         raise UsageError(f"{str(root)!r} is not a directory")
-    cfg = DashboardConfig()
-    cfg = dataclasses.replace(cfg, host=args.host or cfg.host, port=cfg.port if args.port is None else args.port)
-    if not 0 <= cfg.port <= 65535:
-        raise UsageError(f"--port must be in 0 … 65535, got {cfg.port}")
+    if args.port is not None and not 0 <= args.port <= 65535:
+        raise UsageError(f"--port must be in 0 … 65535, got {args.port}")
+    cfg = dashboard_config(args)
     try:
         check_host(cfg.host, args.allow_remote)
     except HostError as e:
@@ -56,14 +59,14 @@ def main(args: argparse.Namespace) -> int:
     except OSError as e:
         raise UsageError(f"cannot listen on {cfg.host}:{cfg.port}: {e.strerror or e}") from None
     runs, sweeps = scan(catalog.root)
-    console.print(
-        f"flocke dashboard: {len(runs)} run(s), {len(sweeps)} sweep(s) under {escape(str(catalog.root))}\n"
-        f"serving at [bold]{server.url}[/] (Ctrl-C to stop)",
-        soft_wrap=True,
-    )
-    console.file.flush()
-    previous = signal.signal(signal.SIGTERM, _stop)  # `kill` stops it as cleanly as Ctrl-C
+    previous = signal.signal(signal.SIGTERM, _stop)  # `kill` stops it as cleanly as Ctrl-C (set before the URL shows)
     try:
+        console.print(
+            f"flocke dashboard: {len(runs)} run(s), {len(sweeps)} sweep(s) under {escape(str(catalog.root))}\n"
+            f"serving at [bold]{server.url}[/] (Ctrl-C to stop)",
+            soft_wrap=True,
+        )
+        console.file.flush()
         server.serve_forever(poll_interval=0.25)
     except (KeyboardInterrupt, _Stopped):
         console.print("dashboard stopped")
