@@ -179,7 +179,23 @@ def test_a_run_renamed_into_place_before_a_crash_is_adopted(tmp_path):
 
 
 def test_one_sweep_per_directory(tmp_path):
+    import subprocess
+    import sys
+
     d = tmp_path / "s"
     d.mkdir()
-    with _Lock(d), pytest.raises(SweepBusy, match="in use by another sweep"):
-        run_sweep(_tiny(configs=("A",), seeds=(1,)), d, LocalBackend(1))
+    holder = subprocess.Popen(  # another sweep, holding the directory's lock
+        [sys.executable, "-c", "import sys, time; from flocke.experiments.runner import _Lock; "
+         "from pathlib import Path; _Lock(Path(sys.argv[1])).__enter__(); print('held', flush=True); time.sleep(60)",
+         str(d)],
+        stdout=subprocess.PIPE, text=True,
+    )  # fmt: skip
+    try:
+        assert holder.stdout.readline().strip() == "held"
+        with pytest.raises(SweepBusy, match=f"in use by another sweep \\(pid {holder.pid}\\)"):
+            run_sweep(_tiny(configs=("A",), seeds=(1,)), d, LocalBackend(1))
+    finally:
+        holder.kill()
+        holder.wait()
+    with _Lock(d):  # free once the holder is gone (also after kill -9)
+        pass

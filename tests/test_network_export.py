@@ -163,6 +163,26 @@ def test_export_writes_both_from_the_command_line(small_run, tmp_path, capsys):
     assert json.loads(json.dumps(data["pop_name"].tolist()))[0] == "sensory"
 
 
+def test_export_into_a_run_being_written_is_refused(small_run, tmp_path, capsys):
+    run = tmp_path / "run"
+    shutil.copytree(small_run, run)
+    holder = subprocess.Popen(  # another writer of the run directory
+        [sys.executable, "-c", "import sys, time; from flocke import rundir; "
+         "rundir.RunLock(sys.argv[1], 'flocke resume').acquire(); print('held', flush=True); time.sleep(60)", str(run)],
+        stdout=subprocess.PIPE, text=True,
+    )  # fmt: skip
+    try:
+        assert holder.stdout.readline().strip() == "held"
+        with pytest.raises(SystemExit) as e:
+            main(["export", str(run), "--pynn", str(run / "net.py"), "--input-steps", "4"])
+        err = capsys.readouterr().err
+        assert e.value.code == 2 and "is being written by" in err and "flocke resume" in err, err
+        assert not (run / "net.py").exists() and not (run / "net.npz").exists()
+    finally:
+        holder.kill()
+        holder.wait()
+
+
 @pytest.mark.slow
 def test_the_go2_network_on_nest(tmp_path_factory):
     """The full Go2 network (4,705 neurons, 3.2 M synapses): export, read back, NEST's rates beside flocke's."""

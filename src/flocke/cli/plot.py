@@ -3,11 +3,23 @@
 from __future__ import annotations
 
 import argparse
+import os
+from contextlib import nullcontext
 from pathlib import Path
 
 from rich.markup import escape
 
-from flocke.cli._common import console, read_run_log, require_run_dir
+from flocke import flog
+from flocke.cli._common import (
+    add_set_flag,
+    console,
+    environment_error,
+    hold_run_dir,
+    read_run_log,
+    require_run_dir,
+    tool_config,
+)
+from flocke.rundir import LOG_FILE
 
 
 def add_parser(sub, name: str) -> None:
@@ -23,39 +35,45 @@ def add_parser(sub, name: str) -> None:
     p.add_argument("--out", type=Path, help="directory for the PNGs (default RUN_DIR/plots)")
     p.add_argument("--spike-window", type=int, default=-1, help="which spike window to draw (0 = first, -1 = last)")
     p.add_argument("--dpi", type=int, help="resolution of the PNGs (default 120)")
+    add_set_flag(p, "plot.smooth_s=2.0")
     p.set_defaults(handler=main)
 
 
 def main(args: argparse.Namespace) -> int:
     """Validates the input, reads the log, writes the figures, lists them."""
-    import dataclasses
-
     from flocke.cli import UsageError
-    from flocke.config import PlotConfig
     from flocke.viz import plots
     from flocke.viz.extras import MissingExtra, require_matplotlib
     from flocke.viz.series import from_log
 
     run_dir = require_run_dir(args.run_dir)
-    cfg = PlotConfig()
-    if args.dpi is not None:
-        if not 20 <= args.dpi <= 1200:
-            raise UsageError(f"--dpi must be between 20 and 1200, got {args.dpi}")
-        cfg = dataclasses.replace(cfg, dpi=args.dpi)
+    cfg = tool_config("plot", args.set, {"dpi": args.dpi})
     try:
         require_matplotlib()
     except MissingExtra as e:
         raise UsageError(f"flocke plot: {e}") from None
     log = read_run_log(run_dir)
+    try:
+        series = from_log(log)
+    except flog.FlogError as e:
+        raise UsageError(f"{run_dir / LOG_FILE}: {e}") from None
     out = args.out or run_dir / "plots"
+    if out.is_symlink():
+        raise UsageError(f"output path {str(out)!r} is a symbolic link; give a directory")
     if out.exists() and not out.is_dir():
         raise UsageError(f"output path {str(out)!r} exists and is not a directory")
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as e:
-        raise UsageError(f"cannot create {str(out)!r}: {e.strerror or e}") from None
-    with console.status(f"plotting {run_dir}"):
-        result = plots.plot_run(from_log(log), out, cfg, args.spike_window)
+    inside = os.path.commonpath([os.path.realpath(run_dir), os.path.realpath(out)]) == os.path.realpath(run_dir)
+    hint = "--out DIR plots it elsewhere"
+    with hold_run_dir(run_dir, "flocke plot", hint) if inside else nullcontext():  # PNGs inside: a writer of the run
+        try:
+            out.mkdir(parents=True, exist_ok=True)
+        except OSError as e:
+            raise UsageError(f"cannot create {str(out)!r}: {e.strerror or e}") from None
+        try:
+            with console.status(f"plotting {run_dir}"):
+                result = plots.plot_run(series, out, cfg, args.spike_window)
+        except OSError as e:
+            raise environment_error(e, f"plotting {run_dir}", "the figures written before it are complete") from None
     for path in result.written:
         console.print(f"wrote {escape(str(path))}", soft_wrap=True)
     for note in result.notes:

@@ -24,7 +24,6 @@ for the next invocation).
 
 from __future__ import annotations
 
-import fcntl
 import json
 import os
 import platform
@@ -36,7 +35,7 @@ from dataclasses import dataclass, field
 from importlib import metadata
 from pathlib import Path
 
-from flocke import __version__
+from flocke import __version__, rundir
 from flocke.config import ConfigError, RunConfig, to_dict
 from flocke.configure import from_dict
 from flocke.experiments.backends import Job, LocalBackend
@@ -46,7 +45,7 @@ from flocke.experiments.sweep import RunSpec, Sweep, config_key
 from flocke.run_contract import CONFIG_FILE, SUMMARY_FILE, write_summary
 
 TMP_DIR = ".tmp"
-LOCK_FILE = ".lock"
+LOCK_FILE = rundir.LOCK_FILE
 
 
 class SweepBusy(ConfigError):
@@ -162,31 +161,24 @@ def machine() -> dict:
 
 
 class _Lock:
-    """An exclusive lock on a sweep directory (released by the OS when the holder dies)."""
+    """An exclusive lock on a sweep directory: the run directory's lock (`flocke.rundir.RunLock`, released by
+    the OS when the holder dies), so a sweep and a command writing the directory exclude each other."""
 
     def __init__(self, directory: Path):
         self.path = directory / LOCK_FILE
-        self._f = None
+        self._lock = rundir.RunLock(directory, "flocke sweep")
 
     def __enter__(self) -> _Lock:
-        f = open(self.path, "a+")  # held for the sweep's lifetime
         try:
-            fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:
-            f.seek(0)
-            holder = f.read().strip() or "?"
-            f.close()
+            self._lock.acquire()
+        except rundir.RunDirLocked:
+            holder = rundir.holder_info(self.path.parent).get("pid", "?")
             where = str(self.path.parent)
             raise SweepBusy(f"sweep directory {where!r} is in use by another sweep (pid {holder})") from None
-        f.truncate(0)
-        f.write(str(os.getpid()))
-        f.flush()
-        self._f = f
         return self
 
     def __exit__(self, *exc) -> None:
-        if self._f is not None:
-            self._f.close()
+        self._lock.release()
 
 
 def is_sweep_dir(directory: Path) -> bool:
