@@ -70,3 +70,12 @@ def test_flocke_learn_run_refuses_family_options_without_a_draw(tmp_path, capsys
         err = capsys.readouterr().err
         assert e.value.code == 2 and message in err and "Traceback" not in err
         assert not (tmp_path / "x").exists()
+
+
+def test_a_recorded_family_design_reads_back_equal(tmp_path):
+    from flocke.cli.learn import read_design
+    from flocke.experiments.learning import record_design
+
+    d = _design(lesions=("yaw_drive",), baselines=("Acourse",), gain_matched=False)
+    record_design(d, tmp_path)
+    assert read_design(tmp_path) == d

@@ -113,8 +113,8 @@ def read_design(root: Path):
         d = json.loads(f.read_text())
         if not isinstance(d, dict):
             raise TypeError("not an object")
-        for k in ("seeds", "rows", "perturbations", "gain_twin", "lesions"):
-            if k in d:
+        for k in ("seeds", "rows", "perturbations", "gain_twin", "lesions", "baselines", "onset"):
+            if k in d and not (k == "onset" and d[k] is None):
                 if not isinstance(d[k], list):
                     raise TypeError(f"{k} is not a list")
                 d[k] = tuple(d[k])
