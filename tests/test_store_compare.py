@@ -120,7 +120,7 @@ def test_compare_bounds_the_bootstrap(sides, capsys):
 @pytest.mark.parametrize(
     "metric, word",
     [("nosuch", "no run"), ("speed@abc", "speed@"), ("speed@5000-1000", "speed@"), ("roll@1-x", "roll@"),
-     ("speed@0-999999", "window")],
+     ("speed@0-999999", "window"), ("progress@9-x", "progress@"), ("turn@5000-1000", "turn@")],
 )  # fmt: skip
 def test_compare_names_an_unknown_metric_or_a_malformed_window(sides, capsys, metric, word):
     rc, _, err = _cli(capsys, "compare", sides, sides, "--metric", metric)
@@ -131,3 +131,21 @@ def test_compare_of_a_known_window_works(sides, capsys):
     rc, out, err = _cli(capsys, "compare", sides, sides, "--metric", "speed@0-5000", "--json")
     assert rc == 0, err
     assert json.loads(out)[0]["n"] == 3
+
+
+def test_compare_of_a_course_measure_works(tmp_path, capsys):
+    from flocke.metrics import CourseTrack
+
+    d = tmp_path / "runs"
+    for s in (1, 2, 3):
+        track = CourseTrack(every=1000, dt=0.005)  # walking straight along +x at 0.1·s m/s, no goal
+        track.start({"x": 0.0, "y": 0.0, "heading": 0.0})
+        for k in range(1, 5001):
+            track.update({"x": 0.0005 * s * k, "y": 0.0, "heading": 0.0})
+        (d / f"r{s}").mkdir(parents=True)
+        summary = {"seed": s, "learning_curve": {"window": 1000, "dt": 0.005, **track.curve()}}
+        (d / f"r{s}" / "summary.json").write_text(json.dumps(summary))
+    rc, out, err = _cli(capsys, "compare", d, d, "--metric", "progress@1000-5000", "--json")
+    assert rc == 0, err
+    row = json.loads(out)[0]
+    assert row["n"] == 3 and row["mean_a"] == pytest.approx(0.2)

@@ -40,16 +40,20 @@ _BOOT_CHUNK = 100_000  # resamples drawn at a time: memory stays n · 0.8 MB for
 
 
 def check_metric(metric: str) -> None:
-    """Raises ValueError naming a malformed window metric (``speed@``, ``roll@``, ``pitch@`` without a window
-    START-STOP of whole steps with START < STOP)."""
-    head, at, _ = metric.partition("@")
+    """Raises ValueError naming a malformed window metric (``speed@``, ``roll@``, ``pitch@`` or a course measure,
+    ``progress@``, ``displacement@``, ``turn@``, ``heading_error@``, without a window START-STOP of whole steps
+    with START < STOP)."""
+    _, at, _ = metric.partition("@")
     if not at:
         if not metric or any(not part for part in metric.split(".")):
             raise ValueError(f"metric {metric!r}: a summary field is a dotted path of names")
         return
-    m = SPEED.match(metric) or TILT.match(metric)
-    if head not in ("speed", "roll", "pitch") or m is None:
-        raise ValueError(f"metric {metric!r}: a window metric is speed@START-STOP, roll@START-STOP or pitch@START-STOP")
+    m = SPEED.match(metric) or TILT.match(metric) or COURSE.match(metric)
+    if m is None:
+        raise ValueError(
+            f"metric {metric!r}: a window metric is NAME@START-STOP with NAME one of speed, roll, pitch, progress, "
+            "displacement, turn, heading_error"
+        )
     start, stop = int(m.groups()[-2]), int(m.groups()[-1])
     if not start < stop:
         raise ValueError(f"metric {metric!r}: the window's START must be below its STOP")
