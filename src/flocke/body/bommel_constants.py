@@ -69,3 +69,9 @@ CONFIG_DEFAULTS = {
     # on side slopes of hilly ground the Go2's limit saturated while the roll still grew
     "brain.vestibular.limit": 0.45,
 }
+
+# Why a default above differs from the paper's value, and where that was measured (flocke.config.departures)
+CONFIG_DEPARTURES = {
+    "brain.babbling.noise": "with the paper's 0.25 Bommel's B fell on hilly ground while babbling (steps < 7,000), "
+    "where A did not; chosen by a tuning round on seeds 1–5 (docs/design-decisions.md)",
+}

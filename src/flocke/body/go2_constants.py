@@ -99,3 +99,11 @@ CONFIG_DEFAULTS = {
     "brain.babbling.noise": 0.1,
     "brain.babbling.noise_reference": "sagittal",
 }
+
+# Why a default above differs from the paper's value, and where that was measured (flocke.config.departures)
+CONFIG_DEPARTURES = {
+    "brain.babbling.noise": "with the paper's 0.25 on every joint the Go2's B fell sideways on hilly ground while "
+    "babbling, where A did not (docs/design-decisions.md; docs/results/go2-falls/, go2-ablation-noise025/)",
+    "brain.babbling.noise_reference": "the noise left the hip abduction for the same falls "
+    "(docs/design-decisions.md; docs/results/go2-ablation-noise010/ beside go2-ablation/)",
+}

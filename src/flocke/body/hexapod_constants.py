@@ -60,3 +60,6 @@ CONFIG_DEFAULTS = {
     "brain.behavior.drives.effort_reference": 0.15,
     "perturb.injury.joints": "R3",  # the injury protocol's leg: the hind right one, as on the quadrupeds
 }
+
+# Why a default above differs from the paper's value (none does: the paper has no hexapod)
+CONFIG_DEPARTURES: dict[str, str] = {}

@@ -23,6 +23,12 @@ CONFIG_DEFAULTS: dict[str, dict] = {
     "bommel": bommel_constants.CONFIG_DEFAULTS,
     "hexapod": hexapod_constants.CONFIG_DEFAULTS,
 }
+# Why a body default differs from the paper's value, by dotted key (flocke.config.departures)
+CONFIG_DEPARTURES: dict[str, dict[str, str]] = {
+    "go2": go2_constants.CONFIG_DEPARTURES,
+    "bommel": bommel_constants.CONFIG_DEPARTURES,
+    "hexapod": hexapod_constants.CONFIG_DEPARTURES,
+}
 
 
 def body_names() -> list[str]:

@@ -11,7 +11,7 @@ from flocke.rundir import CONFIG_FILE
 
 
 def add_parser(sub, name: str) -> None:
-    """Registers ``flocke config show`` and ``flocke config list``."""
+    """Registers ``flocke config show``, ``flocke config list`` and ``flocke config differs``."""
     from flocke.cli import _Parser
     from flocke.cli.run import add_config_flags
 
@@ -31,13 +31,20 @@ def add_parser(sub, name: str) -> None:
     lst.add_argument("prefix", nargs="?", default="", help="only the settings under this key (e.g. brain.rstdp)")
     lst.add_argument("--markdown", action="store_true", help="print the reference page docs/configuration.md")
     lst.set_defaults(handler=list_main)
+    dif = actions.add_parser(
+        "differs",
+        help="print every setting whose default differs from the paper's value (Markdown table)",
+        description="Every setting whose default, body default or value in configuration A, B or C differs "
+        "from the value the paper states: the paper's value, flocke's, why, and where it was measured.",
+    )
+    dif.set_defaults(handler=differs_main)
     p.set_defaults(handler=lambda args: _no_action(p))
 
 
 def _no_action(p: argparse.ArgumentParser) -> int:
     from flocke.cli import UsageError
 
-    raise UsageError("flocke config: choose an action: show or list")
+    raise UsageError("flocke config: choose an action: show, list or differs")
 
 
 _RUN_FLAGS = ("config", "body", "terrain", "difficulty", "steps", "seed", "config_file")
@@ -99,4 +106,12 @@ def list_main(args: argparse.Namespace) -> int:
     if not text:
         raise UsageError(f"no setting under {args.prefix!r} (see `flocke config list`)")
     sys.stdout.write(text)
+    return 0
+
+
+def differs_main(args: argparse.Namespace) -> int:
+    """Prints the settings whose defaults differ from the paper's values."""
+    from flocke.config.departures import departures_markdown
+
+    sys.stdout.write(departures_markdown())
     return 0

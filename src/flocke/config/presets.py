@@ -41,6 +41,16 @@ PRESETS: dict[str, dict[str, Any]] = {
     },
 }
 
+# Why a paper preset sets a value other than the paper's, by dotted key (flocke.config.departures)
+PRESET_DEPARTURES: dict[str, dict[str, str]] = {
+    "C": {
+        "brain.cognition.couplings.dopamine_learning_rate": "the paper names the coupling as missing from its C "
+        "(§6.1, §7); C with it off: docs/results/go2-cognition-couplings/",
+        "brain.cognition.couplings.confidence_exploration": "the paper names the coupling as missing from its C "
+        "(§6.1, §7); C with it off: docs/results/go2-cognition-couplings/",
+    },
+}
+
 # The learning preset (flocke's, not the paper's; docs/learning.md): B whose deep nuclei correct the
 # command by the phase-indexed feedforward learnt from the tracking error, instead of by the forward
 # model's predicted shortfall (which, its inputs being collinear, acts as an uncontrolled gain and

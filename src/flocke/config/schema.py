@@ -30,6 +30,16 @@ SEED_MAX = 2**63 - 1  # seeds and step counts are stored as signed 64-bit intege
 SCHEMA = "flocke.schema"  # the metadata key of a field's `Spec`
 
 
+class _Unstated:
+    """The paper states no value for a setting."""
+
+    def __repr__(self) -> str:
+        return "UNSTATED"
+
+
+UNSTATED = _Unstated()
+
+
 class ConfigError(ValueError):
     """A configuration value, key or file is invalid (the message names it)."""
 
@@ -44,6 +54,8 @@ class Spec:
         choices: the allowed values, or a function returning them (looked up when checked).
         length: the exact length of a tuple.
         multiple_of: an integer must be a multiple of this.
+        paper: the paper's value (``UNSTATED`` where the paper states none).
+        departure: why flocke's default differs from ``paper`` and where that was measured.
     """
 
     doc: str
@@ -54,6 +66,13 @@ class Spec:
     choices: tuple[Any, ...] | Callable[[], Any] | None = None
     length: int | None = None
     multiple_of: int | None = None
+    paper: Any = UNSTATED
+    departure: str = ""
+
+    @property
+    def has_paper(self) -> bool:
+        """Whether the paper states a value for this setting."""
+        return self.paper is not UNSTATED
 
     def allowed_values(self) -> tuple[Any, ...] | None:
         """The allowed values (``choices`` called if it is a function), or None if any value of the type."""
@@ -73,9 +92,17 @@ def setting(
     choices: tuple[Any, ...] | Callable[[], Any] | None = None,
     length: int | None = None,
     multiple_of: int | None = None,
+    paper: Any = UNSTATED,
+    departure: str = "",
 ) -> Any:
-    """A dataclass field with ``default`` and its `Spec` (see the module docstring)."""
-    spec = Spec(doc, ge, gt, le, lt, choices, length, multiple_of)
+    """A dataclass field with ``default`` and its `Spec` (see the module docstring).
+
+    ``paper`` is the paper's value where it states one; where the default differs from it,
+    ``departure`` says why and where that was measured (`flocke.config.departures`).
+    """
+    if paper is not UNSTATED and paper != default and not departure:
+        raise TypeError(f"a default that differs from the paper's value {paper!r} needs its departure")
+    spec = Spec(doc, ge, gt, le, lt, choices, length, multiple_of, paper, departure)
     return dataclasses.field(default=default, metadata={SCHEMA: spec})
 
 

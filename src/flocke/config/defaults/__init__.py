@@ -56,8 +56,12 @@ class BrainConfig:
 class LogConfig:
     """What the FLOG log records and how often."""
 
-    physics_every: int = setting(10, ge=1, le=SEED_MAX, doc="steps between creature physics snapshots (paper: 10)")
-    stats_every: int = setting(1000, ge=1, le=SEED_MAX, doc="steps between training-stats frames (paper: 1,000)")
+    physics_every: int = setting(
+        10, ge=1, le=SEED_MAX, doc="steps between creature physics snapshots (paper: 10)", paper=10
+    )
+    stats_every: int = setting(
+        1000, ge=1, le=SEED_MAX, doc="steps between training-stats frames (paper: 1,000)", paper=1000
+    )
     checkpoint: bool = setting(True, doc="write checkpoints (periodic ones and one at the end of the run)")
     checkpoint_every: int = setting(
         10_000, ge=0, le=SEED_MAX, doc="steps between periodic checkpoints (0 = at the end only)"
@@ -72,10 +76,12 @@ class PPOConfig:
     every other setting at the library default; those defaults are the values below.
     """
 
-    learning_rate: float = setting(3e-4, gt=0.0, le=1.0, doc="Adam learning rate (paper: 3e-4)")
-    clip_range: float = setting(0.2, gt=0.0, le=1.0, doc="PPO clip range ε (paper: 0.2)")
-    batch_size: int = setting(64, ge=1, le=10_000_000, doc="minibatch size (paper: 64)")
-    n_steps: int = setting(2048, ge=1, le=10_000_000, doc="environment steps per policy update (paper: 2048)")
+    learning_rate: float = setting(3e-4, gt=0.0, le=1.0, doc="Adam learning rate (paper: 3e-4)", paper=3e-4)
+    clip_range: float = setting(0.2, gt=0.0, le=1.0, doc="PPO clip range ε (paper: 0.2)", paper=0.2)
+    batch_size: int = setting(64, ge=1, le=10_000_000, doc="minibatch size (paper: 64)", paper=64)
+    n_steps: int = setting(
+        2048, ge=1, le=10_000_000, doc="environment steps per policy update (paper: 2048)", paper=2048
+    )
     n_epochs: int = setting(10, ge=1, le=10_000, doc="passes over each rollout")
     gamma: float = setting(0.99, ge=0.0, le=1.0, doc="discount factor")
     gae_lambda: float = setting(0.95, ge=0.0, le=1.0, doc="λ of generalised advantage estimation")

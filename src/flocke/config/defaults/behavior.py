@@ -129,11 +129,16 @@ class ExecutorConfig:
 class SteeringConfig:
     """Olfactory steering by asymmetric hip abduction (paper §3.6, §5.3, §6.2)."""
 
-    gain: float = setting(0.05, ge=-1.0, le=1.0, doc="normalised abduction per unit of steering signal (paper §5.3)")
+    gain: float = setting(
+        0.05, ge=-1.0, le=1.0, doc="normalised abduction per unit of steering signal (paper §5.3)", paper=0.05
+    )
     mode: str = setting(
         "snn_input",
         choices=STEERING_MODES,
         doc="snn_input (before the cerebellar pathway, §6.2/§7) or post_cerebellar (v0.4.0)",
+        paper="post_cerebellar",
+        departure="the fix the paper proposes (§6.2, §7): steering added after the cerebellar correction perturbs "
+        "the forward model's predictions; B with post_cerebellar: docs/results/go2-steering-post-cerebellar/",
     )
     memory_tau: float = setting(0.5, gt=0.0, doc="s, averaging of the perceived scent direction over plume contacts")
     confidence_tau: float = setting(3.0, gt=0.0, doc="s, decay of the steering signal after the last plume contact")

@@ -261,8 +261,8 @@ class DreamConfig:
     """Step 14 DREAM MODE: replay stored sequences through R-STDP (§3.7, [25])."""
 
     enabled: bool = setting(False, doc="step 14 runs")
-    interval: int = setting(500, ge=1, le=SEED_MAX, doc="ticks between dreams (paper: dream_interval = 500)")
-    n_replay: int = setting(20, ge=1, le=100_000, doc="sequences per dream (paper: n_replay = 20)")
+    interval: int = setting(500, ge=1, le=SEED_MAX, doc="ticks between dreams (paper: dream_interval = 500)", paper=500)
+    n_replay: int = setting(20, ge=1, le=100_000, doc="sequences per dream (paper: n_replay = 20)", paper=20)
     seq_len: int = setting(4, ge=1, le=100_000, doc="ticks per stored sequence (the last ticks of each episode)")
 
 
@@ -300,11 +300,11 @@ class CouplingsConfig:
     """The couplings the paper names as missing (§6.1, §7)."""
 
     dopamine_learning_rate: bool = setting(
-        False, doc="η_eff = η · clip(DA / da_base, 0, dopamine_max) (needs steps 11, 15)"
+        False, doc="η_eff = η · clip(DA / da_base, 0, dopamine_max) (needs steps 11, 15)", paper=False
     )
     dopamine_max: float = setting(2.0, gt=0.0, doc="upper clip of DA / da_base in η_eff")
     confidence_exploration: bool = setting(
-        False, doc="exploration noise × (floor + (1 − floor)·confidence) (needs step 8)"
+        False, doc="exploration noise × (floor + (1 − floor)·confidence) (needs step 8)", paper=False
     )
     confidence_floor: float = setting(0.3, ge=0.0, le=1.0, doc="floor of the confidence factor on exploration noise")
 

@@ -38,15 +38,17 @@ class SensoryConfig:
     """
 
     enabled: bool = setting(False, doc="off by default and for PPO; configurations B and C switch it on")
-    spawn_min: float = setting(2.0, gt=0.0, doc="m, nearest spawn of a scent source ahead of the creature (§3.6)")
-    spawn_max: float = setting(4.0, gt=0.0, doc="m, farthest spawn (§3.6)")
+    spawn_min: float = setting(
+        2.0, gt=0.0, doc="m, nearest spawn of a scent source ahead of the creature (§3.6)", paper=2.0
+    )
+    spawn_max: float = setting(4.0, gt=0.0, doc="m, farthest spawn (§3.6)", paper=4.0)
     spawn_bearing: float = setting(
         0.6, ge=0.0, le=math.pi, doc="rad, half-width of the spawn bearing around the heading (lateral spread)"
     )
     respawn_distance: float = setting(
-        5.0, gt=0.0, doc="m; a source farther than this is replaced by a new one ahead (§5.3)"
+        5.0, gt=0.0, doc="m; a source farther than this is replaced by a new one ahead (§5.3)", paper=5.0
     )
-    found_radius: float = setting(3.0, gt=0.0, doc="m; a source counts as found within this distance (§4.4)")
+    found_radius: float = setting(3.0, gt=0.0, doc="m; a source counts as found within this distance (§4.4)", paper=3.0)
     found_approach: float = setting(0.5, ge=0.0, doc="m the creature must also have closed since the source spawned")
     plume_length: float = setting(6.0, gt=0.0, doc="m, e-folding distance of the in-plume probability along the plume")
     plume_width: float = setting(0.25, gt=0.0, doc="m, plume half-width (1 σ) at the source")
@@ -55,7 +57,7 @@ class SensoryConfig:
     sound_interval_min: float = setting(4.0, gt=0.0, doc="s, shortest interval between acoustic events")
     sound_interval_max: float = setting(8.0, gt=0.0, doc="s, longest interval between acoustic events")
     sound_informative: float = setting(
-        0.5, ge=0.0, le=1.0, doc="share of sounds from the scent's direction (§3.6); the rest are random"
+        0.5, ge=0.0, le=1.0, doc="share of sounds from the scent's direction (§3.6); the rest are random", paper=0.5
     )
     sound_tau: float = setting(0.25, gt=0.0, doc="s, decay of a sound's received intensity after its onset")
 
@@ -67,7 +69,9 @@ class EnvConfig:
     auto_reset_steps: int | None = setting(
         None, ge=0, le=SEED_MAX, doc="steps lying fallen before auto-reset (None = body default; Go2 500)"
     )
-    pd_scale_standing: float = setting(0.4, gt=0.0, le=10.0, doc="PD gain scale while upright (paper §3.9.4)")
-    pd_scale_fallen: float = setting(1.5, gt=0.0, le=10.0, doc="PD gain scale while fallen (paper §3.9.4)")
+    pd_scale_standing: float = setting(
+        0.4, gt=0.0, le=10.0, doc="PD gain scale while upright (paper §3.9.4)", paper=0.4
+    )
+    pd_scale_fallen: float = setting(1.5, gt=0.0, le=10.0, doc="PD gain scale while fallen (paper §3.9.4)", paper=1.5)
     init_noise: float = setting(0.02, ge=0.0, le=math.pi, doc="rad, half-width of the initial joint-angle noise")
     sensory: SensoryConfig = field(default_factory=SensoryConfig)

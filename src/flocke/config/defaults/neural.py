@@ -24,24 +24,28 @@ class SNNConfig:
     critic_neurons: int = setting(200, ge=2, doc="critic population (80 % E)")
     purkinje_pool: int = setting(8, ge=1, doc="Purkinje cells per joint and direction")
     dcn_pool: int = setting(8, ge=1, doc="deep cerebellar nuclei cells per joint and direction")
-    inhibitory_fraction: float = setting(0.2, gt=0.0, lt=1.0, doc="share of inhibitory neurons (80/20 E/I)")
+    inhibitory_fraction: float = setting(0.2, gt=0.0, lt=1.0, doc="share of inhibitory neurons (80/20 E/I)", paper=0.2)
     connectivity: float = setting(
-        0.5, gt=0.0, le=1.0, doc="connection probability per connected population pair (§3.9.6)"
+        0.5, gt=0.0, le=1.0, doc="connection probability per connected population pair (§3.9.6)", paper=0.5
     )
-    w_exc_init: float = setting(0.2, ge=0.0, doc="excitatory weights start in U(0, w_exc_init)")
-    w_inh_init: float = setting(-0.1, le=0.0, doc="inhibitory weights start in U(w_inh_init, 0)")
+    w_exc_init: float = setting(0.2, ge=0.0, doc="excitatory weights start in U(0, w_exc_init)", paper=0.2)
+    w_inh_init: float = setting(-0.1, le=0.0, doc="inhibitory weights start in U(w_inh_init, 0)", paper=-0.1)
     w_exc_max: float = setting(0.4, ge=0.0, doc="excitatory weights stay in [0, w_exc_max]")
     w_inh_min: float = setting(-0.2, le=0.0, doc="inhibitory weights stay in [w_inh_min, 0]")
     # Izhikevich parameters (paper §3.9.1): RS for excitatory, FS for inhibitory neurons; a resting
     # state exists only for b < 5 − √22.4 ≈ 0.267
-    rs_a: float = setting(0.02, gt=0.0, le=1.0, doc="1/ms, recovery rate a of excitatory (regular-spiking) neurons")
-    rs_b: float = setting(0.2, ge=-1.0, lt=0.267, doc="recovery sensitivity b of excitatory neurons")
-    rs_c: float = setting(-65.0, ge=-100.0, lt=30.0, doc="mV, after-spike reset c of excitatory neurons")
-    rs_d: float = setting(8.0, ge=0.0, doc="after-spike recovery increment d of excitatory neurons")
-    fs_a: float = setting(0.1, gt=0.0, le=1.0, doc="1/ms, recovery rate a of inhibitory (fast-spiking) neurons")
-    fs_b: float = setting(0.2, ge=-1.0, lt=0.267, doc="recovery sensitivity b of inhibitory neurons")
-    fs_c: float = setting(-65.0, ge=-100.0, lt=30.0, doc="mV, after-spike reset c of inhibitory neurons")
-    fs_d: float = setting(2.0, ge=0.0, doc="after-spike recovery increment d of inhibitory neurons")
+    rs_a: float = setting(
+        0.02, gt=0.0, le=1.0, doc="1/ms, recovery rate a of excitatory (regular-spiking) neurons", paper=0.02
+    )
+    rs_b: float = setting(0.2, ge=-1.0, lt=0.267, doc="recovery sensitivity b of excitatory neurons", paper=0.2)
+    rs_c: float = setting(-65.0, ge=-100.0, lt=30.0, doc="mV, after-spike reset c of excitatory neurons", paper=-65.0)
+    rs_d: float = setting(8.0, ge=0.0, doc="after-spike recovery increment d of excitatory neurons", paper=8.0)
+    fs_a: float = setting(
+        0.1, gt=0.0, le=1.0, doc="1/ms, recovery rate a of inhibitory (fast-spiking) neurons", paper=0.1
+    )
+    fs_b: float = setting(0.2, ge=-1.0, lt=0.267, doc="recovery sensitivity b of inhibitory neurons", paper=0.2)
+    fs_c: float = setting(-65.0, ge=-100.0, lt=30.0, doc="mV, after-spike reset c of inhibitory neurons", paper=-65.0)
+    fs_d: float = setting(2.0, ge=0.0, doc="after-spike recovery increment d of inhibitory neurons", paper=2.0)
     substeps: int = setting(10, ge=1, le=1000, doc="coarse integration sub-steps per 5 ms control step (0.5 ms)")
     refine_steps: int = setting(5, ge=1, le=1000, doc="micro-steps per sub-step near threshold (0.1 ms)")
     v_refine: float = setting(-45.0, ge=-100.0, le=30.0, doc="mV; refine above this membrane potential …")
@@ -80,12 +84,12 @@ class RSTDPConfig:
     """Reward-modulated STDP (paper Eq. 2); cerebellar synapses are excluded."""
 
     enabled: bool = setting(True, doc="R-STDP learns (False: every weight stays at its initial value)")
-    tau_e: float = setting(1000.0, gt=0.0, doc="ms, eligibility trace time constant")
-    a_plus: float = setting(0.01, ge=0.0, doc="A+, potentiation per pre-before-post pairing")
-    a_minus: float = setting(0.012, ge=0.0, doc="A−, depression per post-before-pre pairing")
-    tau_plus: float = setting(20.0, gt=0.0, doc="ms, τ+ of the presynaptic trace")
-    tau_minus: float = setting(20.0, gt=0.0, doc="ms, τ− of the postsynaptic trace")
-    eta: float = setting(0.001, ge=0.0, le=1.0, doc="η, learning rate of Δw = η · R(t) · e(t)")
+    tau_e: float = setting(1000.0, gt=0.0, doc="ms, eligibility trace time constant", paper=1000.0)
+    a_plus: float = setting(0.01, ge=0.0, doc="A+, potentiation per pre-before-post pairing", paper=0.01)
+    a_minus: float = setting(0.012, ge=0.0, doc="A−, depression per post-before-pre pairing", paper=0.012)
+    tau_plus: float = setting(20.0, gt=0.0, doc="ms, τ+ of the presynaptic trace", paper=20.0)
+    tau_minus: float = setting(20.0, gt=0.0, doc="ms, τ− of the postsynaptic trace", paper=20.0)
+    eta: float = setting(0.001, ge=0.0, le=1.0, doc="η, learning rate of Δw = η · R(t) · e(t)", paper=0.001)
     plastic_inhibitory: bool = setting(False, doc="inhibitory synapses are static unless this is set")
     renorm_every: int = setting(
         1000, ge=1, le=SEED_MAX, doc="control steps per epoch: weights fully updated, D(t) rescaled"
@@ -154,8 +158,8 @@ class CerebellumConfig:
     """Cerebellar forward model and DCN corrections (paper Eq. 3, §3.4, §3.5)."""
 
     enabled: bool = setting(False, doc="on in B and C")
-    threshold: float = setting(0.01, ge=0.0, doc="θ_CF: climbing-fibre pulse when e_FM exceeds it")
-    learning_rate: float = setting(0.005, ge=0.0, le=1.0, doc="α_CB, learning rate of the forward model")
+    threshold: float = setting(0.01, ge=0.0, doc="θ_CF: climbing-fibre pulse when e_FM exceeds it", paper=0.01)
+    learning_rate: float = setting(0.005, ge=0.0, le=1.0, doc="α_CB, learning rate of the forward model", paper=0.005)
     dcn_gain: float = setting(0.3, ge=0.0, doc="Δm_CB = gain · (command − predicted joint position)")
     correction_limit: float = setting(0.15, ge=0.0, le=2.0, doc="normalised units, largest correction per joint")
     imu_scale: float = setting(1.0, gt=0.0, doc="scale of roll and pitch (rad) in the state vector")

@@ -66,7 +66,9 @@ class VestibularConfig:
     pitch_gain: float = setting(0.5, ge=0.0, doc="normalised leg extension per rad of pitch")
     rate_gain: float = setting(0.05, ge=0.0, doc="damping per rad/s of roll / pitch rate")
     limit: float = setting(0.3, ge=0.0, le=2.0, doc="normalised units, maximum correction per joint")
-    gate_upright: float = setting(0.3, ge=0.0, le=1.0, doc="below this uprightness cerebellar corrections are reduced")
+    gate_upright: float = setting(
+        0.3, ge=0.0, le=1.0, doc="below this uprightness cerebellar corrections are reduced", paper=0.3
+    )
     gate_factor: float = setting(0.1, ge=0.0, le=1.0, doc="factor applied to cerebellar corrections while gated")
 
 
@@ -74,10 +76,10 @@ class VestibularConfig:
 class GateConfig:
     """Competence gate between CPG and actor (paper Eq. 4)."""
 
-    w_max: float = setting(0.9, ge=0.0, le=1.0, doc="largest CPG weight w_CPG (an incompetent actor)")
-    w_min: float = setting(0.4, ge=0.0, le=1.0, doc="smallest CPG weight w_CPG (a competent actor)")
-    k: float = setting(50.0, gt=0.0, doc="1/(m/s), steepness of the sigmoid in v_actor")
-    v_thresh: float = setting(0.03, ge=0.0, doc="m/s, actor velocity at the sigmoid's midpoint")
+    w_max: float = setting(0.9, ge=0.0, le=1.0, doc="largest CPG weight w_CPG (an incompetent actor)", paper=0.9)
+    w_min: float = setting(0.4, ge=0.0, le=1.0, doc="smallest CPG weight w_CPG (a competent actor)", paper=0.4)
+    k: float = setting(50.0, gt=0.0, doc="1/(m/s), steepness of the sigmoid in v_actor", paper=50.0)
+    v_thresh: float = setting(0.03, ge=0.0, doc="m/s, actor velocity at the sigmoid's midpoint", paper=0.03)
     v_tau: float = setting(2.0, gt=0.0, doc="s, averaging time of the actor velocity v_actor")
 
 
@@ -86,17 +88,24 @@ class BabblingConfig:
     """Motor babbling during development (paper §3.3)."""
 
     enabled: bool = setting(False, doc="on in B and C")
-    steps: int = setting(7000, ge=0, le=SEED_MAX, doc="babbling lasts this many steps from the start")
-    amplitude: float = setting(0.7, ge=0.0, le=1.0, doc="CPG amplitude scale while babbling (70 % of full range)")
-    noise: float = setting(0.25, ge=0.0, doc="additive noise, as a fraction of the CPG amplitude")
+    steps: int = setting(7000, ge=0, le=SEED_MAX, doc="babbling lasts this many steps from the start", paper=7000)
+    amplitude: float = setting(
+        0.7, ge=0.0, le=1.0, doc="CPG amplitude scale while babbling (70 % of full range)", paper=0.7
+    )
+    noise: float = setting(0.25, ge=0.0, doc="additive noise, as a fraction of the CPG amplitude", paper=0.25)
     noise_tau: float = setting(0.05, gt=0.0, doc="s, correlation time of the (Ornstein–Uhlenbeck) noise")
     noise_reference: str = setting(
         "thigh",
         choices=("thigh", "joint", "sagittal"),
         doc="noise is a fraction of the thigh's CPG amplitude on every joint, of each joint's own (hip 0),"
         " or of the thigh's on thigh and knee only (hip 0)",
+        paper="thigh",
     )
     yield_upright: float = setting(
-        0.0, ge=0.0, le=1.0, doc="below this uprightness babbling yields to balance (0 = never, the paper's babbling)"
+        0.0,
+        ge=0.0,
+        le=1.0,
+        doc="below this uprightness babbling yields to balance (0 = never, the paper's babbling)",
+        paper=0.0,
     )
     yield_amplitude: bool = setting(True, doc="while yielding the CPG also runs at full amplitude (else: noise only)")
