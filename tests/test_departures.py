@@ -48,7 +48,7 @@ def test_body_and_preset_values_join_the_list_with_their_reasons():
 
 
 def test_a_departure_needs_its_reason():
-    with pytest.raises(ValueError, match="rate = 0.2 departs"):
+    with pytest.raises(ValueError, match=r"rate = 0\.2 departs"):
         departures(_Root(), body_defaults={"dog": {"rate": 0.2}}, body_reasons={}, presets={}, preset_reasons={})
     with pytest.raises(TypeError, match="needs its departure"):
         schema.setting(1.0, doc="x", paper=2.0)
