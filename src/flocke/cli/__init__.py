@@ -23,6 +23,7 @@ COMMANDS = {
     "dashboard": "dashboard",
     "ablate": "ablate",
     "report": "report",
+    "claims": "claims",
     "config": "config",
     "export": "export",
     "verify": "verify",
