@@ -6,8 +6,10 @@ from dataclasses import dataclass, field
 
 import pytest
 
+from flocke.body.registry import CONFIG_DEFAULTS, CONFIG_DEPARTURES
 from flocke.config import schema
-from flocke.config.departures import architecture_differences, departures, departures_markdown
+from flocke.config.departures import departures, departures_markdown
+from flocke.experiments.register import architecture_differences
 
 
 @dataclass(frozen=True)
@@ -24,7 +26,7 @@ class _Root:
 
 
 def test_the_list_holds_the_changed_setting_and_nothing_else():
-    rows = departures(_Root(), body_defaults={}, body_reasons={}, presets={}, preset_reasons={})
+    rows = departures({}, {}, root=_Root(), presets={}, preset_reasons={})
     assert [(d.key, d.scope, d.paper, d.flocke, d.reason) for d in rows] == [
         ("inner.mode", "default", "old", "new", "measured in X")
     ]
@@ -32,7 +34,7 @@ def test_the_list_holds_the_changed_setting_and_nothing_else():
 
 def test_body_and_preset_values_join_the_list_with_their_reasons():
     rows = departures(
-        _Root(),
+        root=_Root(),
         body_defaults={"dog": {"rate": 0.2, "inner.gain": 0.5, "inner.free": 9.0}},
         body_reasons={"dog": {"rate": "too fast (docs/x.md)"}},
         presets={"C": {"inner.gain": 0.7}},
@@ -49,13 +51,13 @@ def test_body_and_preset_values_join_the_list_with_their_reasons():
 
 def test_a_departure_needs_its_reason():
     with pytest.raises(ValueError, match=r"rate = 0\.2 departs"):
-        departures(_Root(), body_defaults={"dog": {"rate": 0.2}}, body_reasons={}, presets={}, preset_reasons={})
+        departures({"dog": {"rate": 0.2}}, {}, root=_Root(), presets={}, preset_reasons={})
     with pytest.raises(TypeError, match="needs its departure"):
         schema.setting(1.0, doc="x", paper=2.0)
 
 
 def test_flockes_own_list_names_the_steering_mode_and_the_go2_noise():
-    keys = {(d.key, d.scope) for d in departures()}
+    keys = {(d.key, d.scope) for d in departures(CONFIG_DEFAULTS, CONFIG_DEPARTURES)}
     assert ("brain.behavior.steering.mode", "default") in keys
     assert ("brain.babbling.noise", "body go2") in keys
     assert ("brain.rstdp.eta", "default") not in keys  # the paper's η

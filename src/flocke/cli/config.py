@@ -111,7 +111,8 @@ def list_main(args: argparse.Namespace) -> int:
 
 def differs_main(args: argparse.Namespace) -> int:
     """Prints the settings whose defaults differ from the paper's values."""
-    from flocke.config.departures import departures_markdown
+    from flocke.body.registry import CONFIG_DEFAULTS, CONFIG_DEPARTURES
+    from flocke.config.departures import departures, departures_markdown
 
-    sys.stdout.write(departures_markdown())
+    sys.stdout.write(departures_markdown(departures(CONFIG_DEFAULTS, CONFIG_DEPARTURES)))
     return 0

@@ -3,8 +3,8 @@
 A setting declares the paper's value beside its default (``setting(…, paper=…, departure=…)``,
 `flocke.config.schema`); a body's run-configuration defaults (`flocke.body.registry.CONFIG_DEFAULTS`)
 give their reasons in ``CONFIG_DEPARTURES``. `departures` lists every setting whose default (or a
-body's default) is not the paper's value, with the reason and where it was measured;
-`architecture_differences` compares the switches of two bodies' resolved configurations.
+body's default, or its value in configuration A, B or C) is not the paper's value, with the
+reason and where it was measured (``flocke config differs``).
 """
 
 from __future__ import annotations
@@ -41,38 +41,32 @@ def _specs(root: Any) -> dict[str, schema.Setting]:
 
 
 def departures(
+    body_defaults: dict[str, dict[str, Any]],
+    body_reasons: dict[str, dict[str, str]],
     root: Any | None = None,
-    body_defaults: dict[str, dict[str, Any]] | None = None,
-    body_reasons: dict[str, dict[str, str]] | None = None,
     presets: dict[str, dict[str, Any]] | None = None,
     preset_reasons: dict[str, dict[str, str]] | None = None,
 ) -> list[Departure]:
     """Every setting whose default differs from the paper's value.
 
     Args:
+        body_defaults: each body's dotted-key defaults (`flocke.body.registry.CONFIG_DEFAULTS`).
+        body_reasons: each body's reasons by dotted key (`flocke.body.registry.CONFIG_DEPARTURES`).
         root: a config dataclass instance (default: `flocke.config.RunConfig()`).
-        body_defaults: each body's dotted-key defaults (default: `flocke.body.registry.CONFIG_DEFAULTS`).
-        body_reasons: each body's reasons by dotted key (default: `flocke.body.registry.CONFIG_DEPARTURES`).
         presets: the paper's configurations A, B, C as dotted-key changes (default: `flocke.config.presets`).
         preset_reasons: their reasons by dotted key (default: `flocke.config.presets.PRESET_DEPARTURES`).
 
     Raises:
         ValueError: a body default or preset departs from the paper's value without a reason.
     """
-    if presets is None or preset_reasons is None:
-        from flocke.config import presets as p
+    from flocke.config import presets as p
 
-        presets = {k: p.PRESETS[k] for k in ("A", "B", "C")} if presets is None else presets
-        preset_reasons = p.PRESET_DEPARTURES if preset_reasons is None else preset_reasons
     if root is None:
         from flocke.config import RunConfig
 
         root = RunConfig()
-    if body_defaults is None or body_reasons is None:
-        from flocke.body import registry
-
-        body_defaults = registry.CONFIG_DEFAULTS if body_defaults is None else body_defaults
-        body_reasons = registry.CONFIG_DEPARTURES if body_reasons is None else body_reasons
+    presets = {k: p.PRESETS[k] for k in ("A", "B", "C")} if presets is None else presets
+    preset_reasons = p.PRESET_DEPARTURES if preset_reasons is None else preset_reasons
     specs = _specs(root)
     out = []
     for s in specs.values():
@@ -93,9 +87,8 @@ def departures(
     return out
 
 
-def departures_markdown(rows: list[Departure] | None = None) -> str:
+def departures_markdown(rows: list[Departure]) -> str:
     """The list as a Markdown table (setting, where, paper, flocke, reason)."""
-    rows = departures() if rows is None else rows
     lines = [
         "| Setting | Applies to | Paper | flocke | Why, and where it was measured |",
         "|---|---|---|---|---|",
@@ -104,29 +97,3 @@ def departures_markdown(rows: list[Departure] | None = None) -> str:
         reason = d.reason.replace("|", "/")
         lines.append(f"| `{d.key}` | {d.scope} | `{value_text(d.paper)}` | `{value_text(d.flocke)}` | {reason} |")
     return "\n".join(lines) + "\n"
-
-
-def _switches(body: str, config: str) -> dict[str, Any]:
-    """The boolean and choice settings of a body's resolved configuration."""
-    from flocke.configure import resolve
-
-    cfg = resolve(config, **{"body.name": body})
-    return {
-        s.key: s.default
-        for s in schema.walk(cfg)
-        if isinstance(s, schema.Setting)
-        and not s.key.startswith("body.")
-        and (s.type is bool or (s.spec is not None and s.spec.choices is not None))
-    }
-
-
-def architecture_differences(a: str, b: str, configs: tuple[str, ...] = ("A", "B", "C")) -> dict[str, tuple[Any, Any]]:
-    """The boolean and choice settings (modules, steps, modes) whose values differ between two bodies'
-    resolved configurations ``configs``: key → (value on ``a``, value on ``b``), ``config:key`` keyed."""
-    out: dict[str, tuple[Any, Any]] = {}
-    for config in configs:
-        sa, sb = _switches(a, config), _switches(b, config)
-        for key in sorted(sa):
-            if sa[key] != sb.get(key):
-                out.setdefault(key, (sa[key], sb.get(key)))
-    return out

@@ -10,6 +10,8 @@ set here once and never tuned toward the paper's numbers:
 4. **Zero falls in B** — every seed of B1 and B2 without a fall.
 5. **C below B** — mean distance of C under B on each terrain measured (C1 < B1, C2 < B2).
 
+These are the claims one sweep report decides; every claim of the paper, with these five
+under the same rules, is the claims register (`flocke.experiments.register`, ``flocke claims``).
 Only un-ablated Go2 conditions count. A claim whose conditions were not run is "not
 measured"; one measured at another step count than the paper's 50,000 says so.
 """

@@ -12,7 +12,8 @@ import json
 import shlex
 from pathlib import Path
 
-from flocke.config.departures import departures_markdown
+from flocke.body import registry
+from flocke.config.departures import departures, departures_markdown
 from flocke.experiments.evidence import Evidence
 from flocke.experiments.register import REGISTER, UNDECIDABLE, decide_all
 
@@ -33,8 +34,10 @@ def claims_markdown(ev: Evidence, command: str = "") -> str:
     md = ["# The paper's claims, decided on flocke's results", ""]
     md.append(
         f"{len(REGISTER)} claims: " + ", ".join(f"{n} {k}" for k, n in sorted(counts.items())) + ". "
-        "Each rule is fixed in `flocke/experiments/register.py` before the runs it decides; a claim is "
-        "decided within one result directory (the first given that holds its conditions)."
+        "Each rule is fixed in `flocke/experiments/register.py`: the five claims of the sweep report keep the "
+        "rules fixed before the Go2 ablation ran (`flocke/experiments/claims.py`); the others were written with "
+        "the committed results in view and decide the sweeps of `examples/claims/` before those run. A claim is "
+        "decided within one result directory, the first given that holds all its conditions."
     )
     if command:
         md += ["", f"Made by `{command}`."]
@@ -75,7 +78,7 @@ def claims_markdown(ev: Evidence, command: str = "") -> str:
         "Every setting whose default, body default or value in configuration A, B or C is not the value the "
         "paper states (`flocke config differs`, from the schema's `paper=` values).",
         "",
-        departures_markdown(),
+        departures_markdown(departures(registry.CONFIG_DEFAULTS, registry.CONFIG_DEPARTURES)),
     ]
     return "\n".join(md) + "\n"
 

@@ -2,9 +2,11 @@
 
 Each entry names the paper's section, figure or table and its wording, the metric, the test
 (a Δ over seeds with s.e. and 95 % CI, `flocke.experiments.evidence.delta`, or a threshold),
-the control it needs and the sweep file that runs that control. The rules are fixed here,
-before the runs they decide, and never tuned toward the paper's numbers. A claim whose
-conditions no given result directory holds is *undecidable*, with the runs it needs.
+the control it needs and the sweep file that runs that control. The rules are fixed here and
+never tuned toward the paper's numbers: the five the sweep report decides keep the rules of
+`flocke.experiments.claims`, fixed before the Go2 ablation ran; the others were written with the
+committed results in view, and decide the runs of ``examples/claims/`` before those are made.
+A claim whose conditions no given result directory holds is *undecidable*, with the runs it needs.
 
 Conditions are compared within one result directory (a source) only, the first given that
 holds all of them: sources differ in their settings (docs/results/README.md).
@@ -14,7 +16,10 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
+from flocke.config import schema
+from flocke.configure import resolve
 from flocke.experiments import claims as sweep_claims
 from flocke.experiments import paper_figures
 from flocke.experiments.evidence import CondData, Delta, Evidence, delta
@@ -289,15 +294,25 @@ def b1_vs_ppo_ratio(ev: Evidence) -> Verdict:
     return Verdict(HOLDS if lo <= ratio <= hi else FAILS, f"{ratio:.2f}×", d.text(" m") if d else "", source=_src(got))
 
 
-def c_below_b(ev: Evidence, ablation: str = "") -> Verdict:
-    """C below B on both terrains: Δ (C − B) with its whole CI below 0 on each."""
-    got = ev.find(("B", "flat", ""), ("C", "flat", ablation), ("B", "hilly", ""), ("C", "hilly", ablation))
+def b1_beats_a1(ev: Evidence) -> Verdict:
+    """Mean distance of B1 at least that of A1 (the rule of `flocke.experiments.claims`, fixed before the runs)."""
+    got = ev.find(("A", "flat", ""), ("B", "flat", ""))
     if not got:
-        return _undecidable(
-            f"B1, B2, C1{' / ' + ablation if ablation else ''}, C2{' / ' + ablation if ablation else ''}"
-        )
+        return _undecidable("A1 and B1")
+    a, b = (c.stat("distance_m").mean for c in got)
+    d = delta(got[0], got[1], "distance_m")
+    fig = f"{_m(got[1], 'distance_m', unit=' m')} vs {_m(got[0], 'distance_m', unit=' m')}"
+    return Verdict(HOLDS if b >= a else FAILS, fig, d.text(" m") if d else "", source=_src(got))
+
+
+def c_below_b(ev: Evidence) -> Verdict:
+    """Mean distance of C below B on flat and on hilly (the rule of `flocke.experiments.claims`)."""
+    got = ev.find(("B", "flat", ""), ("C", "flat", ""), ("B", "hilly", ""), ("C", "hilly", ""))
+    if not got:
+        return _undecidable("B1, B2, C1, C2")
     d1, d2 = delta(got[0], got[1], "distance_m"), delta(got[2], got[3], "distance_m")
-    verdict = HOLDS if _direction(d1, -1) == HOLDS and _direction(d2, -1) == HOLDS else FAILS
+    m = [c.stat("distance_m").mean for c in got]
+    verdict = HOLDS if m[1] < m[0] and m[3] < m[2] else FAILS
     fig = f"{_m(got[1], 'distance_m', unit=' m')}; {_m(got[3], 'distance_m', unit=' m')}"
     dt = f"flat {d1.text(' m') if d1 else '—'}; hilly {d2.text(' m') if d2 else '—'}"
     return Verdict(verdict, fig, dt, source=_src(got))
@@ -453,11 +468,33 @@ def stimulus_driven(ev: Evidence) -> Verdict:
     return Verdict(verdict, fig, d.text("/m"), source=_src(got))
 
 
+def _switches(body: str, config: str) -> dict[str, Any]:
+    """The boolean and choice settings (modules, steps, modes) of a body's resolved configuration."""
+    cfg = resolve(config, **{"body.name": body})
+    return {
+        s.key: s.default
+        for s in schema.walk(cfg)
+        if isinstance(s, schema.Setting)
+        and not s.key.startswith("body.")
+        and (s.type is bool or (s.spec is not None and s.spec.choices is not None))
+    }
+
+
+def architecture_differences(a: str, b: str, configs: tuple[str, ...] = ("A", "B", "C")) -> dict[str, tuple[Any, Any]]:
+    """The boolean and choice settings whose values differ between two bodies' resolved configurations
+    ``configs``: key → (value on ``a``, value on ``b``)."""
+    out: dict[str, tuple[Any, Any]] = {}
+    for config in configs:
+        sa, sb = _switches(a, config), _switches(b, config)
+        for key in sorted(sa):
+            if sa[key] != sb.get(key):
+                out.setdefault(key, (sa[key], sb.get(key)))
+    return out
+
+
 def no_architectural_changes(ev: Evidence) -> Verdict:
     """Decided from the code: the Go2's and Bommel's resolved configurations of A, B and C switch the same
     modules (every boolean and choice setting equal)."""
-    from flocke.config.departures import architecture_differences
-
     diffs = architecture_differences("go2", "bommel")
     fig = "; ".join(f"{k}: go2 {a!r}, bommel {b!r}" for k, (a, b) in diffs.items()) or "the same switches"
     return Verdict(FAILS if diffs else HOLDS, fig, source="the configuration (no runs)")
@@ -488,10 +525,10 @@ REGISTER: tuple[ClaimSpec, ...] = (
         "B1 walks farthest (B1 > A1)",
         "45.15 vs 40.73 m",
         "distance_m",
-        "Δ (B1 − A1), whole 95 % CI > 0",
+        "mean B1 ≥ mean A1 (the sweep report's rule, flocke.experiments.claims)",
         "A1, B1",
         "the Go2 ablation",
-        _directional(("A", "flat", ""), ("B", "flat", ""), "distance_m", +1, " m"),
+        b1_beats_a1,
     ),
     ClaimSpec(
         "a1-beats-c1",
@@ -587,7 +624,7 @@ REGISTER: tuple[ClaimSpec, ...] = (
         "the cognitive stack lowers distance (C < B)",
         "C1 22.35 vs B1 45.15; C2 20.21 vs B2 23.55 m",
         "distance_m",
-        "Δ (C − B), whole 95 % CI < 0 on flat and on hilly",
+        "mean C < mean B on flat and on hilly (the sweep report's rule, flocke.experiments.claims)",
         "B1, B2, C1, C2 (flocke's C: pre-cerebellar steering, couplings on)",
         "the Go2 ablation",
         c_below_b,
