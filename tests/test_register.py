@@ -65,6 +65,7 @@ def test_every_sweep_the_register_names_exists_and_holds_its_ablations():
     assert {"k20", "k100"} <= ablations["examples/claims/k-sensitivity.toml"]
     assert {"no-efference"} <= ablations["examples/claims/efference.toml"]
     assert {"babbling-off"} <= ablations["examples/claims/babbling.toml"]
+    assert {"sensory-off"} <= ablations["examples/claims/sensory.toml"]
 
 
 def test_a_directional_claim_holds_fails_and_is_undecidable():

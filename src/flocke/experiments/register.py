@@ -492,6 +492,41 @@ def architecture_differences(a: str, b: str, configs: tuple[str, ...] = ("A", "B
     return out
 
 
+def sensory_rescues_b(ev: Evidence) -> Verdict:
+    """Bommel B1 with the sensory world walks farther than without it: Δ's whole CI > 0."""
+    return _directional(("B", "flat", "sensory-off"), ("B", "flat", ""), "distance_m", +1, " m", body="bommel")(ev)
+
+
+def forward_model_error(ev: Evidence) -> Verdict:
+    """Every seed of B1 and C1 has a mean forward-model prediction error e_FM above 0."""
+    got = ev.find(("B", "flat", ""), ("C", "flat", ""))
+    if not got:
+        return _undecidable("B1 and C1")
+    per = [c.per_seed("pred_error_mean") for c in got]
+    if any(p is None or not p for p in per):
+        return Verdict(
+            UNDECIDABLE, "—", why="needs per-seed summaries (runs.jsonl or the sweep directory)", source=_src(got)
+        )
+    ok = all(min(p.values()) > 0 for p in per)
+    fig = "; ".join(
+        f"{_m(c, 'pred_error_mean', 4)}, lowest seed {min(p.values()):.4f}" for c, p in zip(got, per, strict=True)
+    )
+    return Verdict(HOLDS if ok else FAILS, fig, source=_src(got))
+
+
+def c_cost_per_step(ev: Evidence) -> Verdict:
+    """C1's training loop 5–10× slower per step than B1's (steps/s of B1 over C1's, the same sweep and machine)."""
+    got = ev.find(("B", "flat", ""), ("C", "flat", ""))
+    if not got:
+        return _undecidable("B1 and C1")
+    b, c = (x.stat("steps_per_s").mean for x in got)
+    if not b or not c:
+        return Verdict(UNDECIDABLE, "—", why="no steps/s recorded", source=_src(got))
+    ratio = b / c
+    fig = f"B1 {b:.0f}, C1 {c:.0f} steps/s: C1 {ratio:.2f}× slower"
+    return Verdict(HOLDS if 5.0 <= ratio <= 10.0 else FAILS, fig, source=_src(got))
+
+
 def no_architectural_changes(ev: Evidence) -> Verdict:
     """Decided from the code: the Go2's and Bommel's resolved configurations of A, B and C switch the same
     modules (every boolean and choice setting equal)."""
@@ -804,6 +839,39 @@ REGISTER: tuple[ClaimSpec, ...] = (
         "C1 over 200,000 steps",
         f"{SWEEPS}/long-run.toml",
         long_run,
+    ),
+    ClaimSpec(
+        "sensory-rescues-b",
+        "§5.2, §6.3",
+        "the sensory world rescues B1 (drives compensate for the cerebellum)",
+        "3.43 → 12.91 m (+277 %, Bommel B1)",
+        "distance_m",
+        "Δ (with − without the sensory world), whole 95 % CI > 0",
+        "Bommel B1 with and without the sensory world",
+        f"{SWEEPS}/sensory.toml",
+        sensory_rescues_b,
+    ),
+    ClaimSpec(
+        "forward-model-error",
+        "Abstract, §5.4",
+        "the cerebellar forward model produces measurable prediction errors",
+        "e_FM = 0.005–0.006",
+        "pred_error_mean (the run's mean e_FM)",
+        "every seed of B1 and C1 above 0",
+        "B1, C1 with per-seed summaries",
+        "the Go2 ablation, reported with runs.jsonl",
+        forward_model_error,
+    ),
+    ClaimSpec(
+        "c-cost-per-step",
+        "§6.4",
+        "the full loop costs 5–10× B1's time per step",
+        "C1 5–10× slower than B1",
+        "steps_per_s",
+        "steps/s of B1 over C1's within 5–10 (one sweep, one machine)",
+        "B1, C1",
+        "the Go2 ablation",
+        c_cost_per_step,
     ),
     ClaimSpec(
         "no-architectural-changes",
