@@ -167,3 +167,32 @@ def test_the_cli_writes_the_report_and_refuses_a_bad_directory(tmp_path, capsys)
     with pytest.raises(SystemExit) as e:
         main(["claims", str(tmp_path), "--out", str(tmp_path / "other")])
     assert e.value.code == 2 and not (tmp_path / "other").exists()
+
+
+def test_a_sweep_directory_decides_its_claim_paired(tmp_path):
+    from flocke.experiments.store import Store
+    from flocke.experiments.sweep import sweep_from_dict
+
+    sweep = sweep_from_dict(
+        {
+            "bodies": ["go2"],
+            "configs": ["B"],
+            "terrains": ["flat"],
+            "seeds": [1, 2, 3],
+            "steps": 50000,
+            "ablation": [
+                {"name": "k20", "overrides": {"brain.gate.k": 20.0}},
+                {"name": "k100", "overrides": {"brain.gate.k": 100.0}},
+            ],
+        }
+    )
+    shift = {"": 0.0, "k20": 0.02, "k100": -0.03}
+    with Store(tmp_path) as store:
+        specs = sweep.runs()
+        store.add(specs)
+        for s in specs:
+            store.mark_running(s.key, 1, "w")
+            comp = 0.9 + shift[s.ablation] + 0.01 * s.cfg.seed
+            store.mark_done(s.key, {"seed": s.cfg.seed, "actor_competence": comp, "distance_m": 1.0, "falls": 0})
+    v = _claim("k-sensitivity").decide(Evidence.load([tmp_path]))
+    assert v.verdict == reg.HOLDS and "paired, n=3" in v.delta and v.source == tmp_path.name
