@@ -193,6 +193,8 @@ def test_a_sweep_directory_decides_its_claim_paired(tmp_path):
         for s in specs:
             store.mark_running(s.key, 1, "w")
             comp = 0.9 + shift[s.ablation] + 0.01 * s.cfg.seed
-            store.mark_done(s.key, {"seed": s.cfg.seed, "actor_competence": comp, "distance_m": 1.0, "falls": 0})
+            identity = {"body": "go2", "config": "B", "terrain": "flat", "steps": 50000}  # as every summary has
+            summary = {**identity, "seed": s.cfg.seed, "actor_competence": comp, "distance_m": 1.0, "falls": 0}
+            store.mark_done(s.key, summary)
     v = _claim("k-sensitivity").decide(Evidence.load([tmp_path]))
     assert v.verdict == reg.HOLDS and "paired, n=3" in v.delta and v.source == tmp_path.name
