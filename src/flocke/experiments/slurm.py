@@ -150,6 +150,7 @@ def slurm_task(cfg_dict: dict, out: str, progress_file: str, source: str | None 
     """
     os.environ.update(worker.THREAD_ENV)
     run_dir, prog = Path(out), Path(progress_file)
+    _write_node(prog, os.environ.get("SLURMD_NODENAME") or os.uname().nodename)
     if run_dir.exists():
         shutil.rmtree(run_dir)
     last = [0.0]
@@ -170,6 +171,24 @@ def slurm_task(cfg_dict: dict, out: str, progress_file: str, source: str | None 
     except Exception:
         return "failed", traceback.format_exc()
     return "done", summary
+
+
+def _node_file(progress_file: Path) -> Path:
+    return progress_file.with_name(progress_file.name + ".node")
+
+
+def _write_node(progress_file: Path, node: str) -> None:
+    """The node a task runs on, beside its progress file (squeue may not show a task that ended at once)."""
+    tmp = progress_file.with_name(progress_file.name + ".node.tmp")
+    tmp.write_text(node)
+    os.replace(tmp, _node_file(progress_file))
+
+
+def _read_node(progress_file: Path) -> str:
+    try:
+        return _node_file(progress_file).read_text().strip()
+    except OSError:
+        return ""
 
 
 def _run(cmd: list[str], timeout: float = 60.0) -> subprocess.CompletedProcess:
@@ -423,6 +442,7 @@ class SlurmBackend:
             state, node, reason = queue.get(jid, ("GONE", "", ""))
         if not t.started and (state in ("RUNNING", "COMPLETING", "COMPLETED") or result_file.exists()):
             t.started = True
+            node = node or _read_node(progress_dir / _flat(t.job.name))
             listener.started(t.job, f"slurm:{jid}@{node or '?'}" if self.cluster == "slurm" else f"local:{jid}")
         if t.started:
             step = _read_step(progress_dir / _flat(t.job.name))
