@@ -214,6 +214,31 @@ def test_a_run_of_an_earlier_flocke_resumes_with_the_settings_added_since(run_a,
     assert rc == 2 and "another configuration" in err
 
 
+def test_a_checkpoint_without_the_course_track_and_path_resumes_them_rebuilt_from_the_log(run_a, tmp_path, capsys):
+    """An earlier flocke kept neither: the resumed run's course measures and path are an unbroken run's."""
+    from flocke import checkpoint
+
+    run = _copy(run_a, tmp_path / "r")
+    state = checkpoint.load(run / "checkpoint.msgpack")
+    del state["track"]
+    for k in ("path", "_sample", "_x", "_y", "_sensed", "dt", "sources"):
+        del state["metrics"][k]
+    checkpoint.save(run / "checkpoint.msgpack", state)
+    rc, err = _cli(capsys, "resume", str(run), "--steps", "2000")
+    assert rc == 0, err
+    whole = tmp_path / "whole"
+    assert main(["run", *A, "--steps", "2000", "--out", str(whole)]) == 0
+    a, b = (json.loads((d / "summary.json").read_text()) for d in (run, whole))
+    assert a["path_m"] == b["path_m"] and a["progress_mps"] == b["progress_mps"]
+    for k in ("progress", "displacement", "turn_rate"):
+        assert a["learning_curve"][k] == b["learning_curve"][k], k
+    assert a["learning_curve"]["heading_error"] == pytest.approx(b["learning_curve"]["heading_error"], abs=0.02)
+    state["metrics"]["falls"] = -1  # what is still there is still checked
+    checkpoint.save(run / "checkpoint.msgpack", state)
+    rc, err = _cli(capsys, "resume", str(run), "--steps", "2500")
+    assert rc == 2 and "negative" in err
+
+
 def test_a_log_shorter_than_its_checkpoint_is_refused(run_a, tmp_path, capsys):
     run = _copy(run_a, tmp_path / "r")
     data = (run / "log.flog").read_bytes()

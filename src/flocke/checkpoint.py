@@ -200,11 +200,19 @@ def save(path: str | Path, state: dict) -> None:
     files.write_file(path, write, sync=True)
 
 
-def check_state(state: Any, template: Any, name: str = "checkpoint", where: str = "", shapes: bool = True) -> None:
+def check_state(
+    state: Any,
+    template: Any,
+    name: str = "checkpoint",
+    where: str = "",
+    shapes: bool = True,
+    optional: frozenset[str] = frozenset(),
+) -> None:
     """Raises `CheckpointError` unless ``state`` fits ``template`` (a fresh run's state of its configuration).
 
-    Every key of a map the template has must be there (more keys are allowed); an array must have the
-    template's dtype and (with ``shapes``; a branch may change some, which its loader checks) its shape,
+    Every key of a map the template has must be there but those whose dotted path is in ``optional`` (parts a
+    checkpoint of an earlier flocke lacks, which their loaders start afresh); more keys are allowed; an array
+    must have the template's dtype and (with ``shapes``; a branch may change some, which its loader checks) its shape,
     hold finite numbers, and no integer below the template's smallest or 0; a number must be finite,
     an integer an integer, and a count the template holds as 0 or more must not be negative; a string
     must be a string, a flag a flag. What the template leaves open (an empty map or list, a None) must
@@ -221,9 +229,12 @@ def check_state(state: Any, template: Any, name: str = "checkpoint", where: str 
         if not template:
             _check_plain(state, bad)
         for k, t in template.items():
+            path = f"{where}.{k}" if where else str(k)
             if k not in state:
+                if path in optional:
+                    continue
                 raise bad(f"lacks {k!r}")
-            check_state(state[k], t, name, f"{where}.{k}" if where else str(k), shapes)
+            check_state(state[k], t, name, path, shapes, optional)
     elif isinstance(template, np.ndarray):
         shape_ok = not shapes or (isinstance(state, np.ndarray) and state.shape == template.shape)
         if not isinstance(state, np.ndarray) or state.dtype != template.dtype or not shape_ok:

@@ -34,6 +34,7 @@ radius loses < 0.1 % as chords).
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass, field
 
@@ -214,6 +215,22 @@ class RunMetrics:
         self.sum_v_forward += info["v_forward"]
         if "smell" in info:
             self._update_senses(info)
+
+    def rebuild_path(self, frames: list[dict], step: int) -> None:
+        """The path walked up to ``step`` from a log's physics frames (for a checkpoint of a run that kept none):
+        sampled every `PATH_EVERY` steps as the run samples it, where a snapshot falls on those steps.
+
+        Raises:
+            ValueError: the frames do not hold every `PATH_EVERY`-th step up to ``step`` and ``step`` itself.
+        """
+        at = {0: (0.0, 0.0), **{int(f["step"]): (float(f["x"]), float(f["y"])) for f in frames if "step" in f}}
+        marks = range(0, step + 1, PATH_EVERY)
+        if any(m not in at for m in marks) or step not in at:
+            raise ValueError("the log's physics snapshots do not hold the path's samples up to the checkpoint")
+        pts = [at[m] for m in marks]
+        self.path = sum(math.hypot(b[0] - a[0], b[1] - a[1]) for a, b in itertools.pairwise(pts))
+        self._sample = pts[-1]
+        self._x, self._y = at[step]
 
     def path_now(self, x: float, y: float) -> float:
         """Path walked (m) up to the creature's position (x, y) now: the samples and the way since the last."""
@@ -460,6 +477,26 @@ class CourseTrack:
             "d0": self._d0,
             "err": [self._err_sum, self._err_n],
         }
+
+    def rebuild(self, start: dict, frames: list[dict], step: int) -> None:
+        """The track up to ``step`` from the run's start (the ``info`` of its reset) and its log's physics frames
+        (x, y, heading at every snapshot), for a checkpoint of a run that kept none (written before the course
+        measures, so without a goal). Positions, headings and distances made good are the snapshots'; each
+        window's heading error is the mean over its snapshots instead of over its steps.
+
+        Raises:
+            ValueError: the frames do not cover the steps up to ``step`` at one interval dividing ``every``.
+        """
+        snaps = [f for f in frames if 0 < int(f.get("step", -1)) <= step]
+        k = int(snaps[0]["step"]) if snaps else 0
+        if k <= 0 or self.every % k or [int(f["step"]) for f in snaps] != list(range(k, step + 1, k)) or step % k:
+            raise ValueError("the log's physics snapshots do not cover the run up to its checkpoint evenly")
+        every, dt = self.every, self.dt
+        self.__init__(every // k, dt * k)
+        self.start(start)
+        for f in snaps:
+            self.update(f)
+        self.every, self.dt, self.steps = every, dt, step
 
     def load_state_dict(self, s: dict) -> None:
         """Restores `state_dict` output."""

@@ -41,6 +41,34 @@ from flocke.run_contract import (
     write_summary,
 )
 
+# Parts of a run's state added since checkpoints began: a checkpoint of an earlier flocke lacks them and the run
+# starts them afresh (the navigation tally, the sensory world's age and wind angle) or rebuilds them from its log
+# (the course track, the path walked).
+ADDED_STATE = frozenset(
+    {
+        "env.sensory.age",
+        "env.sensory.wind_angle",
+        "info.scent_wind",
+        "metrics._sample",
+        "metrics._sensed",
+        "metrics._x",
+        "metrics._y",
+        "metrics.dt",
+        "metrics.path",
+        "metrics.sources",
+        "track",
+    }
+)
+
+
+def _physics_frames(log: Path | None) -> list[dict]:
+    if log is None:
+        return []
+    try:
+        return flog.read(log, types={flog.PHYSICS}).of_type(flog.PHYSICS)
+    except (flog.FlogError, OSError):
+        return []
+
 
 class Run:
     """A run in progress: the env, the brain and the life that watches them (metrics, curve, log, events)."""
@@ -112,13 +140,22 @@ class Run:
             "events": list(life.events),
         }
 
-    def load_state_dict(self, s: dict) -> None:
-        """Restores `state_dict` output."""
+    def load_state_dict(self, s: dict, past: Path | None = None) -> None:
+        """Restores `state_dict` output. ``past``: the log the checkpoint belongs to, from which the parts a
+        checkpoint of an earlier flocke lacks (`ADDED_STATE`: the course track, the path walked) are rebuilt.
+
+        Raises:
+            ValueError: such a part is missing and the log cannot rebuild it.
+        """
         life = self.life
+        start = dict(self.info)  # the reset's (a fresh run of the same seed starts where the checkpoint's did)
         life.steps = int(s["step"])
         restored = self.env.set_state(s["env"])  # with the perturbations due before the step
         self.brain.load_state_dict(s["brain"])
         life.metrics.load_state_dict(s["metrics"])
+        frames = _physics_frames(past) if "track" not in s or "path" not in s["metrics"] else []
+        if "path" not in s["metrics"]:
+            life.metrics.rebuild_path(frames, life.steps)
         self.behavior_steps = Counter(s["behavior_steps"])
         life.window.__dict__.update(s["window"])
         self.obs, self.info, self.reward = s["obs"], dict(s["info"]), float(s["reward"])
@@ -126,7 +163,12 @@ class Run:
         self._competence_tail.extend(s["competence_tail"])
         self._window_start = int(s["window_start"])
         life.curve.load_state_dict(s["curve"])
-        life.track.load_state_dict(s["track"])
+        if "track" in s:
+            life.track.load_state_dict(s["track"])
+        else:
+            life.track.rebuild(start, frames, life.steps)
+        if "scent_xy" in self.info and "scent_wind" not in self.info and self.env.sensory is not None:
+            self.info["scent_wind"] = self.env.sensory.wind_angle
         life.events = list(s["events"])
         self._pending = []
         past = {(e["kind"], e["name"]) for e in life.events}
@@ -299,9 +341,9 @@ def train_brain(
         run = Run(cfg, out)
         if resume:
             state = read_checkpoint(out, cfg, same_config=not _branch)
-            checkpoint.check_state(state, run.state_dict(), CHECKPOINT_FILE, shapes=not _branch)
+            checkpoint.check_state(state, run.state_dict(), CHECKPOINT_FILE, shapes=not _branch, optional=ADDED_STATE)
             try:
-                run.load_state_dict(state)
+                run.load_state_dict(state, out / LOG_FILE)
             except (KeyError, TypeError, ValueError, IndexError, AttributeError) as e:
                 raise checkpoint.CheckpointError(
                     f"{CHECKPOINT_FILE} does not fit the run's configuration ({type(e).__name__})"
@@ -380,8 +422,9 @@ def branch(source: str | Path, cfg: RunConfig, out: str | Path, progress: Progre
     with rundir.lock(out, "flocke branch"):
         try:
             run = Run(cfg, out)
-            checkpoint.check_state(state, run.state_dict(), CHECKPOINT_FILE, shapes=False)  # the loader checks sizes
-            run.load_state_dict(state)
+            # the loader checks sizes
+            checkpoint.check_state(state, run.state_dict(), CHECKPOINT_FILE, shapes=False, optional=ADDED_STATE)
+            run.load_state_dict(state, source / LOG_FILE)
         except checkpoint.CheckpointError as e:
             raise BranchError(f"{str(source)!r}: {e}") from None
         except (ValueError, KeyError, IndexError, TypeError, AttributeError) as e:
