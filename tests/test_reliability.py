@@ -19,6 +19,7 @@ from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 import _killrun
+from _cli import hold_lock as _hold_lock
 from flocke import checkpoint, files, flog, rundir
 from flocke.cli import main
 
@@ -328,17 +329,6 @@ def test_force_validates_before_it_deletes_and_replaces_only_after_success(run_a
 
 
 # ------------------------------------------------------------------------------------- locks
-def _hold_lock(path: Path) -> subprocess.Popen:
-    """A separate process that holds ``path``'s lock until killed."""
-    code = (
-        "import sys, time\nfrom flocke import rundir\n"
-        f"with rundir.lock({str(path)!r}, 'flocke test-holder'):\n    print('held', flush=True)\n    time.sleep(60)\n"
-    )
-    p = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
-    assert p.stdout.readline().strip() == "held"
-    return p
-
-
 def test_a_second_writer_is_refused_naming_the_holder(run_a, tmp_path, capsys):
     run = _copy(run_a, tmp_path / "r")
     holder = _hold_lock(run)

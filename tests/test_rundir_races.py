@@ -17,25 +17,14 @@ from pathlib import Path
 
 import pytest
 
+from _cli import cli as _cli
+from _cli import hold_lock as _hold_lock
+from _cli import one_line as _one_line
 from flocke import files, flog, rundir
 from flocke.cli import main
 
 A = ["--config", "A", "--seed", "3"]
 ENV = {**os.environ, "FLOCKE_NO_PROGRESS": "1"}
-
-
-def _cli(capsys, *argv) -> tuple[int, str, str]:
-    capsys.readouterr()
-    try:
-        rc = main([str(a) for a in argv])
-    except SystemExit as e:
-        rc = e.code
-    out = capsys.readouterr()
-    return rc, out.out, out.err
-
-
-def _one_line(err: str) -> bool:
-    return len(err.strip().splitlines()) == 1 and "Traceback" not in err and "internal error" not in err
 
 
 def _digests(path: Path) -> dict[str, str]:
@@ -57,17 +46,6 @@ def run_a(tmp_path_factory) -> Path:
 def _copy(run: Path, dst: Path) -> Path:
     shutil.copytree(run, dst)
     return dst
-
-
-def _hold_lock(path: Path) -> subprocess.Popen:
-    """A separate process holding ``path``'s lock until killed."""
-    code = (
-        "import sys, time\nfrom flocke import rundir\n"
-        f"with rundir.lock({str(path)!r}, 'flocke test-holder'):\n    print('held', flush=True)\n    time.sleep(60)\n"
-    )
-    p = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
-    assert p.stdout.readline().strip() == "held"
-    return p
 
 
 # ----------------------------------------------------------------------------- --force and the user's files

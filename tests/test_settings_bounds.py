@@ -10,23 +10,11 @@ import typing
 
 import pytest
 
+from _cli import cli as _cli
+from _cli import one_line as _one_line
 from flocke.cli import main
 from flocke.config import ConfigError, RunConfig, schema
 from flocke.configure import resolve
-
-
-def _cli(capsys, *argv) -> tuple[int, str, str]:
-    capsys.readouterr()
-    try:
-        rc = main([str(a) for a in argv])
-    except SystemExit as e:
-        rc = e.code
-    out = capsys.readouterr()
-    return rc, out.out, out.err
-
-
-def _one_line(err: str) -> bool:
-    return len(err.strip().splitlines()) == 1 and "Traceback" not in err and "internal error" not in err
 
 
 def test_config_given_with_set_is_the_preset(capsys):

@@ -10,21 +10,8 @@ import sqlite3
 
 import pytest
 
-from flocke.cli import main
-
-
-def _cli(capsys, *argv) -> tuple[int, str, str]:
-    capsys.readouterr()
-    try:
-        rc = main([str(a) for a in argv])
-    except SystemExit as e:
-        rc = e.code
-    out = capsys.readouterr()
-    return rc, out.out, out.err
-
-
-def _one_line(err: str) -> bool:
-    return len(err.strip().splitlines()) == 1 and "Traceback" not in err and "internal error" not in err
+from _cli import cli as _cli
+from _cli import one_line as _one_line
 
 
 def _good_store(sweep, summaries):
