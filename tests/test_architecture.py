@@ -132,6 +132,7 @@ LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
         (
             "flocke.configure",
             "flocke.metrics",
+            "flocke.course_track",
             "flocke.learning_curve",
             "flocke.run_contract",
             "flocke.life",

@@ -11,8 +11,8 @@ from flocke.behavior.course import CourseKeeping
 from flocke.body.goal import Beacon, GoalObservation, velocity_made_good
 from flocke.body.legs import QUADRUPED
 from flocke.config import CourseConfig, GoalConfig
+from flocke.course_track import CourseTrack, course_summary
 from flocke.experiments.paired import metric_value
-from flocke.metrics import CourseTrack, course_summary
 
 DT = 0.005
 

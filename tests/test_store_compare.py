@@ -121,7 +121,7 @@ def test_compare_of_a_known_window_works(sides, capsys):
 
 
 def test_compare_of_a_course_measure_works(tmp_path, capsys):
-    from flocke.metrics import CourseTrack
+    from flocke.course_track import CourseTrack
 
     d = tmp_path / "runs"
     for s in (1, 2, 3):

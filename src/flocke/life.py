@@ -8,7 +8,7 @@ every tick, the PPO baseline (`flocke.experiments.ppo.LoggedLife`) from inside S
 * the events of the step: the perturbations the world switched on at its start, then the
   learner's own (its freezes), each into the log and the run's record;
 * the observers: the metrics (`flocke.metrics.RunMetrics`), the stats window, the learning
-  curve, the course track (`flocke.metrics.CourseTrack`: progress toward the goal), and those the
+  curve, the course track (`flocke.course_track.CourseTrack`: progress toward the goal), and those the
   learner adds (the brain: its behavior time and competence tail);
 * the FLOG frames: a physics frame every ``log.physics_every`` steps, the learner's own frames
   (the brain's spike windows), a training frame every ``log.stats_every`` steps (the shared
@@ -24,8 +24,9 @@ from typing import Protocol
 from flocke import flog
 from flocke.body.env import LeggedEnv
 from flocke.config import RunConfig
+from flocke.course_track import CourseTrack, course_summary
 from flocke.learning_curve import LearningCurve
-from flocke.metrics import CourseTrack, RunMetrics, course_summary
+from flocke.metrics import RunMetrics
 from flocke.run_contract import (
     PROGRESS_EVERY,
     LogWriter,

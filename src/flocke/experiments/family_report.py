@@ -3,7 +3,7 @@
 The figures and verdicts of a learning experiment whose perturbations are members of the family
 (`flocke.body.family`), from run summaries tagged with ``perturbation`` (a member's name, or
 ``none``) and ``arm``. Progress is the velocity made good toward the goal over the evaluation
-window (`progress@START-STOP`, `flocke.metrics.CourseTrack`). The decision rules, fixed before
+window (`progress@START-STOP`, `flocke.course_track.CourseTrack`). The decision rules, fixed before
 the reporting runs (docs/course.md):
 
 * unperturbed: plastic's progress ≥ 0.9 × its forward speed (both over the window, mean over seeds);

@@ -8,7 +8,7 @@ k times a") is the same test on d_s = b_s − k · a_s (``scale`` = k).
 
 Metrics are summary fields by dotted path (``distance_m``, ``smell_strength.mean``), a
 forward-speed window of the learning curve, ``speed@40000-50000`` (mean m/s over those steps),
-the course over a window (`flocke.metrics.CourseTrack`, docs/course.md): ``progress@40000-50000``
+the course over a window (`flocke.course_track.CourseTrack`, docs/course.md): ``progress@40000-50000``
 (velocity made good toward the goal, m/s), ``displacement@…`` (straight-line displacement, m/s),
 ``turn@…`` (net turn rate, rad/s, + left), ``heading_error@…`` (mean |bearing of the goal|, rad),
 or the trunk's mean tilt over a window of steps, ``roll@40000-50000`` / ``pitch@…`` (rad, from the
