@@ -107,6 +107,9 @@ def test_the_worker_pool_and_its_queue_are_bounded(server, monkeypatch):
     for s in held:
         s.close()
 
+
+def test_complete_requests_beyond_the_pool_and_its_queue_are_answered_503(server, monkeypatch):
+    srv, _ = server(workers=2, queue=2, pending=32, pending_per_client=32, timeout_s=5.0)
     real = Catalog.listing
 
     def slow(self):
@@ -123,6 +126,27 @@ def test_the_worker_pool_and_its_queue_are_bounded(server, monkeypatch):
     assert statuses.count(200) <= 4 and statuses.count(503) >= 6 and len(statuses) == 10
     monkeypatch.undo()
     assert _get(srv, "/api/runs")[0] == 200  # and it serves again
+
+
+def test_a_request_already_sent_is_read_before_its_connection_is_closed_for_room(server):
+    """Clients beyond `pending_per_client`, each sending its whole request before the next connects: every
+    one is answered, none closed unanswered to make room (only a connection still sending may be)."""
+    srv, _ = server(workers=4, queue=64, pending=2, pending_per_client=2, timeout_s=5.0)
+    port = srv.server_address[1]
+    request = f"GET /api/runs HTTP/1.1\r\nHost: 127.0.0.1:{port}\r\nConnection: close\r\n\r\n".encode()
+    for _ in range(5):
+        socks = []
+        for _ in range(12):
+            s = socket.create_connection(("127.0.0.1", port))
+            s.sendall(request)
+            socks.append(s)
+        for s in socks:
+            s.settimeout(30)
+            reply = b""
+            while chunk := s.recv(65536):
+                reply += chunk
+            s.close()
+            assert reply.startswith(b"HTTP/1.1 200") or reply.startswith(b"HTTP/1.0 200"), reply[:40]
 
 
 def test_the_cache_is_bounded_in_bytes(tmp_path):

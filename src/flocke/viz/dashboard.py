@@ -13,7 +13,8 @@ Hardening: a request whose ``Host`` is not the bound loopback address or ``local
 127.0.0.1 gets nothing. A connection is read by one reader thread (`RequestReader`) until
 its request is complete: a client that sends a byte at a time holds no worker, only a slot
 among the `DashboardConfig.pending` connections still sending (at most
-`DashboardConfig.pending_per_client` from one address; beyond either, the oldest is closed).
+`DashboardConfig.pending_per_client` from one address; beyond either, what the oldest has sent
+is read and, if its request is still incomplete, it is closed).
 Every request has one deadline (`DashboardConfig.timeout_s`) from its first byte, or from
 the end of the previous answer on a kept-alive connection, to its answer: reading it,
 computing it (the log parsing and the signals check `flocke.cancel`, so the work stops
@@ -186,22 +187,48 @@ class RequestReader:
         self.server.shutdown_request(conn.sock)
 
     def _admit(self, conn: Connection) -> None:
-        same = [c for c in self._pending.values() if c.client == conn.client]
-        if len(same) >= self.per_client:
-            self._drop(same[0])
-            self.evicted += 1
-        if len(self._pending) >= self.total:
-            self._drop(next(iter(self._pending.values())))
-            self.evicted += 1
         conn.sock.setblocking(False)
+        if self._read(conn) is not None:  # already complete (or gone): it never waits here
+            return
+        while True:
+            same = [c for c in self._pending.values() if c.client == conn.client]
+            if len(same) >= self.per_client:
+                victim = same[0]
+            elif len(self._pending) >= self.total:
+                victim = next(iter(self._pending.values()))
+            else:
+                break
+            if self._read(victim) is None:  # still incomplete after reading what it sent: closed
+                self._drop(victim)
+                self.evicted += 1
         self._pending[conn.sock.fileno()] = conn
         self._sel.register(conn.sock, selectors.EVENT_READ, conn)
-        if conn.complete():  # a pipelined request already in the buffer
-            self._ready(conn)
+
+    def _read(self, conn: Connection) -> bool | None:
+        """Reads what ``conn`` has sent without waiting; True when its request is complete and handed on,
+        False when it was closed (by the client, or for an oversized header), None while it is still
+        being sent."""
+        while True:
+            if conn.complete():
+                self._ready(conn)
+                return True
+            if len(conn.buf) > MAX_HEADER:
+                self._drop(conn, _431)
+                return False
+            try:
+                data = conn.sock.recv(65536)
+            except (BlockingIOError, InterruptedError):
+                return None
+            except OSError:
+                data = b""
+            if not data:
+                self._drop(conn)
+                return False
+            conn.buf += data
 
     def _ready(self, conn: Connection) -> None:
-        self._pending.pop(conn.sock.fileno(), None)
-        self._sel.unregister(conn.sock)
+        if self._pending.pop(conn.sock.fileno(), None) is not None:
+            self._sel.unregister(conn.sock)
         self.server.dispatch(conn)
 
     def _run(self) -> None:
@@ -218,20 +245,8 @@ class RequestReader:
                     except OSError:
                         pass
                     continue
-                try:
-                    data = conn.sock.recv(65536)
-                except (BlockingIOError, InterruptedError):
-                    continue
-                except OSError:
-                    data = b""
-                if not data:
-                    self._drop(conn)
-                    continue
-                conn.buf += data
-                if conn.complete():
-                    self._ready(conn)
-                elif len(conn.buf) > MAX_HEADER:
-                    self._drop(conn, _431)
+                if conn.sock.fileno() in self._pending:
+                    self._read(conn)
             with self._lock:
                 incoming, self._incoming = self._incoming, []
             for conn in incoming:
