@@ -198,3 +198,70 @@ def test_a_sweep_directory_decides_its_claim_paired(tmp_path):
             store.mark_done(s.key, summary)
     v = _claim("k-sensitivity").decide(Evidence.load([tmp_path]))
     assert v.verdict == reg.HOLDS and "paired, n=3" in v.delta and v.source == tmp_path.name
+
+
+def test_a_departures_runs_are_decided_as_the_defaults(tmp_path):
+    from flocke.config import ConfigError
+    from flocke.experiments.claims_report import Departure, claims_markdown, sensitivity
+    from flocke.experiments.evidence import departure_source
+
+    def falls(config, terrain, n, ablation=""):
+        return _runs(config, terrain, {s: {"falls": int(s < n)} for s in range(4)}, ablation=ablation)
+
+    default = Evidence([falls("B", "flat", 0), falls("B", "hilly", 0)])
+    d = tmp_path / "sweep"
+    d.mkdir()
+    recs = [
+        {"condition_key": f"{t}{a}", "body": "go2", "config": "B", "terrain": t, "ablation": a, "steps": 50000,
+         "summary": {"seed": s, "falls": int(a == "noisy" and s < 2)}}
+        for t in ("flat", "hilly") for a in ("", "noisy") for s in range(4)
+    ]  # fmt: skip
+    (d / "runs.jsonl").write_text("\n".join(json.dumps(r) for r in recs) + "\n")
+    conds = departure_source("noise", d, "noisy")
+    assert {(c.source, c.ablation, c.terrain) for c in conds} == {("noise", "", "flat"), ("noise", "", "hilly")}
+    with pytest.raises(ConfigError, match="'missing'"):
+        departure_source("x", d, "missing")
+    deps = [
+        (Departure("noise", d, "noisy"), Evidence(conds)),
+        (Departure("same", d), Evidence(departure_source("same", d))),
+    ]
+    rows = {r["id"]: r for r in sensitivity(default, deps)}
+    zero = rows["b-zero-falls"]
+    assert zero["default"].verdict == reg.HOLDS
+    assert zero["departures"]["noise"].verdict == reg.FAILS and zero["departures"]["same"].verdict == reg.HOLDS
+    assert _claim("b1-competence").decide(default).verdict == reg.UNDECIDABLE  # runs without the competence
+    assert "no-architectural-changes" not in rows  # decided by the configuration, not by runs
+    assert "table3-a1" not in rows  # no departure's runs hold A1
+    text = claims_markdown(default, "", deps)
+    line = next(ln for ln in text.splitlines() if ln.startswith("| b-zero-falls |"))
+    assert "**does not hold**" in line and line.count("**") == 2
+
+
+def test_the_cli_takes_departures_and_refuses_a_bad_one(tmp_path):
+    from flocke.cli import main
+
+    res = ROOT / "docs" / "results"
+    out = tmp_path / "claims"
+    eff = f"efference 0={res / 'claims-efference'}@no-efference"
+    assert main(["claims", str(res / "claims-efference"), "--out", str(out), "--departure", eff]) == 0
+    data = json.loads((out / "claims.json").read_text())
+    assert data["sensitivity"]["verdicts"]["b-zero-falls"] == {"default": reg.HOLDS, "efference 0": reg.HOLDS}
+    assert "--departure=efference" in (out / "report.md").read_text()
+    for bad in ("nodir", f"x={res / 'claims-efference'}@absent", f"x={tmp_path}"):
+        with pytest.raises(SystemExit) as e:
+            main(["claims", str(res / "claims-efference"), "--out", str(tmp_path / "other"), "--departure", bad])
+        assert e.value.code == 2 and not (tmp_path / "other").exists()
+    with pytest.raises(SystemExit) as e:
+        main(
+            [
+                "claims",
+                str(res / "claims-efference"),
+                "--out",
+                str(tmp_path / "o2"),
+                "--departure",
+                eff,
+                "--departure",
+                eff,
+            ]
+        )
+    assert e.value.code == 2 and not (tmp_path / "o2").exists()

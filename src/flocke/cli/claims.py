@@ -20,6 +20,15 @@ def add_parser(sub, name: str) -> None:
     )
     p.add_argument("dirs", type=Path, nargs="+", metavar="DIR", help="result directories, the preferred first")
     p.add_argument("--out", type=Path, required=True, help="where to write report.md and claims.json")
+    p.add_argument(
+        "--departure",
+        action="append",
+        default=[],
+        metavar="NAME=DIR[@ABLATION]",
+        help="runs made with one of flocke's departures changed (repeatable): DIR's baseline conditions, or "
+        "its conditions run with ABLATION, decided as if they were the defaults; the report adds a table of "
+        "each claim's verdict under the defaults and under each departure",
+    )
     p.set_defaults(handler=main)
 
 
@@ -27,12 +36,20 @@ def main(args: argparse.Namespace) -> int:
     """Checks the directories, then writes the report."""
     from flocke.cli import UsageError
     from flocke.config import ConfigError
-    from flocke.experiments.claims_report import write_claims_report
+    from flocke.experiments.claims_report import parse_departure, write_claims_report
 
     if args.out.exists() and not args.out.is_dir():
         raise UsageError(f"output path {str(args.out)!r} exists and is not a directory")
     try:
-        path = write_claims_report(args.dirs, args.out, [*map(str, args.dirs), "--out", str(args.out)])
+        deps = [parse_departure(t) for t in args.departure]
+    except ValueError as e:
+        raise UsageError(str(e)) from None
+    names = [d.name for d in deps]
+    if len(set(names)) < len(names):
+        raise UsageError(f"--departure: the name {next(n for n in names if names.count(n) > 1)!r} is given twice")
+    argv = [*map(str, args.dirs), "--out", str(args.out), *(f"--departure={t}" for t in args.departure)]
+    try:
+        path = write_claims_report(args.dirs, args.out, argv, deps)
     except ConfigError as e:
         raise UsageError(str(e)) from None
     console.print(f"claims report: {path}")

@@ -3,29 +3,109 @@
 One row per claim of `flocke.experiments.register`: the paper's figure, flocke's, the Δ [CI]
 it rests on, the verdict, and for an undecidable claim the sweep that would decide it; then
 how each claim is decided, the sources, and where flocke's defaults differ from the paper's
-(`flocke.config.departures`). ``claims.json`` holds the same verdicts as data.
+(`flocke.config.departures`). Given departure runs (result directories run with one of flocke's
+departures undone or changed), a sensitivity table: each claim's verdict under flocke's defaults
+beside its verdict on each departure's runs, so a reader sees which verdicts are robust.
+``claims.json`` holds the same verdicts as data.
 """
 
 from __future__ import annotations
 
 import json
 import shlex
+from dataclasses import dataclass
 from pathlib import Path
 
 from flocke.body import registry
 from flocke.config.departures import departures, departures_markdown
-from flocke.experiments.evidence import Evidence
+from flocke.experiments.evidence import Evidence, departure_source
 from flocke.experiments.register import REGISTER, UNDECIDABLE, decide_all
 
 REPORT_FILE = "report.md"
 JSON_FILE = "claims.json"
 
 
+@dataclass(frozen=True)
+class Departure:
+    """Runs made with one departure from flocke's defaults: the conditions of ``path`` with ``ablation``
+    ("" = the directory's baseline conditions), decided as if they were the defaults."""
+
+    name: str
+    path: Path
+    ablation: str = ""
+
+    def evidence(self) -> Evidence:
+        """Its conditions (`ConfigError` where ``path`` holds none with ``ablation``)."""
+        return Evidence(departure_source(self.name, self.path, self.ablation))
+
+    @property
+    def where(self) -> str:
+        """``dir`` or ``dir @ ablation``."""
+        return f"`{self.path.name}`" + (f" @ `{self.ablation}`" if self.ablation else "")
+
+
+def parse_departure(text: str) -> Departure:
+    """``NAME=DIR`` or ``NAME=DIR@ABLATION`` (`ValueError` naming the bad text otherwise)."""
+    name, sep, rest = text.partition("=")
+    path, _, ablation = rest.partition("@")
+    if not sep or not name.strip() or not path.strip():
+        raise ValueError(f"--departure {text!r}: expected NAME=DIR or NAME=DIR@ABLATION")
+    return Departure(name.strip(), Path(path.strip()), ablation.strip())
+
+
+def sensitivity(ev: Evidence, deps: list[tuple[Departure, Evidence]]) -> list[dict]:
+    """Per claim: its verdict on ``ev`` and on each departure's evidence (only the claims some departure's
+    runs decide; a claim decided from the configuration alone is left out)."""
+    base = decide_all(ev)
+    per = [(d, dict((c.id, v) for c, v in decide_all(dev))) for d, dev in deps]
+    no_runs = {c.id for c, v in decide_all(Evidence([])) if v.verdict != UNDECIDABLE}  # decided by the schema
+    rows = []
+    for c, v in base:
+        cells = {d.name: verdicts[c.id] for d, verdicts in per}
+        if c.id in no_runs or all(x.verdict == UNDECIDABLE for x in cells.values()):
+            continue
+        rows.append({"id": c.id, "default": v, "departures": cells})
+    return rows
+
+
+def sensitivity_markdown(ev: Evidence, deps: list[tuple[Departure, Evidence]]) -> list[str]:
+    """The sensitivity section's lines (empty without departures)."""
+    if not deps:
+        return []
+    md = [
+        "",
+        "## How the verdicts depend on flocke's departures",
+        "",
+        "Each column decides the register on runs made with one departure from flocke's defaults, read as if "
+        "they were the defaults (a claim whose conditions those runs lack: —). A verdict that differs from the "
+        "defaults' is in bold; the flocke figure it rests on follows it.",
+        "",
+        "| Departure | Runs |",
+        "|---|---|",
+    ]
+    md += [f"| {_cell(d.name)} | {d.where} |" for d, _ in deps]
+    md += ["", "| Claim | flocke's defaults | " + " | ".join(_cell(d.name) for d, _ in deps) + " |"]
+    md.append("|---|---|" + "---|" * len(deps))
+    for row in sensitivity(ev, deps):
+        base = row["default"]
+        cells = []
+        for d, _ in deps:
+            v = row["departures"][d.name]
+            if v.verdict == UNDECIDABLE:
+                cells.append("—")
+                continue
+            word = f"**{v.verdict}**" if v.verdict != base.verdict else v.verdict
+            cells.append(f"{word}: {_cell(v.flocke)}")
+        first = "—" if base.verdict == UNDECIDABLE else f"{base.verdict}: {_cell(base.flocke)}"
+        md.append(f"| {row['id']} | {first} | " + " | ".join(cells) + " |")
+    return md
+
+
 def _cell(text: str) -> str:
     return (text or "—").replace("|", "\\|").replace("\n", " ")
 
 
-def claims_markdown(ev: Evidence, command: str = "") -> str:
+def claims_markdown(ev: Evidence, command: str = "", deps: list[tuple[Departure, Evidence]] = ()) -> str:
     """The report's Markdown (see the module docstring)."""
     decided = decide_all(ev)
     counts: dict[str, int] = {}
@@ -62,6 +142,7 @@ def claims_markdown(ev: Evidence, command: str = "") -> str:
             f"| **{c.id}**: {_cell(c.wording)} | {_cell(c.where)}: {_cell(c.paper)} | {_cell(flocke)} | "
             f"{_cell(v.delta)} | **{v.verdict}** | {_cell(where)} |"
         )
+    md += sensitivity_markdown(ev, list(deps))
     md += ["", "## How each claim is decided", ""]
     md += ["| Claim | Metric | Test and verdict rule | Control it needs | Sweep |", "|---|---|---|---|---|"]
     for c in REGISTER:
@@ -105,15 +186,29 @@ def claims_records(ev: Evidence) -> list[dict]:
     ]
 
 
-def write_claims_report(dirs: list[Path], out: Path, argv: list[str] | None = None) -> Path:
-    """Decides the register on ``dirs`` and writes ``report.md`` and ``claims.json`` under ``out``.
+def write_claims_report(
+    dirs: list[Path], out: Path, argv: list[str] | None = None, departures_run: list[Departure] = ()
+) -> Path:
+    """Decides the register on ``dirs`` (and on each of ``departures_run``) and writes ``report.md`` and
+    ``claims.json`` under ``out``.
 
     Both are computed before either is written, so a bad source leaves nothing half-written.
     """
     ev = Evidence.load(dirs)
+    deps = [(d, d.evidence()) for d in departures_run]
     command = "flocke claims " + " ".join(shlex.quote(a) for a in argv) if argv is not None else ""
-    text = claims_markdown(ev, command)
-    data = json.dumps({"claims": claims_records(ev), "sources": ev.sources()}, indent=2, ensure_ascii=False) + "\n"
+    text = claims_markdown(ev, command, deps)
+    doc = {"claims": claims_records(ev), "sources": ev.sources()}
+    if deps:
+        doc["sensitivity"] = {
+            "departures": [{"name": d.name, "path": d.path.name, "ablation": d.ablation} for d, _ in deps],
+            "verdicts": {
+                row["id"]: {"default": row["default"].verdict}
+                | {name: v.verdict for name, v in row["departures"].items()}
+                for row in sensitivity(ev, deps)
+            },
+        }
+    data = json.dumps(doc, indent=2, ensure_ascii=False) + "\n"
     out.mkdir(parents=True, exist_ok=True)
     (out / JSON_FILE).write_text(data)
     path = out / REPORT_FILE

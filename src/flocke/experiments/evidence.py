@@ -18,7 +18,7 @@ from __future__ import annotations
 import csv
 import json
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from flocke.config import ConfigError
@@ -187,6 +187,21 @@ def load_source(path: str | Path) -> list[CondData]:
         f"{str(d)!r} holds no sweep results ({STORE}, {committed.RUNS_FILE} or {TABLE3}); "
         "learning-experiment reports (results.json) are not sweep results"
     )
+
+
+def departure_source(name: str, path: str | Path, ablation: str = "") -> list[CondData]:
+    """The conditions of one departure from flocke's defaults, as if they were the defaults: those of
+    ``path`` run with ``ablation`` ("" = the directory's own baseline conditions, where the whole
+    directory was run with the departure), relabelled as the baseline and named ``name``.
+
+    Raises:
+        ConfigError: ``path`` is no result directory, or holds no condition with ``ablation``.
+    """
+    conds = [c for c in load_source(path) if c.ablation == ablation]
+    if not conds:
+        what = f"ablation {ablation!r}" if ablation else "baseline condition (no ablation)"
+        raise ConfigError(f"departure {name!r}: {str(path)!r} holds no {what}")
+    return [replace(c, source=name, ablation="") for c in conds]
 
 
 @dataclass(frozen=True)

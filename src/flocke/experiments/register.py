@@ -208,8 +208,8 @@ def b1_competence_every_seed(ev: Evidence) -> Verdict:
     c = got[0]
     per = c.per_seed("actor_competence")
     st = c.stat("actor_competence")
-    if per is not None:
-        verdict = HOLDS if per and min(per.values()) >= 0.995 else FAILS
+    if per:
+        verdict = HOLDS if min(per.values()) >= 0.995 else FAILS
         return Verdict(verdict, f"{_m(c, 'actor_competence')}; lowest seed {min(per.values()):.2f}", source=c.source)
     if st.mean is None:
         return Verdict(UNDECIDABLE, "—", why="B1 reports no actor competence", source=c.source)
