@@ -415,7 +415,7 @@ AMPLITUDE_GAINS = ("gain-0.8", "gain-1.2", "gain-1.5", "gain-2.0")
 def snn_necessary(ev: Evidence) -> Verdict:
     """Along the CPG amplitude dose–response: at every gain where A falls, B (same gain, seeds) falls less
     (Δ falls B − A, whole CI < 0), and A falls at one gain at least."""
-    fell, held = [], []
+    fell, held, used = [], [], []
     for g in ("", *AMPLITUDE_GAINS):
         for t in ("flat", "hilly"):
             got = ev.find(("A", t, g), ("B", t, g))
@@ -423,12 +423,13 @@ def snn_necessary(ev: Evidence) -> Verdict:
                 if g:
                     return _undecidable(f"A and B along the CPG gain; {SWEEPS}/cpg-amplitude.toml")
                 continue
+            used += got
             if got[0].stat("falls").mean:
                 fell.append(f"{got[0].label}")
                 d = delta(got[0], got[1], "falls")
                 held.append(_direction(d, -1) == HOLDS)
     ok = bool(fell) and all(held)
-    return Verdict(HOLDS if ok else FAILS, f"A falls at: {', '.join(fell) or 'no gain'}")
+    return Verdict(HOLDS if ok else FAILS, f"A falls at: {', '.join(fell) or 'no gain'}", source=_src(used))
 
 
 def efference_competence(ev: Evidence) -> Verdict:
