@@ -265,3 +265,21 @@ def test_the_cli_takes_departures_and_refuses_a_bad_one(tmp_path):
             ]
         )
     assert e.value.code == 2 and not (tmp_path / "o2").exists()
+
+
+def test_a_claim_on_per_seed_values_is_decided_from_a_source_that_kept_them():
+    decide = _claim("forward-model-error").decide
+    tables = [_table("B", "flat", pred_error_mean=(0.005, 0.001)), _table("C", "flat", pred_error_mean=(0.006, 0.001))]
+    runs = [_runs(c, "flat", {s: {"pred_error_mean": 0.004 + 0.001 * s} for s in range(3)}) for c in "BC"]
+    assert decide(Evidence(tables)).verdict == reg.UNDECIDABLE
+    v = decide(Evidence(tables + runs))
+    assert v.verdict == reg.HOLDS and v.source == "src"
+    runs[1] = _runs("C", "flat", {s: {"pred_error_mean": 0.001 * s} for s in range(3)})  # one seed at 0
+    assert decide(Evidence(tables + runs)).verdict == reg.FAILS
+
+
+def test_the_papers_c_against_b1_names_its_source():
+    b1 = _runs("B", "flat", {s: {"distance_m": 40.0 + s} for s in range(3)})
+    c1 = _runs("C", "flat", {s: {"distance_m": 20.0 + s} for s in range(3)}, ablation="paper-c")
+    v = _claim("paper-c-halves-b").decide(Evidence([b1, c1]))
+    assert v.verdict == reg.HOLDS and v.source == "src" and "paired, n=3" in v.delta

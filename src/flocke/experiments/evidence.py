@@ -270,8 +270,11 @@ class Evidence:
     def _match(self, c: CondData, body: str, config: str, terrain: str, ablation: str, steps: int) -> bool:
         return (c.body, c.config, c.terrain, c.ablation, c.steps) == (body, config, terrain, ablation, steps)
 
-    def find(self, *wanted: tuple, body: str = "go2", steps: int = 50_000) -> list[CondData] | None:
-        """The conditions (config, terrain, ablation) from the first source that has all of them.
+    def find(
+        self, *wanted: tuple, body: str = "go2", steps: int = 50_000, per_seed: bool = False
+    ) -> list[CondData] | None:
+        """The conditions (config, terrain, ablation) from the first source that has all of them (with
+        ``per_seed``: the first that has all of them with per-seed summaries).
 
         Claims compare conditions within one source only: sources differ in their settings.
         """
@@ -281,7 +284,9 @@ class Evidence:
                 hit = [
                     c
                     for c in self.conds
-                    if c.source == source and self._match(c, body, config, terrain, ablation, steps)
+                    if c.source == source
+                    and self._match(c, body, config, terrain, ablation, steps)
+                    and (c.summaries is not None or not per_seed)
                 ]
                 if not hit:
                     break

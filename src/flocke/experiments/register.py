@@ -327,7 +327,10 @@ def paper_c_halves_b(ev: Evidence) -> Verdict:
     ratio = mc / mb
     d = delta(got[0], got[1], "distance_m")
     return Verdict(
-        HOLDS if 0.375 <= ratio <= 0.625 else FAILS, f"C1 / B1 = {ratio:.2f}", d.text(" m") if d else "", _src(got)
+        HOLDS if 0.375 <= ratio <= 0.625 else FAILS,
+        f"C1 / B1 = {ratio:.2f}",
+        d.text(" m") if d else "",
+        source=_src(got),
     )
 
 
@@ -500,7 +503,7 @@ def sensory_rescues_b(ev: Evidence) -> Verdict:
 
 def forward_model_error(ev: Evidence) -> Verdict:
     """Every seed of B1 and C1 has a mean forward-model prediction error e_FM above 0."""
-    got = ev.find(("B", "flat", ""), ("C", "flat", ""))
+    got = ev.find(("B", "flat", ""), ("C", "flat", ""), per_seed=True) or ev.find(("B", "flat", ""), ("C", "flat", ""))
     if not got:
         return _undecidable("B1 and C1")
     per = [c.per_seed("pred_error_mean") for c in got]
