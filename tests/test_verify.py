@@ -120,3 +120,21 @@ def test_ppo_runs_pass_within_a_stated_tolerance_only_when_asked():
     assert strict.verdict == "differs" and "same CPU type" in strict.note
     assert vf.compare_run(t, new, 0.06).verdict == "within tolerance"
     assert vf.compare_run(t, new, 0.01).verdict == "differs"
+
+
+def test_other_library_versions_are_named(committed, tmp_path, capsys):
+    from flocke.experiments.committed import packages_of_machine_line
+
+    line = "AMD EPYC, 2 cores, Linux-6; Python 3.11.7, flocke 0.1.0; mujoco 4.1.0, numpy 2.3.5, torch 2.13.0+cpu."
+    assert packages_of_machine_line(line) == {"mujoco": "4.1.0", "numpy": "2.3.5", "torch": "2.13.0+cpu"}
+    assert packages_of_machine_line("AMD EPYC, 2 cores") == {}
+    report = _copy(committed, tmp_path / "report")
+    assert read_report(report).packages.get("numpy")  # recorded by the session that made it
+    doc = json.loads((report / SWEEP_FILE).read_text())
+    doc["sessions"][-1]["machine"]["packages"]["mujoco"] = "0.0.1"
+    (report / SWEEP_FILE).write_text(json.dumps(doc))
+    assert main(["verify", str(report), "--select", "seed=1"]) == 0
+    out = " ".join(capsys.readouterr().out.split())
+    assert "other library versions (mujoco 0.0.1 →" in out
+    assert main(["verify", str(committed), "--select", "seed=1"]) == 0
+    assert "other library versions" not in capsys.readouterr().out

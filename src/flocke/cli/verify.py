@@ -96,6 +96,18 @@ def main(args: argparse.Namespace) -> int:
         f"{here['platform']}, Python {here['python']}, flocke {here['flocke']}",
         soft_wrap=True,
     )
+    changed = [
+        f"{name} {was} → {here['packages'].get(name, 'not installed')}"
+        for name, was in report.packages.items()
+        if here["packages"].get(name) != was
+    ]
+    if changed:
+        console.print(
+            f"[yellow]note:[/] the report was made with other library versions ({escape(', '.join(changed))}); "
+            "a run that differs may differ for that reason (MuJoCo's contacts on the hilly height field do "
+            "between 4.1.0 and 4.2.0)",
+            soft_wrap=True,
+        )
     steps = {t.spec.key: t.spec.cfg.steps for t in chosen}
     with Progress(
         TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),

@@ -17,7 +17,7 @@ import csv
 import json
 import re
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from flocke.config import ConfigError
@@ -81,6 +81,7 @@ class CommittedReport:
         runs: the run records of ``runs.jsonl`` (None: the report has no per-run records).
         table3: the rows of ``tables/table3.csv`` (strings, as written).
         machine: the machine of its last session, as the report names it.
+        packages: the versions of the libraries its last session ran with (mujoco, numpy …; {} if unknown).
     """
 
     path: Path
@@ -89,6 +90,7 @@ class CommittedReport:
     runs: list[dict] | None
     table3: list[dict]
     machine: str
+    packages: dict[str, str] = field(default_factory=dict)
 
     def specs(self) -> list[RunSpec]:
         """Every run of its sweeps as today's code resolves them (one per configuration key)."""
@@ -97,6 +99,19 @@ class CommittedReport:
             for spec in sweep.runs():
                 out.setdefault(spec.key, spec)
         return list(out.values())
+
+
+def packages_of_machine_line(line: str) -> dict[str, str]:
+    """The library versions of a report's machine line (``…; mujoco 4.1.0, numpy 2.3.5, ….``)."""
+    parts = line.rstrip(". ").split(";")
+    if len(parts) < 3:
+        return {}
+    out = {}
+    for item in parts[-1].split(","):
+        name, _, version = item.strip().partition(" ")
+        if name and version:
+            out[name] = version.strip()
+    return out
 
 
 def _machine_text(m: dict | None) -> str:
@@ -120,13 +135,14 @@ def read_report(path: str | Path, sweep_of_command: Callable[[str, Path], Sweep]
     if not (d / REPORT).is_file() and not (d / SWEEP_FILE).is_file():
         raise ConfigError(f"{str(d)!r} is not a sweep report (no {REPORT} or {SWEEP_FILE})")
     repo = d.resolve().parents[2] if len(d.resolve().parents) > 2 else Path.cwd()
-    sweeps, commands, machine = [], [], "unknown"
+    sweeps, commands, machine, packages = [], [], "unknown", {}
     if (d / SWEEP_FILE).is_file():
         sessions = json.loads((d / SWEEP_FILE).read_text())["sessions"]
         for s in sessions:
             sweeps.append(sweep_from_record(s["sweep"]))
             commands.append(s.get("command") or "")
         machine = _machine_text(sessions[-1].get("machine") if sessions else None)
+        packages = dict((sessions[-1].get("machine") or {}).get("packages") or {}) if sessions else {}
     else:
         text = (d / REPORT).read_text()
         commands = _COMMAND.findall(text)
@@ -145,6 +161,7 @@ def read_report(path: str | Path, sweep_of_command: Callable[[str, Path], Sweep]
                 raise ConfigError(f"{d / REPORT}: today's `flocke ablate` does not accept {c!r}") from None
         m = _MACHINE.search(text)
         machine = m.group(1).split(";")[0] if m else "unknown"
+        packages = packages_of_machine_line(m.group(1)) if m else {}
     runs = None
     if (d / RUNS_FILE).is_file():
         runs = [json.loads(ln) for ln in (d / RUNS_FILE).read_text().splitlines() if ln.strip()]
@@ -152,4 +169,4 @@ def read_report(path: str | Path, sweep_of_command: Callable[[str, Path], Sweep]
     if (d / TABLE3).is_file():
         with open(d / TABLE3, newline="") as f:
             table3 = list(csv.DictReader(f))
-    return CommittedReport(d, sweeps, commands, runs, table3, machine)
+    return CommittedReport(d, sweeps, commands, runs, table3, machine, packages)
