@@ -104,8 +104,7 @@ def main(args: argparse.Namespace) -> int:
     if changed:
         console.print(
             f"[yellow]note:[/] the report was made with other library versions ({escape(', '.join(changed))}); "
-            "a run that differs may differ for that reason (MuJoCo's contacts on the hilly height field do "
-            "between 4.1.0 and 4.2.0)",
+            "a run that differs may differ for that reason (hilly runs do between MuJoCo 4.1.0 and 4.2.0)",
             soft_wrap=True,
         )
     steps = {t.spec.key: t.spec.cfg.steps for t in chosen}
