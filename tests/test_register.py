@@ -283,3 +283,15 @@ def test_the_papers_c_against_b1_names_its_source():
     c1 = _runs("C", "flat", {s: {"distance_m": 20.0 + s} for s in range(3)}, ablation="paper-c")
     v = _claim("paper-c-halves-b").decide(Evidence([b1, c1]))
     assert v.verdict == reg.HOLDS and v.source == "src" and "paired, n=3" in v.delta
+
+
+def test_the_babbling_gain_is_signed():
+    on = _runs("C", "flat", {s: {"distance_m": 10.0 + s} for s in range(3)}, body="bommel")
+    off = _runs("C", "flat", {s: {"distance_m": 12.0 + s} for s in range(3)}, ablation="babbling-off", body="bommel")
+    v = _claim("babbling-gain").decide(Evidence([on, off]))
+    assert v.verdict == reg.FAILS and v.flocke.startswith("-")
+    off = _runs(
+        "C", "flat", {s: {"distance_m": 1.0 + 0.1 * s} for s in range(3)}, ablation="babbling-off", body="bommel"
+    )
+    v = _claim("babbling-gain").decide(Evidence([on, off]))
+    assert v.flocke.startswith("+")

@@ -359,7 +359,7 @@ def babbling_gain(ev: Evidence) -> Verdict:
     off = got[0].stat("distance_m").mean
     gain = float("inf") if not off else 100 * (got[1].stat("distance_m").mean / off - 1)
     verdict = HOLDS if _direction(d, +1) == HOLDS and 0.75 * 763 <= gain <= 1.25 * 763 else FAILS
-    return Verdict(verdict, f"+{gain:.0f} %", d.text(" m") if d else "", source=_src(got))
+    return Verdict(verdict, f"{gain:+.0f} %", d.text(" m") if d else "", source=_src(got))
 
 
 def steering_harms_c(ev: Evidence) -> Verdict:
