@@ -295,3 +295,25 @@ def test_the_babbling_gain_is_signed():
     )
     v = _claim("babbling-gain").decide(Evidence([on, off]))
     assert v.flocke.startswith("+")
+
+
+def test_the_snn_necessity_is_decided_along_the_gain_within_one_source():
+    decide = _claim("snn-necessary").decide
+
+    def arm(cfg, t, g, falls):
+        return _runs(cfg, t, {s: {"falls": falls[s]} for s in range(4)}, ablation=g)
+
+    zero, some = [0, 0, 0, 0], [1, 2, 1, 2]
+    gains = [arm(c, t, g, some if (c, g) == ("A", "gain-2.0") else zero)
+             for g in reg.AMPLITUDE_GAINS for t in ("flat", "hilly") for c in "AB"]  # fmt: skip
+    assert decide(Evidence(gains[:-1])).verdict == reg.UNDECIDABLE  # one arm missing
+    v = decide(Evidence(gains))
+    assert v.verdict == reg.HOLDS and v.source == "src" and "gain-2.0" in v.flocke
+    other = [_table(c, t, source="old", falls=(1.0, 0.5)) for t in ("flat", "hilly") for c in "AB"]
+    v = decide(Evidence(other + gains))  # B falls as often as A there: not mixed in
+    assert v.verdict == reg.HOLDS and v.source == "src"
+    gains = [arm(c, t, g, some if g == "gain-2.0" else zero)
+             for g in reg.AMPLITUDE_GAINS for t in ("flat", "hilly") for c in "AB"]  # fmt: skip
+    assert decide(Evidence(gains)).verdict == reg.FAILS  # B falls as often as A
+    flat = [arm(c, t, g, zero) for g in reg.AMPLITUDE_GAINS for t in ("flat", "hilly") for c in "AB"]
+    assert decide(Evidence(flat)).flocke == "A falls at: no gain"

@@ -417,22 +417,22 @@ AMPLITUDE_GAINS = ("gain-0.8", "gain-1.2", "gain-1.5", "gain-2.0")
 
 def snn_necessary(ev: Evidence) -> Verdict:
     """Along the CPG amplitude dose–response: at every gain where A falls, B (same gain, seeds) falls less
-    (Δ falls B − A, whole CI < 0), and A falls at one gain at least."""
-    fell, held, used = [], [], []
-    for g in ("", *AMPLITUDE_GAINS):
-        for t in ("flat", "hilly"):
-            got = ev.find(("A", t, g), ("B", t, g))
-            if not got:
-                if g:
-                    return _undecidable(f"A and B along the CPG gain; {SWEEPS}/cpg-amplitude.toml")
-                continue
-            used += got
-            if got[0].stat("falls").mean:
-                fell.append(f"{got[0].label}")
-                d = delta(got[0], got[1], "falls")
-                held.append(_direction(d, -1) == HOLDS)
+    (Δ falls B − A, whole CI < 0), and A falls at one gain at least. The gains and, where it holds them, the
+    default gain come from one directory."""
+    terrains = ("flat", "hilly")
+    got = ev.find(*[(cfg, t, g) for g in AMPLITUDE_GAINS for t in terrains for cfg in ("A", "B")])
+    if not got:
+        return _undecidable(f"A and B along the CPG gain; {SWEEPS}/cpg-amplitude.toml")
+    same = Evidence([c for c in ev.conds if c.source == got[0].source])
+    base = same.find(*[(cfg, t, "") for t in terrains for cfg in ("A", "B")]) or []
+    fell, held = [], []
+    conds = base + got
+    for a, b in zip(conds[0::2], conds[1::2], strict=True):
+        if a.stat("falls").mean:
+            fell.append(a.label)
+            held.append(_direction(delta(a, b, "falls"), -1) == HOLDS)
     ok = bool(fell) and all(held)
-    return Verdict(HOLDS if ok else FAILS, f"A falls at: {', '.join(fell) or 'no gain'}", source=_src(used))
+    return Verdict(HOLDS if ok else FAILS, f"A falls at: {', '.join(fell) or 'no gain'}", source=_src(got))
 
 
 def efference_competence(ev: Evidence) -> Verdict:
