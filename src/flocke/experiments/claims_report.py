@@ -53,10 +53,11 @@ def parse_departure(text: str) -> Departure:
     return Departure(name.strip(), Path(path.strip()), ablation.strip())
 
 
-def sensitivity(ev: Evidence, deps: list[tuple[Departure, Evidence]]) -> list[dict]:
-    """Per claim: its verdict on ``ev`` and on each departure's evidence (only the claims some departure's
-    runs decide; a claim decided from the configuration alone is left out)."""
-    base = decide_all(ev)
+def sensitivity(ev: Evidence, deps: list[tuple[Departure, Evidence]], base: list | None = None) -> list[dict]:
+    """Per claim: its verdict on ``ev`` (``base``: `decide_all` of it, if already made) and on each departure's
+    evidence (only the claims some departure's runs decide; a claim decided from the configuration alone is
+    left out)."""
+    base = decide_all(ev) if base is None else base
     per = [(d, dict((c.id, v) for c, v in decide_all(dev))) for d, dev in deps]
     no_runs = {c.id for c, v in decide_all(Evidence([])) if v.verdict != UNDECIDABLE}  # decided by the schema
     rows = []
@@ -68,8 +69,8 @@ def sensitivity(ev: Evidence, deps: list[tuple[Departure, Evidence]]) -> list[di
     return rows
 
 
-def sensitivity_markdown(ev: Evidence, deps: list[tuple[Departure, Evidence]]) -> list[str]:
-    """The sensitivity section's lines (empty without departures)."""
+def sensitivity_markdown(deps: list[tuple[Departure, Evidence]], rows: list[dict]) -> list[str]:
+    """The sensitivity section's lines from `sensitivity`'s ``rows`` (empty without departures)."""
     if not deps:
         return []
     md = [
@@ -86,7 +87,7 @@ def sensitivity_markdown(ev: Evidence, deps: list[tuple[Departure, Evidence]]) -
     md += [f"| {_cell(d.name)} | {d.where} |" for d, _ in deps]
     md += ["", "| Claim | flocke's defaults | " + " | ".join(_cell(d.name) for d, _ in deps) + " |"]
     md.append("|---|---|" + "---|" * len(deps))
-    for row in sensitivity(ev, deps):
+    for row in rows:
         base = row["default"]
         cells = []
         for d, _ in deps:
@@ -105,9 +106,19 @@ def _cell(text: str) -> str:
     return (text or "—").replace("|", "\\|").replace("\n", " ")
 
 
-def claims_markdown(ev: Evidence, command: str = "", deps: list[tuple[Departure, Evidence]] = ()) -> str:
-    """The report's Markdown (see the module docstring)."""
-    decided = decide_all(ev)
+def claims_markdown(
+    ev: Evidence,
+    command: str = "",
+    deps: list[tuple[Departure, Evidence]] = (),
+    decided: list | None = None,
+    rows: list[dict] | None = None,
+) -> str:
+    """The report's Markdown (see the module docstring); ``decided`` (`decide_all` of ``ev``) and ``rows``
+    (`sensitivity`) are computed here unless given."""
+    decided = decide_all(ev) if decided is None else decided
+    deps = list(deps)
+    if rows is None:
+        rows = sensitivity(ev, deps, decided) if deps else []
     counts: dict[str, int] = {}
     for _, v in decided:
         counts[v.verdict] = counts.get(v.verdict, 0) + 1
@@ -142,7 +153,7 @@ def claims_markdown(ev: Evidence, command: str = "", deps: list[tuple[Departure,
             f"| **{c.id}**: {_cell(c.wording)} | {_cell(c.where)}: {_cell(c.paper)} | {_cell(flocke)} | "
             f"{_cell(v.delta)} | **{v.verdict}** | {_cell(where)} |"
         )
-    md += sensitivity_markdown(ev, list(deps))
+    md += sensitivity_markdown(deps, rows)
     md += ["", "## How each claim is decided", ""]
     md += ["| Claim | Metric | Test and verdict rule | Control it needs | Sweep |", "|---|---|---|---|---|"]
     for c in REGISTER:
@@ -164,8 +175,8 @@ def claims_markdown(ev: Evidence, command: str = "", deps: list[tuple[Departure,
     return "\n".join(md) + "\n"
 
 
-def claims_records(ev: Evidence) -> list[dict]:
-    """The verdicts as data (one dict per claim)."""
+def claims_records(ev: Evidence, decided: list | None = None) -> list[dict]:
+    """The verdicts as data (one dict per claim; ``decided``: `decide_all` of ``ev``, if already made)."""
     return [
         {
             "id": c.id,
@@ -182,7 +193,7 @@ def claims_records(ev: Evidence) -> list[dict]:
             "why": v.why,
             "source": v.source,
         }
-        for c, v in decide_all(ev)
+        for c, v in (decide_all(ev) if decided is None else decided)
     ]
 
 
@@ -197,15 +208,17 @@ def write_claims_report(
     ev = Evidence.load(dirs)
     deps = [(d, d.evidence()) for d in departures_run]
     command = "flocke claims " + " ".join(shlex.quote(a) for a in argv) if argv is not None else ""
-    text = claims_markdown(ev, command, deps)
-    doc = {"claims": claims_records(ev), "sources": ev.sources()}
+    decided = decide_all(ev)
+    rows = sensitivity(ev, deps, decided) if deps else []
+    text = claims_markdown(ev, command, deps, decided, rows)
+    doc = {"claims": claims_records(ev, decided), "sources": ev.sources()}
     if deps:
         doc["sensitivity"] = {
             "departures": [{"name": d.name, "path": d.path.name, "ablation": d.ablation} for d, _ in deps],
             "verdicts": {
                 row["id"]: {"default": row["default"].verdict}
                 | {name: v.verdict for name, v in row["departures"].items()}
-                for row in sensitivity(ev, deps)
+                for row in rows
             },
         }
     data = json.dumps(doc, indent=2, ensure_ascii=False) + "\n"
